@@ -1,0 +1,2 @@
+add_library(splash_compare INTERFACE)
+target_link_libraries(splash_compare INTERFACE splash_core)

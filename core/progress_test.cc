@@ -1,0 +1,58 @@
+#include "core/progress.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+namespace splash::core {
+namespace {
+
+std::string Capture(int force_tty, int steps) {
+  std::FILE* f = std::tmpfile();
+  {
+    ProgressReporter::Options o;
+    o.label = "work";
+    o.stream = f;
+    o.force_tty = force_tty;
+    o.log_every_percent = 10;
+    ProgressReporter p(steps, o);
+    for (int i = 0; i < steps; ++i) p.Add();
+  }
+  std::rewind(f);
+  std::string out;
+  char buf[512];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  std::fclose(f);
+  return out;
+}
+
+TEST(ProgressTest, NonTtyPrintsLinesNotCarriageReturns) {
+  std::string out = Capture(/*force_tty=*/0, 100);
+  EXPECT_EQ(out.find('\r'), std::string::npos);
+  long lines = std::count(out.begin(), out.end(), '\n');
+  EXPECT_GE(lines, 9);   // every 10 %
+  EXPECT_LE(lines, 11);  // not every step
+  EXPECT_NE(out.find("work: 100% (100/100)"), std::string::npos) << out;
+}
+
+TEST(ProgressTest, DetectsThatAFileIsNotATty) {
+  std::FILE* f = std::tmpfile();
+  ProgressReporter::Options o;
+  o.stream = f;
+  o.enabled = false;
+  ProgressReporter p(10, o);
+  EXPECT_FALSE(p.is_tty());
+  std::fclose(f);
+}
+
+TEST(ProgressTest, TtyRedrawsWithCarriageReturn) {
+  std::string out = Capture(/*force_tty=*/1, 5);
+  EXPECT_NE(out.find('\r'), std::string::npos);
+  EXPECT_NE(out.find("ETA"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace splash::core

@@ -1,0 +1,14 @@
+add_library(splash_tools_lib STATIC option_binder.cc)
+target_link_libraries(splash_tools_lib PUBLIC splash_core CLI11::CLI11)
+
+add_executable(splash main.cc cmd_info.cc)
+target_link_libraries(splash PRIVATE splash_tools_lib splash_compare splash_tracking splash_sim
+  nlohmann_json::nlohmann_json Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} GSL::gsl)
+target_include_directories(splash SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+set_target_properties(splash PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+if(SPLASH_BUILD_TESTS)
+  add_executable(tools_test option_binder_test.cc)
+  target_link_libraries(tools_test PRIVATE splash_tools_lib GTest::gmock_main)
+  gtest_discover_tests(tools_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,81 @@
+// The splash command: one executable, one subcommand per capability.
+// Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error.
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <map>
+#include <memory>
+
+#include "core/logging.h"
+#include "core/version.h"
+#include "tools/command.h"
+
+namespace splash::tools {
+
+int ReportError(const core::Error& e) {
+  spdlog::error("{}", e.message);
+  return core::ExitCodeFor(e);
+}
+
+namespace {
+
+int Main(int argc, char** argv) {
+  CLI::App app{
+      "splash: grain tracking (PTV) and DEM of wind-blown sand, with gamma(13d +- 5d) and its "
+      "95 % intervals"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version",
+                       fmt::format("splash {} (git {})", core::Version(), core::GitRevision()));
+  GlobalFlags global;
+  app.add_flag("-q,--quiet", global.quiet, "only warnings and errors on stderr");
+  app.add_flag("-v,--verbose", global.verbose, "debug output on stderr");
+  for (int i = 0; i < argc; ++i) global.command_line += (i ? " " : "") + std::string(argv[i]);
+
+  struct Entry {
+    const char* name;
+    const char* help;
+    std::unique_ptr<Command> command;
+  };
+  std::vector<Entry> entries;
+  entries.push_back(
+      {"info", "print version, git revision and library versions", MakeInfoCommand()});
+
+  std::map<CLI::App*, Command*> by_app;
+  for (Entry& e : entries) {
+    CLI::App* sub = app.add_subcommand(e.name, e.help);
+    e.command->Register(sub);
+    by_app[sub] = e.command.get();
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  core::InitLogging(global.quiet     ? core::Verbosity::kQuiet
+                    : global.verbose ? core::Verbosity::kVerbose
+                                     : core::Verbosity::kNormal);
+  for (auto& [sub, command] : by_app) {
+    if (sub->parsed()) return command->Run(global);
+  }
+  return 2;
+}
+
+}  // namespace
+}  // namespace splash::tools
+
+int main(int argc, char** argv) {
+  try {
+    return splash::tools::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "splash: unexpected error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,61 @@
+// OptionBinder: binds one Options field to a TOML key and (optionally) a command-line flag, so
+// that a subcommand reads `--config FILE.toml` first and flags given on the command line win.
+//
+// Usage in a subcommand:  binder.Add("bootstrap.resamples", "--resamples", &opts.resamples, "...");
+// after CLI11 parsing:    ApplyConfig() (unknown keys -> kConfig error with line), then
+//                         ResolvedToml() for provenance. Not thread-safe; lives in tools/ only.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/error.h"
+
+namespace splash::tools {
+
+class OptionBinder {
+ public:
+  using Target = std::variant<double*, int*, int64_t*, uint64_t*, bool*, std::string*>;
+
+  explicit OptionBinder(CLI::App* app) : app_(app) {}
+
+  // Binds `key` in the TOML file and, when `flag` is non-empty, a CLI flag to `*target`.
+  // The target's current value is the default shown by --help.
+  template <typename T>
+  CLI::Option* Add(const std::string& key, const std::string& flag, T* target,
+                   const std::string& help) {
+    CLI::Option* opt = nullptr;
+    if (!flag.empty()) {
+      if constexpr (std::is_same_v<T, bool>) {
+        opt = app_->add_flag(flag, *target, help + " (config: " + key + ")");
+      } else {
+        opt =
+            app_->add_option(flag, *target, help + " (config: " + key + ")")->capture_default_str();
+      }
+    }
+    bindings_.push_back({key, Target(target), opt});
+    return opt;
+  }
+
+  // Loads `config_path` (empty: no file) into every bound target whose flag was not given, and
+  // fails on unknown keys or wrong types (kConfig, file:line).
+  core::Status ApplyConfig(const std::string& config_path);
+
+  // Every bound key with its final value, as a TOML document (sections from dotted keys).
+  std::string ResolvedToml() const;
+
+ private:
+  struct Binding {
+    std::string key;
+    Target target;
+    CLI::Option* option;
+  };
+  CLI::App* app_;
+  std::vector<Binding> bindings_;
+};
+
+}  // namespace splash::tools

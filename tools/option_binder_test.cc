@@ -1,0 +1,50 @@
+#include "tools/option_binder.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace splash::tools {
+namespace {
+
+std::string WriteToml(const std::string& name, const std::string& text) {
+  auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+TEST(OptionBinderTest, FlagOverridesFileAndFileOverridesDefault) {
+  CLI::App app;
+  double a = 1, b = 2;
+  int n = 3;
+  OptionBinder binder(&app);
+  binder.Add("x.a", "--a", &a, "a");
+  binder.Add("x.b", "--b", &b, "b");
+  binder.Add("n", "", &n, "n");
+  std::vector<std::string> args = {"--a", "10"};
+  std::vector<const char*> argv = {"prog"};
+  for (auto& s : args) argv.push_back(s.c_str());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  auto path = WriteToml("binder_ok.toml", "n = 7\n[x]\na = 5.0\nb = 6.0\n");
+  ASSERT_TRUE(binder.ApplyConfig(path));
+  EXPECT_EQ(a, 10);  // flag wins
+  EXPECT_EQ(b, 6);   // file wins over default
+  EXPECT_EQ(n, 7);
+  EXPECT_EQ(binder.ResolvedToml(), "n = 7\n\n[x]\na = 10.0\nb = 6.0\n");
+}
+
+TEST(OptionBinderTest, UnknownKeyFails) {
+  CLI::App app;
+  double a = 1;
+  OptionBinder binder(&app);
+  binder.Add("a", "--a", &a, "a");
+  const char* argv[] = {"prog"};
+  app.parse(1, argv);
+  auto st = binder.ApplyConfig(WriteToml("binder_bad.toml", "a = 1\nbb = 2\n"));
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find(":2: unknown key 'bb'"), std::string::npos);
+  EXPECT_EQ(core::ExitCodeFor(st.error()), 2);
+}
+
+}  // namespace
+}  // namespace splash::tools
