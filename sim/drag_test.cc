@@ -1,0 +1,60 @@
+#include "sim/drag.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace splash::sim {
+namespace {
+
+constexpr double kSettlingTol = 0.01;  // relative (docs/model.md Appendix B.1)
+
+TEST(DragTest, SettlingVelocityAtRe10IsIndependentOfS) {
+  // docs/model.md 4.2: v_s = 0.345 U at Re = 10 for C_inf = 0.5, whatever s.
+  for (double s : {2.0, 2.65, 2000.0}) {
+    FlowParameters flow{s, 10, 0.01};
+    auto v = SettlingVelocity(1.0, flow, DragOptions{});
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_NEAR(*v / 0.345, 1.0, kSettlingTol) << "s = " << s;
+  }
+}
+
+TEST(DragTest, SettlingVelocityForOtherDragConstants) {
+  FlowParameters flow{2000, 10, 0.01};
+  EXPECT_NEAR(*SettlingVelocity(1.0, flow, DragOptions{0.4, 24}) / 0.359, 1.0, kSettlingTol);
+  EXPECT_NEAR(*SettlingVelocity(1.0, flow, DragOptions{1.0, 24}) / 0.303, 1.0, kSettlingTol);
+}
+
+TEST(DragTest, StokesAndNewtonLimits) {
+  DragOptions o;
+  const double rho_f = 0.5, nu = 0.1, d = 1.0;
+  // Stokes: F -> 3 pi rho_f nu d u for u -> 0.
+  const double u_small = 1e-9;
+  EXPECT_NEAR(DragMagnitude(u_small, d, rho_f, nu, o) / (3 * M_PI * rho_f * nu * d * u_small), 1.0,
+              1e-3);
+  // Newton: F -> (pi/8) rho_f d^2 C_inf u^2 for u -> infinity.
+  const double u_big = 1e9;
+  EXPECT_NEAR(
+      DragMagnitude(u_big, d, rho_f, nu, o) / (M_PI / 8 * rho_f * d * d * 0.5 * u_big * u_big), 1.0,
+      1e-3);
+}
+
+TEST(DragTest, ForceIsAlongRelativeVelocity) {
+  DragOptions o;
+  Vec2 f = DragForce({3.0, -4.0}, 1.0, 0.5, 0.1, o);
+  EXPECT_NEAR(f.x / f.z, -0.75, 1e-14);
+  EXPECT_GT(f.x, 0);
+  EXPECT_NEAR(std::hypot(f.x, f.z), DragMagnitude(5.0, 1.0, 0.5, 0.1, o), 1e-12);
+  Vec2 zero = DragForce({0, 0}, 1.0, 0.5, 0.1, o);
+  EXPECT_EQ(zero.x, 0);
+}
+
+TEST(DragTest, ImpossibleParametersAreRejected) {
+  auto v = SettlingVelocity(1.0, FlowParameters{1.0, 10, 0.01}, DragOptions{});
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find("s must be > 1"), std::string::npos);
+  EXPECT_FALSE(SettlingVelocity(1.0, FlowParameters{2, 10, -1}, DragOptions{}));
+}
+
+}  // namespace
+}  // namespace splash::sim

@@ -1,0 +1,108 @@
+#include "sim/fluid_column.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/check.h"
+
+namespace splash::sim {
+namespace {
+
+// du/dz from (nu + l^2 |S|) S = tau/rho_f, in a form stable for l -> 0.
+double ShearRate(double tau_over_rho, double l, double nu) {
+  const double a = std::fabs(tau_over_rho);
+  const double s = 2 * a / (nu + std::sqrt(nu * nu + 4 * l * l * a));
+  return std::copysign(s, tau_over_rho);
+}
+
+double MixingLengthSlope(double u, double l, double nu, double kappa, double r_c) {
+  return kappa * (1 - std::exp(-std::sqrt(std::fabs(u) * std::max(l, 0.0) / (r_c * nu))));
+}
+
+}  // namespace
+
+core::Status FluidOptions::Validate() const {
+  using core::ErrorCode;
+  if (!(height > 0)) return core::Fail(ErrorCode::kInvalidArgument, "fluid.height must be > 0");
+  if (!(dz0 > 0 && dz_max >= dz0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "fluid: need 0 < dz0 <= dz_max");
+  }
+  if (!(stretch >= 1)) return core::Fail(ErrorCode::kInvalidArgument, "fluid.stretch must be >= 1");
+  if (!(kappa > 0 && r_c > 0 && l_seed > 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "fluid: kappa, r_c, l_seed must be > 0");
+  }
+  if (substeps < 1) return core::Fail(ErrorCode::kInvalidArgument, "fluid.substeps must be >= 1");
+  return core::Ok();
+}
+
+FluidColumn::FluidColumn(const FluidOptions& options) : o_(options) {
+  SPLASH_CHECK(o_.Validate().has_value(), "invalid FluidOptions");
+  z_.push_back(o_.z_bottom);
+  double dz = o_.dz0;
+  while (z_.back() < o_.z_bottom + o_.height - 1e-12) {
+    z_.push_back(std::min(z_.back() + dz, o_.z_bottom + o_.height));
+    dz = std::min(dz * o_.stretch, o_.dz_max);
+  }
+  u_.assign(z_.size(), 0.0);
+  l_.assign(z_.size(), 0.0);
+  tau_f_.assign(z_.size(), 0.0);
+}
+
+core::Status FluidColumn::SolveQuasiSteady(const FlowParameters& flow,
+                                           const std::vector<double>& drag_per_volume) {
+  const size_t n = num_cells();
+  SPLASH_CHECK(drag_per_volume.empty() || drag_per_volume.size() == n,
+               "drag profile has {} cells, grid has {}", drag_per_volume.size(), n);
+  const double rho_f = flow.rho_f(), nu = flow.nu();
+  // tau_f at nodes: tau minus the particle-borne stress above.
+  tau_f_[n] = flow.tau();
+  for (size_t k = n; k-- > 0;) {
+    const double f = drag_per_volume.empty() ? 0.0 : drag_per_volume[k];
+    tau_f_[k] = tau_f_[k + 1] - f * cell_height(k);
+  }
+  u_[0] = 0;
+  l_[0] = o_.l_seed;
+  for (size_t k = 0; k < n; ++k) {
+    const double h = cell_height(k) / o_.substeps;
+    double u = u_[k], l = l_[k];
+    for (int s = 0; s < o_.substeps; ++s) {
+      // tau_f varies linearly inside the cell.
+      auto tau_at = [&](double frac) {
+        return (tau_f_[k] + (tau_f_[k + 1] - tau_f_[k]) * frac) / rho_f;
+      };
+      const double f0 = static_cast<double>(s) / o_.substeps;
+      const double fh = (s + 0.5) / o_.substeps;
+      const double f1 = (s + 1.0) / o_.substeps;
+      const double du1 = ShearRate(tau_at(f0), l, nu);
+      const double dl1 = MixingLengthSlope(u, l, nu, o_.kappa, o_.r_c);
+      const double du2 = ShearRate(tau_at(fh), l + 0.5 * h * dl1, nu);
+      const double dl2 =
+          MixingLengthSlope(u + 0.5 * h * du1, l + 0.5 * h * dl1, nu, o_.kappa, o_.r_c);
+      const double du3 = ShearRate(tau_at(fh), l + 0.5 * h * dl2, nu);
+      const double dl3 =
+          MixingLengthSlope(u + 0.5 * h * du2, l + 0.5 * h * dl2, nu, o_.kappa, o_.r_c);
+      const double du4 = ShearRate(tau_at(f1), l + h * dl3, nu);
+      const double dl4 = MixingLengthSlope(u + h * du3, l + h * dl3, nu, o_.kappa, o_.r_c);
+      u += h / 6 * (du1 + 2 * du2 + 2 * du3 + du4);
+      l += h / 6 * (dl1 + 2 * dl2 + 2 * dl3 + dl4);
+    }
+    u_[k + 1] = u;
+    l_[k + 1] = l;
+    if (!std::isfinite(u) || !std::isfinite(l)) {
+      return core::Fail(core::ErrorCode::kRuntime,
+                        "fluid solve produced a non-finite velocity at z = {} d (node {})",
+                        z_[k + 1], k + 1);
+    }
+  }
+  return core::Ok();
+}
+
+double FluidColumn::VelocityAt(double z) const {
+  if (z <= z_.front()) return 0.0;
+  if (z >= z_.back()) return u_.back();
+  const size_t k = static_cast<size_t>(std::upper_bound(z_.begin(), z_.end(), z) - z_.begin()) - 1;
+  const double t = (z - z_[k]) / (z_[k + 1] - z_[k]);
+  return u_[k] + t * (u_[k + 1] - u_[k]);
+}
+
+}  // namespace splash::sim

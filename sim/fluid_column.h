@@ -1,0 +1,58 @@
+// The 1D Reynolds-averaged fluid column with the modified mixing length (docs/model.md 3):
+//
+//   tau_f = rho_f (nu + l^2 |du/dz|) du/dz,   dl/dz = kappa [1 - exp(-sqrt(|u| l / (R_c nu)))],
+//   u = 0 and l = l_seed at z = z_bottom, tau_f(z) = tau - int_z^H f_x dz' (quasi-steady limit).
+//
+// The quasi-steady solve (the default of model.md 3.5) marches upward with RK4 on a stretched
+// grid: cell sizes grow geometrically from dz0 to at most dz_max. Units: the DEM's (lengths in
+// d, velocities in U); inputs come as FlowParameters. Not thread-safe per object.
+#pragma once
+
+#include <vector>
+
+#include "core/error.h"
+#include "sim/units.h"
+
+namespace splash::sim {
+
+struct FluidOptions {
+  double z_bottom = 0;    // bottom of the column (centres of the glued row), d
+  double height = 2000;   // H above z_bottom, d
+  double dz0 = 0.05;      // first cell, d (model.md: d/20)
+  double stretch = 1.02;  // geometric growth of cell sizes
+  double dz_max = 5.0;    // largest cell, d
+  double kappa = 0.4;
+  double r_c = 7.0;
+  double l_seed = 1e-8;  // mixing length at the bottom, d (l = 0 is a spurious fixed point)
+  int substeps = 4;      // RK4 steps per cell
+  core::Status Validate() const;
+};
+
+class FluidColumn {
+ public:
+  // Builds the stretched grid. CHECKs that options are valid (call Validate() first).
+  explicit FluidColumn(const FluidOptions& options);
+
+  // Node heights (size N+1) and cell sizes (size N).
+  const std::vector<double>& z() const { return z_; }
+  size_t num_cells() const { return z_.size() - 1; }
+  double cell_height(size_t k) const { return z_[k + 1] - z_[k]; }
+
+  // Quasi-steady solve: `drag_per_volume[k]` is the streamwise drag force on particles per unit
+  // volume in cell k (the fluid feels -f_x); size num_cells() or empty (clean fluid). Fills u
+  // and l at the nodes and tau_f. Fails (kRuntime) when the solution is not finite.
+  core::Status SolveQuasiSteady(const FlowParameters& flow,
+                                const std::vector<double>& drag_per_volume);
+
+  const std::vector<double>& u() const { return u_; }
+  const std::vector<double>& mixing_length() const { return l_; }
+  const std::vector<double>& tau_f() const { return tau_f_; }
+  // Velocity at height z by linear interpolation (0 below the bottom, top value above H).
+  double VelocityAt(double z) const;
+
+ private:
+  FluidOptions o_;
+  std::vector<double> z_, u_, l_, tau_f_;
+};
+
+}  // namespace splash::sim

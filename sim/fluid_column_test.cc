@@ -1,0 +1,94 @@
+#include "sim/fluid_column.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace splash::sim {
+namespace {
+
+// model.md 3.3: particle-free profile in wall units: u+(5) = 4.95, u+(30) = 12.98,
+// u+(100) = 16.48, log law B = 5.13 +- 0.05.
+TEST(FluidColumnTest, CleanFluidReproducesTheSmoothWallLogLaw) {
+  FlowParameters flow{2000, 10, 0.004};  // viscous length nu/u* = 1.58 d
+  const double lv = flow.nu() / flow.u_star();
+  FluidOptions o;
+  o.height = 2000;
+  o.dz0 = 0.01;
+  o.stretch = 1.01;
+  o.dz_max = 2.0;
+  FluidColumn col(o);
+  ASSERT_TRUE(col.SolveQuasiSteady(flow, {}));
+  auto uplus = [&](double zplus) { return col.VelocityAt(zplus * lv) / flow.u_star(); };
+  EXPECT_NEAR(uplus(5), 4.95, 0.02);
+  EXPECT_NEAR(uplus(30), 12.98, 0.03);
+  EXPECT_NEAR(uplus(100), 16.48, 0.04);
+  for (double zplus : {300.0, 1000.0}) {
+    const double b = uplus(zplus) - std::log(zplus) / 0.4;
+    EXPECT_NEAR(b, 5.13, 0.05) << "z+ = " << zplus;
+  }
+  // Constant stress without particles.
+  EXPECT_DOUBLE_EQ(col.tau_f().front(), flow.tau());
+}
+
+TEST(FluidColumnTest, ResultDoesNotDependOnTheMixingLengthSeed) {
+  FlowParameters flow{2000, 10, 0.004};
+  double prev = NAN;
+  for (double seed : {1e-12, 1e-8, 1e-6}) {
+    FluidOptions o;
+    o.l_seed = seed;
+    FluidColumn col(o);
+    ASSERT_TRUE(col.SolveQuasiSteady(flow, {}));
+    const double b = col.VelocityAt(500 * 1.58) / flow.u_star() - std::log(500.0) / 0.4;
+    if (!std::isnan(prev)) {
+      EXPECT_NEAR(b, prev, 0.01);
+    }
+    prev = b;
+  }
+}
+
+TEST(FluidColumnTest, ParticleDragCarriesStressAndStopsTheFlowInTheBed) {
+  // A "bed" of strong drag below z = 10: the fluid stress falls to ~0 there and u -> 0.
+  FlowParameters flow{2, 10, 0.1};
+  FluidOptions o;
+  o.height = 100;
+  FluidColumn col(o);
+  std::vector<double> f(col.num_cells(), 0.0);
+  double thickness = 0;
+  for (size_t k = 0; k < col.num_cells(); ++k) {
+    const double zm = 0.5 * (col.z()[k] + col.z()[k + 1]);
+    if (zm > 8 && zm < 10) thickness += col.cell_height(k);
+  }
+  double carried = 0;
+  for (size_t k = 0; k < col.num_cells(); ++k) {
+    const double zm = 0.5 * (col.z()[k] + col.z()[k + 1]);
+    if (zm > 8 && zm < 10) {
+      f[k] = flow.tau() / thickness;  // the layer carries the whole stress
+      carried += f[k] * col.cell_height(k);
+    }
+  }
+  ASSERT_TRUE(col.SolveQuasiSteady(flow, f));
+  // tau_f + tau_p = tau at every node (momentum balance across planes).
+  double tau_p = 0;
+  for (size_t k = col.num_cells(); k-- > 0;) {
+    tau_p += f[k] * col.cell_height(k);
+    EXPECT_NEAR(col.tau_f()[k] + tau_p, flow.tau(), 1e-15);
+  }
+  EXPECT_NEAR(carried, flow.tau(), 1e-12 * flow.tau());
+  EXPECT_LT(std::fabs(col.VelocityAt(5.0)), 1e-2 * col.VelocityAt(50.0));
+}
+
+TEST(FluidColumnTest, GridIsStretchedAndCoversTheColumn) {
+  FluidOptions o;
+  o.height = 100;
+  FluidColumn col(o);
+  EXPECT_DOUBLE_EQ(col.z().back(), 100.0);
+  EXPECT_NEAR(col.cell_height(0), 0.05, 1e-12);
+  EXPECT_GT(col.cell_height(col.num_cells() - 2), col.cell_height(0));
+  FluidOptions bad;
+  bad.dz0 = 0;
+  EXPECT_FALSE(bad.Validate());
+}
+
+}  // namespace
+}  // namespace splash::sim
