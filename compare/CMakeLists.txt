@@ -1,2 +1,18 @@
-add_library(splash_compare INTERFACE)
-target_link_libraries(splash_compare INTERFACE splash_core)
+add_library(splash_compare STATIC
+  block_length.cc coverage_study.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
+  profiles.cc ratio_bootstrap.cc synthetic_samples.cc)
+target_link_libraries(splash_compare PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX
+  nlohmann_json::nlohmann_json)
+target_include_directories(splash_compare SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+
+splash_add_module_test(compare
+  block_length_test.cc gamma_estimator_test.cc profiles_test.cc ratio_bootstrap_test.cc
+  synthetic_samples_test.cc)
+target_link_libraries(compare_test PRIVATE GSL::gsl)
+
+if(SPLASH_BUILD_TESTS)
+  add_executable(compare_validation coverage_study_validation.cc)
+  target_link_libraries(compare_validation PRIVATE splash_compare GTest::gtest_main)
+  add_test(NAME gamma_coverage_study COMMAND compare_validation)
+  set_tests_properties(gamma_coverage_study PROPERTIES LABELS validation TIMEOUT 3600)
+endif()

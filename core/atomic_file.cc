@@ -44,7 +44,15 @@ Status WriteAtomically(const std::filesystem::path& final_path,
   AtomicOutput out(final_path);
   try {
     Status st = writer(out.temp_path());
-    if (!st) return st;
+    if (!st) {
+      // Name the file the user asked for, not the temporary.
+      Error e = st.error();
+      const std::string tmp = out.temp_path().string();
+      for (size_t pos; (pos = e.message.find(tmp)) != std::string::npos;) {
+        e.message.replace(pos, tmp.size(), final_path.string());
+      }
+      return tl::unexpected(e);
+    }
   } catch (const std::exception& e) {
     return Fail(ErrorCode::kIo, "{}: writing failed: {}", final_path.string(), e.what());
   }

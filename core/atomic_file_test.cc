@@ -56,6 +56,15 @@ TEST(AtomicFileTest, ThrowingWriterIsConvertedAndCleanedUp) {
   EXPECT_TRUE(std::filesystem::is_empty(dir));
 }
 
+TEST(AtomicFileTest, ErrorsNameTheFinalFileNotTheTemporary) {
+  auto dir = TempDir("name");
+  Status st = WriteAtomically(dir / "gamma.h5", [](const std::filesystem::path& tmp) -> Status {
+    return Fail(ErrorCode::kIo, "{}: cannot create group", tmp.string());
+  });
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().message, (dir / "gamma.h5").string() + ": cannot create group");
+}
+
 TEST(AtomicFileTest, TemporaryKeepsExtension) {
   AtomicOutput out(std::filesystem::path("/tmp/frame_0001.png"));
   EXPECT_EQ(out.temp_path().extension(), ".png");

@@ -43,6 +43,8 @@ struct Calibration {
   std::string velocity_unit() const { return unit_system == "SI" ? "m/s" : "U"; }
   std::string time_unit() const { return unit_system == "SI" ? "s" : "d/U"; }
   std::string mass_unit() const { return unit_system == "SI" ? "kg" : "rho_p d^3"; }
+  // Unit of gamma = g~ v^3 / v^2: m^2/s^3 in SI, U^3/d in the DEM's units.
+  std::string gamma_unit() const { return unit_system == "SI" ? "m^2/s^3" : "U^3/d"; }
   // kInvalidArgument naming the field: d <= 0, rho_p <= rho_f, g <= 0, unknown unit system.
   Status Validate() const;
 };

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <deque>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,7 +26,8 @@ struct Column {
 
 class Table {
  public:
-  // Adds an empty column (CHECKs that the name is new) and returns it.
+  // Adds an empty column (CHECKs that the name is new) and returns it. The reference stays
+  // valid when more columns are added.
   Column& AddColumn(const std::string& name, const std::string& unit, bool integer = false);
   // Adds a column with values (CHECKs the name is new).
   Column& AddColumn(const std::string& name, const std::string& unit, std::vector<double> values,
@@ -40,7 +42,7 @@ class Table {
   // kData error naming the column (and `source`) when it is missing.
   Result<const Column*> Require(const std::string& name, const std::string& source) const;
 
-  const std::vector<Column>& columns() const { return columns_; }
+  const std::deque<Column>& columns() const { return columns_; }
   size_t num_columns() const { return columns_.size(); }
   // Rows of the first column (all columns have the same length after Validate()).
   size_t num_rows() const { return columns_.empty() ? 0 : columns_.front().values.size(); }
@@ -49,7 +51,7 @@ class Table {
   Status Validate() const;
 
  private:
-  std::vector<Column> columns_;
+  std::deque<Column> columns_;  // deque: references returned by AddColumn stay valid
 };
 
 // Writes `table` as CSV atomically. `comments` become leading "# " lines.

@@ -34,12 +34,49 @@ subs=$("$SPLASH" --help | awk '/^Subcommands:/{on=1; next} on && NF {print $1}')
 [ -n "$subs" ] || { echo "FAIL: no subcommands found in --help"; fail=1; }
 for s in $subs; do expect_rc 0 "splash $s --help" "$SPLASH" "$s" --help; done
 
-# Configuration errors: unknown key and wrong type give exit 2 and name the line.
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+SAMPLES="$ROOT/data_samples/ptv_samples_synthetic.h5"
+
+# Configuration errors: an unknown key gives exit 2 and names the line, for every subcommand
+# that takes --config (subcommands with a required input get the bundled samples).
 for s in $subs; do
   "$SPLASH" "$s" --help | grep -q -- "--config" || continue
+  args=()
+  [ "$s" = gamma ] && args=("$SAMPLES" -o "$tmp/unused")
   printf 'no_such_key = 1\n' > "$tmp/unknown.toml"
-  expect_rc 2 "splash $s: unknown config key" "$SPLASH" "$s" --config "$tmp/unknown.toml"
+  expect_rc 2 "splash $s: unknown config key" "$SPLASH" "$s" "${args[@]}" --config "$tmp/unknown.toml"
   expect_text "$tmp/err" "unknown.toml:1: unknown key 'no_such_key'" "$s names key and line"
-  expect_rc 2 "splash $s: missing config file" "$SPLASH" "$s" --config "$tmp/none.toml"
+  expect_rc 2 "splash $s: missing config file" "$SPLASH" "$s" "${args[@]}" --config "$tmp/none.toml"
 done
+# splash gamma: end to end on the bundled samples, and its error paths.
+expect_rc 0 "splash gamma on bundled samples" "$SPLASH" -q gamma "$SAMPLES" --resamples 1999 -o "$tmp/g"
+expect_text "$tmp/out" "ptv_samples_synthetic" "gamma prints a summary row"
+for f in gamma.json gamma.h5 profiles_ptv_samples_synthetic.csv; do
+  [ -s "$tmp/g/$f" ] || { echo "FAIL: gamma did not write $f"; fail=1; }
+done
+expect_text "$tmp/g/gamma.json" '"git_revision"' "gamma.json carries provenance"
+expect_rc 0 "splash gamma with the example config" "$SPLASH" -q gamma "$SAMPLES" --config "$ROOT/data_samples/gamma.toml" --resamples 1999 -o "$tmp/g2"
+expect_rc 0 "splash gamma pools two files" "$SPLASH" -q gamma "$SAMPLES" "$SAMPLES" --resamples 1999 -o "$tmp/g3"
+expect_text "$tmp/out" "pooled" "pooled row printed"
+expect_rc 2 "gamma: bad window" "$SPLASH" gamma "$SAMPLES" --window 18:8 -o "$tmp/g4"
+expect_text "$tmp/err" "z_lo < z_hi" "bad window is named"
+expect_rc 2 "gamma: bad weights" "$SPLASH" gamma "$SAMPLES" --weights volume -o "$tmp/g4"
+expect_rc 2 "gamma: too few resamples" "$SPLASH" gamma "$SAMPLES" --resamples 10 -o "$tmp/g4"
+printf '[gamma]\nwindow = 8\n' > "$tmp/wrongtype.toml"
+expect_rc 2 "gamma: wrong type in config" "$SPLASH" gamma "$SAMPLES" --config "$tmp/wrongtype.toml" -o "$tmp/g4"
+expect_text "$tmp/err" "wrongtype.toml:2: key 'gamma.window' must be a string" "wrong type names key and line"
+printf 'particle,frame,t,x,z,vx,vz\n0,0,0,0,0.002,1,0.1\n' > "$tmp/nocal.csv"
+expect_rc 1 "gamma: samples without calibration" "$SPLASH" gamma "$tmp/nocal.csv" -o "$tmp/g4"
+expect_text "$tmp/err" "nocal.csv: no '# calibration:' line" "missing calibration is named"
+echo "not hdf5" > "$tmp/corrupt.h5"
+expect_rc 1 "gamma: corrupt samples file" "$SPLASH" gamma "$tmp/corrupt.h5" -o "$tmp/g4"
+expect_text "$tmp/err" "corrupt.h5: not an HDF5 file" "corrupt file is named"
+[ ! -e "$tmp/g4/gamma.json" ] || { echo "FAIL: failed runs left output"; fail=1; }
+
+# synth-samples: deterministic for a seed (bit-identical tables).
+"$SPLASH" -q synth-samples --tracks 50 --frames 400 --seed 3 -o "$tmp/a.csv" >/dev/null
+"$SPLASH" -q synth-samples --tracks 50 --frames 400 --seed 3 -o "$tmp/b.csv" >/dev/null
+if ! diff <(grep -v '^#' "$tmp/a.csv") <(grep -v '^#' "$tmp/b.csv") >/dev/null; then
+  echo "FAIL: synth-samples not deterministic"; fail=1
+fi
 exit $fail

@@ -30,5 +30,8 @@ class Command {
 int ReportError(const core::Error& e);
 
 std::unique_ptr<Command> MakeInfoCommand();
+std::unique_ptr<Command> MakeGammaCommand();
+std::unique_ptr<Command> MakeGammaCoverageCommand();
+std::unique_ptr<Command> MakeSynthSamplesCommand();
 
 }  // namespace splash::tools

@@ -37,6 +37,16 @@ int Main(int argc, char** argv) {
     std::unique_ptr<Command> command;
   };
   std::vector<Entry> entries;
+  entries.push_back({"gamma",
+                     "gamma(13d +- 5d) and profiles with cluster-bootstrap 95 % intervals from "
+                     "samples tables",
+                     MakeGammaCommand()});
+  entries.push_back({"gamma-coverage",
+                     "coverage study of the gamma intervals on synthetic data with known gamma",
+                     MakeGammaCoverageCommand()});
+  entries.push_back({"synth-samples",
+                     "synthetic samples table with exactly known gamma (correlated PTV-like data)",
+                     MakeSynthSamplesCommand()});
   entries.push_back(
       {"info", "print version, git revision and library versions", MakeInfoCommand()});
 

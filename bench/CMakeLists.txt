@@ -1,0 +1,4 @@
+# Google Benchmark programs (opt-in: -DSPLASH_BUILD_BENCHMARKS=ON). They never pass or fail;
+# results go to bench/results/ with the date and machine.
+add_executable(gamma_benchmark ${CMAKE_SOURCE_DIR}/compare/gamma_estimator_benchmark.cc)
+target_link_libraries(gamma_benchmark PRIVATE splash_compare benchmark::benchmark)

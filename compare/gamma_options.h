@@ -1,0 +1,36 @@
+// Options of the gamma estimator (compare/gamma_estimator.h). Defaults follow
+// docs/statistics.md: window (8d, 18d), number weighting, time-block bootstrap-t with B = 9999.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/error.h"
+
+namespace splash::compare {
+
+enum class Weighting { kNumber, kMass };
+
+struct GammaOptions {
+  double z_lo = 8.0;   // lower window edge, in grain diameters above the bed (open)
+  double z_hi = 18.0;  // upper window edge, in grain diameters above the bed (open)
+  Weighting weighting = Weighting::kNumber;  // number: experiment; mass: simulation
+  int resamples = 9999;                      // B; never below 1999
+  uint64_t seed = 20150122;                  // documented default seed
+  int threads = 0;                           // OpenMP threads; 0: all cores
+  int block_length = 0;  // frames per time block; 0: Politis-White rule (and >= longest track)
+  bool bca = false;      // also report BCa (cluster-level jackknife)
+  bool noise_correction = false;  // subtract w*sigma_vz^2 from the denominator (needs sigma_vz)
+  bool drop_nan = false;          // reject and count NaN rows instead of failing
+  int min_blocks_warn = 30;
+  int min_tracks_warn = 50;
+  double confidence = 0.95;
+
+  // kInvalidArgument naming the field.
+  core::Status Validate() const;
+};
+
+Weighting ParseWeighting(const std::string& s, bool* ok);
+const char* WeightingName(Weighting w);
+
+}  // namespace splash::compare
