@@ -8,7 +8,9 @@ target_include_directories(splash_compare SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 splash_add_module_test(compare
   block_length_test.cc gamma_estimator_test.cc profiles_test.cc ratio_bootstrap_test.cc
   synthetic_samples_test.cc)
-target_link_libraries(compare_test PRIVATE GSL::gsl)
+if(SPLASH_BUILD_TESTS)
+  target_link_libraries(compare_test PRIVATE GSL::gsl)
+endif()
 
 if(SPLASH_BUILD_TESTS)
   add_executable(compare_validation coverage_study_validation.cc)
