@@ -12,6 +12,21 @@ namespace splash::compare {
 namespace {
 constexpr int kChunk = 64;
 
+// Uniform index in [0, n) from a generator with 32-bit output, exactly unbiased, without a
+// division in the common case (Lemire 2019, "Fast random integer generation in an interval").
+inline unsigned long UniformIndex(gsl_rng* r, uint32_t n) {
+  uint64_t m = static_cast<uint64_t>(gsl_rng_get(r)) * n;
+  uint32_t low = static_cast<uint32_t>(m);
+  if (low < n) {
+    const uint32_t threshold = static_cast<uint32_t>(-n) % n;
+    while (low < threshold) {
+      m = static_cast<uint64_t>(gsl_rng_get(r)) * n;
+      low = static_cast<uint32_t>(m);
+    }
+  }
+  return static_cast<unsigned long>(m >> 32);
+}
+
 uint64_t SplitMix(uint64_t z) {
   z += 0x9e3779b97f4a7c15ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -49,21 +64,23 @@ BootstrapDraws ResampleRatio(std::span<const ClusterTotal> clusters, int resampl
   BootstrapDraws out;
   out.ratio.resize(resamples);
   out.se.resize(resamples);
-  const unsigned long g = clusters.size();
+  SPLASH_CHECK(clusters.size() < (1ULL << 32), "too many clusters");
+  const uint32_t g = static_cast<uint32_t>(clusters.size());
   const double gfac = static_cast<double>(g) / (g - 1);
   const int n_chunks = (resamples + kChunk - 1) / kChunk;
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel num_threads(nthreads)
   {
-    gsl_rng* rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng* rng = gsl_rng_alloc(gsl_rng_taus2);
+    SPLASH_CHECK(gsl_rng_min(rng) == 0 && gsl_rng_max(rng) == 0xffffffffUL);
 #pragma omp for schedule(static)
     for (int chunk = 0; chunk < n_chunks; ++chunk) {
       gsl_rng_set(rng, MixSeed(seed, stream, static_cast<uint64_t>(chunk)));
       const int b_end = std::min(resamples, (chunk + 1) * kChunk);
       for (int b = chunk * kChunk; b < b_end; ++b) {
         double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-        for (unsigned long i = 0; i < g; ++i) {
-          const ClusterTotal& c = clusters[gsl_rng_uniform_int(rng, g)];
+        for (uint32_t i = 0; i < g; ++i) {
+          const ClusterTotal& c = clusters[UniformIndex(rng, g)];
           sx += c.x;
           sy += c.y;
           sxx += c.x * c.x;
