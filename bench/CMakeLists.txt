@@ -2,3 +2,5 @@
 # results go to bench/results/ with the date and machine.
 add_executable(gamma_benchmark ${CMAKE_SOURCE_DIR}/compare/gamma_estimator_benchmark.cc)
 target_link_libraries(gamma_benchmark PRIVATE splash_compare benchmark::benchmark)
+add_executable(renderer_benchmark ${CMAKE_SOURCE_DIR}/tracking/renderer_benchmark.cc)
+target_link_libraries(renderer_benchmark PRIVATE splash_tracking benchmark::benchmark)

@@ -73,6 +73,25 @@ expect_rc 1 "gamma: corrupt samples file" "$SPLASH" gamma "$tmp/corrupt.h5" -o "
 expect_text "$tmp/err" "corrupt.h5: not an HDF5 file" "corrupt file is named"
 [ ! -e "$tmp/g4/gamma.json" ] || { echo "FAIL: failed runs left output"; fail=1; }
 
+# splash synth: every preset renders; bad parameters give exit 2 naming the field.
+for preset in fine coarse dense fast; do
+  expect_rc 0 "synth preset $preset" "$SPLASH" -q synth --config "$ROOT/data_samples/synth_$preset.toml" --frames 3 --width 128 --height 96 --bed-row 90 -o "$tmp/synth_$preset"
+  for f in truth.h5 truth.csv samples_truth.h5 calibration.toml; do
+    [ -s "$tmp/synth_$preset/$f" ] || { echo "FAIL: synth $preset did not write $f"; fail=1; }
+  done
+done
+[ -s "$tmp/synth_coarse/frames/frame_000002.tif" ] || { echo "FAIL: coarse preset writes TIFF"; fail=1; }
+expect_rc 0 "synth multipage TIFF and video" "$SPLASH" -q synth --frames 3 --width 64 --height 64 --bed-row 60 --grains 20 --multipage-tiff --video -o "$tmp/synth_multi"
+[ -s "$tmp/synth_multi/frames.tif" ] && [ -s "$tmp/synth_multi/frames.avi" ] || { echo "FAIL: multipage/video missing"; fail=1; }
+expect_rc 0 "gamma on synth truth samples" "$SPLASH" -q gamma "$tmp/synth_dense/samples_truth.h5" --resamples 1999 -o "$tmp/synth_gamma"
+expect_rc 2 "synth: negative frame rate" "$SPLASH" synth --frame-rate -5 -o "$tmp/bad"
+expect_text "$tmp/err" "camera.frame_rate_hz must be > 0" "negative frame rate is named"
+expect_rc 2 "synth: sheet thinner than zero" "$SPLASH" synth --sheet-sigma -0.001 -o "$tmp/bad"
+expect_text "$tmp/err" "optics.sheet_sigma_m must be > 0" "negative sheet is named"
+expect_rc 2 "synth: bed row outside the image" "$SPLASH" synth --bed-row 900 -o "$tmp/bad"
+expect_text "$tmp/err" "camera.bed_row_px" "bed row is named"
+[ ! -e "$tmp/bad" ] || { echo "FAIL: invalid synth left output"; fail=1; }
+
 # synth-samples: deterministic for a seed (bit-identical tables).
 "$SPLASH" -q synth-samples --tracks 50 --frames 400 --seed 3 -o "$tmp/a.csv" >/dev/null
 "$SPLASH" -q synth-samples --tracks 50 --frames 400 --seed 3 -o "$tmp/b.csv" >/dev/null

@@ -33,5 +33,6 @@ std::unique_ptr<Command> MakeInfoCommand();
 std::unique_ptr<Command> MakeGammaCommand();
 std::unique_ptr<Command> MakeGammaCoverageCommand();
 std::unique_ptr<Command> MakeSynthSamplesCommand();
+std::unique_ptr<Command> MakeSynthCommand();
 
 }  // namespace splash::tools

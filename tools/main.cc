@@ -37,6 +37,9 @@ int Main(int argc, char** argv) {
     std::unique_ptr<Command> command;
   };
   std::vector<Entry> entries;
+  entries.push_back({"synth",
+                     "synthetic wind-tunnel PTV image sequence with exact ground truth",
+                     MakeSynthCommand()});
   entries.push_back({"gamma",
                      "gamma(13d +- 5d) and profiles with cluster-bootstrap 95 % intervals from "
                      "samples tables",

@@ -1,4 +1,10 @@
-# splash_tracking: no sources yet (see tracking/README.md); an interface library so that tools/ and
-# tests link the final set of modules from the start.
-add_library(splash_tracking INTERFACE)
-target_link_libraries(splash_tracking INTERFACE splash_core)
+# splash_tracking: the experiment side. So far: synthetic recordings with exact truth
+# (`splash synth`) and the calibration file; detection and linking are issue 4.
+add_library(splash_tracking STATIC
+  calibration_file.cc grain_flight.cc renderer.cc saltation_scene.cc scene_options.cc synth.cc)
+target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl)
+target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+splash_add_module_test(tracking synth_test.cc)
+if(SPLASH_BUILD_TESTS)
+  target_link_libraries(tracking_test PRIVATE GSL::gsl)
+endif()

@@ -1,0 +1,90 @@
+#include "tracking/calibration_file.h"
+
+#include <cmath>
+
+#include "core/atomic_file.h"
+#include "core/config_file.h"
+
+namespace splash::tracking {
+
+core::Status CameraCalibration::Validate() const {
+  using core::ErrorCode;
+  auto positive = [](double v, const char* f) -> core::Status {
+    if (!(v > 0) || !std::isfinite(v)) {
+      return core::Fail(ErrorCode::kInvalidArgument, "calibration.{} must be > 0, got {}", f, v);
+    }
+    return core::Ok();
+  };
+  SPLASH_RETURN_IF_ERROR(positive(pixel_size_m, "pixel_size_m"));
+  SPLASH_RETURN_IF_ERROR(positive(frame_rate_hz, "frame_rate_hz"));
+  SPLASH_RETURN_IF_ERROR(positive(d_m, "d_m"));
+  SPLASH_RETURN_IF_ERROR(positive(g, "g"));
+  SPLASH_RETURN_IF_ERROR(positive(rho_f, "rho_f"));
+  if (!(rho_p > rho_f)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "calibration.rho_p must exceed rho_f");
+  }
+  if (flow_direction != "+x" && flow_direction != "-x") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "calibration.flow_direction must be \"+x\" or \"-x\", got \"{}\"",
+                      flow_direction);
+  }
+  if (up != "-y" && up != "+y") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "calibration.up must be \"-y\" or \"+y\", got \"{}\"", up);
+  }
+  return core::Ok();
+}
+
+core::Calibration CameraCalibration::ToSamplesCalibration() const {
+  core::Calibration c;
+  c.unit_system = "SI";
+  c.d = d_m;
+  c.rho_p = rho_p;
+  c.rho_f = rho_f;
+  c.g = g;
+  c.frame_rate = frame_rate_hz;
+  return c;
+}
+
+core::Status WriteCalibrationFile(const std::filesystem::path& path, const CameraCalibration& c,
+                                  const std::string& provenance_comment) {
+  SPLASH_RETURN_IF_ERROR(c.Validate());
+  std::string s = "# splash camera calibration (docs/formats/calibration.md), SI units\n# ";
+  for (char ch : provenance_comment) {
+    s.push_back(ch);
+    if (ch == '\n') s += "# ";
+  }
+  s += "\n\n[calibration]\n";
+  s += fmt::format("pixel_size_m = {}\nframe_rate_hz = {}\nexposure_s = {}\n", c.pixel_size_m,
+                   c.frame_rate_hz, c.exposure_s);
+  s += fmt::format("width_px = {}\nheight_px = {}\n", c.width_px, c.height_px);
+  s += fmt::format("flow_direction = \"{}\"\nup = \"{}\"\n", c.flow_direction, c.up);
+  s += fmt::format("bed_row_px = {}\nbed_tilt = {}\n", c.bed_row_px, c.bed_tilt);
+  s += fmt::format("d_m = {}\nrho_p = {}\nrho_f = {}\ng = {}\nu_star = {}\n", c.d_m, c.rho_p,
+                   c.rho_f, c.g, c.u_star);
+  return core::WriteTextAtomically(path, s);
+}
+
+core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path& path) {
+  auto cf = core::ConfigFile::Load(path);
+  if (!cf) return tl::unexpected(cf.error());
+  CameraCalibration c;
+  const std::string p = "calibration.";
+  for (auto [key, dst] :
+       {std::pair{"pixel_size_m", &c.pixel_size_m}, std::pair{"frame_rate_hz", &c.frame_rate_hz},
+        std::pair{"exposure_s", &c.exposure_s}, std::pair{"bed_row_px", &c.bed_row_px},
+        std::pair{"bed_tilt", &c.bed_tilt}, std::pair{"d_m", &c.d_m}, std::pair{"rho_p", &c.rho_p},
+        std::pair{"rho_f", &c.rho_f}, std::pair{"g", &c.g}, std::pair{"u_star", &c.u_star}}) {
+    SPLASH_RETURN_IF_ERROR(cf->Get(p + key, dst));
+  }
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "width_px", &c.width_px));
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "height_px", &c.height_px));
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "flow_direction", &c.flow_direction));
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "up", &c.up));
+  SPLASH_RETURN_IF_ERROR(cf->CheckNoUnknownKeys());
+  SPLASH_RETURN_IF_ERROR(
+      c.Validate().map_error([&](const core::Error& e) { return e.WithContext(path.string()); }));
+  return c;
+}
+
+}  // namespace splash::tracking

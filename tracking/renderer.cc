@@ -1,0 +1,171 @@
+#include "tracking/renderer.h"
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+namespace splash::tracking {
+namespace {
+
+using RngPtr = std::unique_ptr<gsl_rng, void (*)(gsl_rng*)>;
+
+RngPtr MakeRng(uint64_t seed) {
+  RngPtr r(gsl_rng_alloc(gsl_rng_mt19937), gsl_rng_free);
+  gsl_rng_set(r.get(), static_cast<unsigned long>(seed ^ (seed >> 32)));
+  return r;
+}
+
+uint64_t Mix(uint64_t a, uint64_t b) {
+  uint64_t z = a * 0x9e3779b97f4a7c15ULL + b + 0x632be59bd9b4e019ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+Renderer::Renderer(const SceneOptions& o) : o_(o) {
+  const int w = o_.camera.width_px, h = o_.camera.height_px;
+  const BackgroundOptions& b = o_.background;
+  RngPtr rng = MakeRng(Mix(o_.seed, 0xb6));
+  const double p1 = 2 * M_PI * gsl_rng_uniform(rng.get());
+  const double p2 = 2 * M_PI * gsl_rng_uniform(rng.get());
+  // Bed texture: smoothed white noise, fixed for the recording.
+  cv::Mat texture(h, w, CV_32F);
+  for (int r = 0; r < h; ++r) {
+    float* row = texture.ptr<float>(r);
+    for (int c = 0; c < w; ++c) row[c] = static_cast<float>(gsl_ran_gaussian(rng.get(), 1.0));
+  }
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.5);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(texture, mean, sd);
+  texture = (texture - mean[0]) / std::max(sd[0], 1e-12);
+  background_.create(h, w, CV_32F);
+  for (int r = 0; r < h; ++r) {
+    float* row = background_.ptr<float>(r);
+    const float* tex = texture.ptr<float>(r);
+    for (int c = 0; c < w; ++c) {
+      const double u = static_cast<double>(c) / w, v = static_cast<double>(r) / h;
+      const double illum = 1 + 0.5 * b.illumination_variation * std::cos(2 * M_PI * 0.6 * u + p1) *
+                                   std::cos(2 * M_PI * 0.4 * v + p2);
+      double value = b.level * illum;
+      // Bed band with a soft edge over ~1 px.
+      const double depth = r - BedRow(c);
+      const double bed = 0.5 * (1 + std::tanh(depth / 1.0));
+      value += bed * b.bed_brightness * illum * std::max(0.0, 1 + b.bed_texture * tex[c]);
+      row[c] = static_cast<float>(value);
+    }
+  }
+  for (int k = 0; k < b.reflections; ++k) {
+    const double cx = w * gsl_rng_uniform(rng.get());
+    const double cy = std::max(0.0, BedRow(cx) - (BedRow(cx)) * gsl_rng_uniform(rng.get()));
+    AddSpot(background_, cx, cy, 3.0 + 3 * gsl_rng_uniform(rng.get()),
+            0.15 + 0.2 * gsl_rng_uniform(rng.get()));
+  }
+}
+
+void Renderer::ToImage(double x, double z, double* x_px, double* y_px) const {
+  *x_px = x / o_.camera.pixel_size_m;
+  *y_px = BedRow(*x_px) - z / o_.camera.pixel_size_m;
+}
+
+double Renderer::SpotSigmaPx(double d_p) const {
+  const double s = o_.optics.spot_scale * d_p / o_.camera.pixel_size_m;
+  return std::sqrt(s * s + o_.optics.psf_sigma_px * o_.optics.psf_sigma_px);
+}
+
+std::vector<GrainImage> Renderer::Project(const std::vector<Grain>& grains) const {
+  std::vector<GrainImage> out;
+  out.reserve(grains.size());
+  const double sigma_s = o_.optics.sheet_sigma_m;
+  for (const Grain& g : grains) {
+    GrainImage im;
+    im.id = g.id;
+    ToImage(g.state.x, g.state.z, &im.x_px, &im.y_px);
+    im.in_sheet = std::fabs(g.state.y) <= o_.optics.sheet_cutoff * sigma_s;
+    im.brightness = im.in_sheet ? o_.optics.peak_intensity * g.reflectivity *
+                                      std::exp(-g.state.y * g.state.y / (2 * sigma_s * sigma_s))
+                                : 0.0;
+    im.in_image = im.x_px >= -0.5 && im.x_px <= o_.camera.width_px - 0.5 && im.y_px >= -0.5 &&
+                  im.y_px <= o_.camera.height_px - 0.5;
+    out.push_back(im);
+  }
+  return out;
+}
+
+void Renderer::AddSpot(cv::Mat& img, double cx, double cy, double sigma, double amplitude) const {
+  const double reach = 4 * sigma + 1;
+  const int c0 = std::max(0, static_cast<int>(std::floor(cx - reach)));
+  const int c1 = std::min(img.cols - 1, static_cast<int>(std::ceil(cx + reach)));
+  const int r0 = std::max(0, static_cast<int>(std::floor(cy - reach)));
+  const int r1 = std::min(img.rows - 1, static_cast<int>(std::ceil(cy + reach)));
+  if (c0 > c1 || r0 > r1) return;
+  const double inv = 1.0 / (2 * sigma * sigma);
+  // Separable: exp(-(dx^2+dy^2)/2s^2) = ex(dx) ey(dy).
+  double ex[256];
+  const int nc = std::min(c1 - c0 + 1, 256);
+  for (int c = 0; c < nc; ++c) ex[c] = std::exp(-(c0 + c - cx) * (c0 + c - cx) * inv);
+  for (int r = r0; r <= r1; ++r) {
+    const double ey = amplitude * std::exp(-(r - cy) * (r - cy) * inv);
+    float* row = img.ptr<float>(r);
+    for (int c = 0; c < nc; ++c) row[c0 + c] += static_cast<float>(ey * ex[c]);
+  }
+}
+
+cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightModel& model) const {
+  cv::Mat img = background_.clone();
+  const std::vector<GrainImage> ims = Project(grains);
+  const double e = o_.camera.exposure_s;
+  const double px = o_.camera.pixel_size_m;
+  for (size_t i = 0; i < grains.size(); ++i) {
+    const GrainImage& im = ims[i];
+    if (im.brightness <= 0) continue;
+    const Grain& g = grains[i];
+    const double sigma = SpotSigmaPx(g.d_p);
+    const double path_px = std::hypot(g.state.vx, g.state.vz) * e / px;
+    const int k = std::max(1, static_cast<int>(std::ceil(path_px / (0.25 * sigma))));
+    const Acceleration a = model.Accelerate(g.state, g.d_p);
+    for (int j = 0; j < k; ++j) {
+      // Midpoints of k equal sub-intervals of the exposure.
+      const double tau = k == 1 ? 0.0 : e * ((j + 0.5) / k - 0.5);
+      const double x = g.state.x + g.state.vx * tau + 0.5 * a.x * tau * tau;
+      const double z = g.state.z + g.state.vz * tau + 0.5 * a.z * tau * tau;
+      double cx, cy;
+      ToImage(x, z, &cx, &cy);
+      AddSpot(img, cx, cy, sigma, im.brightness / k);
+    }
+  }
+  return img;
+}
+
+cv::Mat Renderer::Finish(const cv::Mat& signal, int frame) const {
+  const int depth = o_.camera.bit_depth == 16 ? CV_16U : CV_8U;
+  const double full = o_.camera.bit_depth == 16 ? 65535.0 : 255.0;
+  cv::Mat out(signal.rows, signal.cols, depth);
+  RngPtr rng = MakeRng(Mix(o_.seed, 1000 + static_cast<uint64_t>(frame)));
+  const double read_sd = o_.optics.peak_intensity / o_.noise.snr;
+  const double photons = o_.noise.photons_at_full_scale;
+  for (int r = 0; r < signal.rows; ++r) {
+    const float* in = signal.ptr<float>(r);
+    for (int c = 0; c < signal.cols; ++c) {
+      double v = in[c];
+      if (o_.noise.enabled) {
+        const double sd = std::sqrt(std::max(v, 0.0) / photons + read_sd * read_sd);
+        v += sd * gsl_ran_gaussian_ziggurat(rng.get(), 1.0);
+      }
+      const double q = std::clamp(std::round(v * full), 0.0, full);
+      if (depth == CV_8U) {
+        out.ptr<uint8_t>(r)[c] = static_cast<uint8_t>(q);
+      } else {
+        out.ptr<uint16_t>(r)[c] = static_cast<uint16_t>(q);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace splash::tracking
