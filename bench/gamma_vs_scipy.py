@@ -21,7 +21,10 @@ def main(path):
                 for kv in line.split(":", 1)[1].strip().split(","):
                     k, v = kv.split("=")
                     cal[k] = v
-    data = np.genfromtxt(path, delimiter=",", names=True, comments="#")
+    with open(path) as f:
+        rows = [line.strip().split(",") for line in f if line.strip() and not line.startswith("#")]
+    header, body = rows[0], np.array(rows[1:], dtype=float)
+    data = {name: body[:, k] for k, name in enumerate(header)}
     d = float(cal["d"])
     s = float(cal["rho_p"]) / float(cal["rho_f"])
     g_red = (s - 1) * float(cal["g"]) / s

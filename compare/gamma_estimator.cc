@@ -330,8 +330,12 @@ core::Result<core::SamplesFile> PoolSamples(const std::vector<core::SamplesFile>
   if (files.empty()) return Fail(ErrorCode::kInvalidArgument, "nothing to pool");
   core::SamplesFile out;
   out.calibration = files[0].calibration;
+  // The columns every file has (the required ones at least).
   std::vector<std::string> names;
   for (const core::Column& c : files[0].table.columns()) {
+    bool everywhere = true;
+    for (const core::SamplesFile& f : files) everywhere = everywhere && f.table.Has(c.name);
+    if (!everywhere) continue;
     out.table.AddColumn(c.name, c.unit, c.integer);
     names.push_back(c.name);
   }
@@ -350,9 +354,6 @@ core::Result<core::SamplesFile> PoolSamples(const std::vector<core::SamplesFile>
     double pmax = 0, fmax = 0;
     for (const std::string& n : names) {
       const core::Column* src = f.table.Find(n);
-      if (src == nullptr) {
-        return Fail(ErrorCode::kData, "file {} lacks column '{}' present in file 0", k, n);
-      }
       core::Column& dst = out.table.Get(n);
       for (double v : src->values) {
         if (n == "particle") {

@@ -72,6 +72,18 @@ Status ValidateSamples(const Table& table, const Calibration& cal, const std::st
   return Ok();
 }
 
+Status WriteCalibrationGroup(H5Group& root, const Calibration& c) {
+  auto cal = root.CreateGroup("calibration");
+  if (!cal) return tl::unexpected(cal.error());
+  const bool si = c.unit_system == "SI";
+  SPLASH_RETURN_IF_ERROR(cal->SetAttribute("unit_system", c.unit_system));
+  SPLASH_RETURN_IF_ERROR(cal->WriteScalar("d", c.d, c.length_unit()));
+  SPLASH_RETURN_IF_ERROR(cal->WriteScalar("rho_p", c.rho_p, si ? "kg/m^3" : "rho_p"));
+  SPLASH_RETURN_IF_ERROR(cal->WriteScalar("rho_f", c.rho_f, si ? "kg/m^3" : "rho_p"));
+  SPLASH_RETURN_IF_ERROR(cal->WriteScalar("g", c.g, si ? "m/s^2" : "U^2/d"));
+  return cal->WriteScalar("frame_rate", c.frame_rate, si ? "1/s" : "U/d");
+}
+
 Status WriteSamplesHdf5(const std::filesystem::path& path, const SamplesFile& samples,
                         const Provenance& provenance) {
   SPLASH_RETURN_IF_ERROR(ValidateSamples(samples.table, samples.calibration, path.string()));
@@ -82,16 +94,7 @@ Status WriteSamplesHdf5(const std::filesystem::path& path, const SamplesFile& sa
     SPLASH_RETURN_IF_ERROR(root.SetAttribute("splash_format", "samples"));
     SPLASH_RETURN_IF_ERROR(root.SetAttribute("splash_format_version", int64_t{1}));
     SPLASH_RETURN_IF_ERROR(root.WriteTable("samples", samples.table));
-    auto cal = root.CreateGroup("calibration");
-    if (!cal) return tl::unexpected(cal.error());
-    const Calibration& c = samples.calibration;
-    const bool si = c.unit_system == "SI";
-    SPLASH_RETURN_IF_ERROR(cal->SetAttribute("unit_system", c.unit_system));
-    SPLASH_RETURN_IF_ERROR(cal->WriteScalar("d", c.d, c.length_unit()));
-    SPLASH_RETURN_IF_ERROR(cal->WriteScalar("rho_p", c.rho_p, si ? "kg/m^3" : "rho_p"));
-    SPLASH_RETURN_IF_ERROR(cal->WriteScalar("rho_f", c.rho_f, si ? "kg/m^3" : "rho_p"));
-    SPLASH_RETURN_IF_ERROR(cal->WriteScalar("g", c.g, si ? "m/s^2" : "U^2/d"));
-    SPLASH_RETURN_IF_ERROR(cal->WriteScalar("frame_rate", c.frame_rate, si ? "1/s" : "U/d"));
+    SPLASH_RETURN_IF_ERROR(WriteCalibrationGroup(root, samples.calibration));
     SPLASH_RETURN_IF_ERROR(WriteProvenance(root, provenance));
     return f->Close();
   });

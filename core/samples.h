@@ -21,6 +21,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/hdf5_file.h"
 #include "core/provenance.h"
 #include "core/table.h"
 
@@ -60,6 +61,10 @@ const std::vector<std::string>& RequiredSampleColumns();
 // Checks required columns, their units against the calibration, and column lengths.
 // Errors name `source` and the column.
 Status ValidateSamples(const Table& table, const Calibration& cal, const std::string& source);
+
+// Writes the /calibration group (scalar datasets with units, attribute unit_system) into `root`:
+// for files that hold a samples table among other tables (`splash track` output).
+Status WriteCalibrationGroup(H5Group& root, const Calibration& c);
 
 // HDF5 layout: /samples (table), /calibration (scalar datasets with units, attribute
 // unit_system), /provenance. Written atomically.

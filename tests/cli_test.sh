@@ -43,6 +43,7 @@ for s in $subs; do
   "$SPLASH" "$s" --help | grep -q -- "--config" || continue
   args=()
   [ "$s" = gamma ] && args=("$SAMPLES" -o "$tmp/unused")
+  [ "$s" = track ] && args=("$tmp" --calib "$tmp/none.toml" -o "$tmp/unused")
   printf 'no_such_key = 1\n' > "$tmp/unknown.toml"
   expect_rc 2 "splash $s: unknown config key" "$SPLASH" "$s" "${args[@]}" --config "$tmp/unknown.toml"
   expect_text "$tmp/err" "unknown.toml:1: unknown key 'no_such_key'" "$s names key and line"
@@ -91,6 +92,27 @@ expect_text "$tmp/err" "optics.sheet_sigma_m must be > 0" "negative sheet is nam
 expect_rc 2 "synth: bed row outside the image" "$SPLASH" synth --bed-row 900 -o "$tmp/bad"
 expect_text "$tmp/err" "camera.bed_row_px" "bed row is named"
 [ ! -e "$tmp/bad" ] || { echo "FAIL: invalid synth left output"; fail=1; }
+
+# splash track: synth -> track -> gamma end to end, and its error paths.
+"$SPLASH" -q synth --config "$ROOT/data_samples/synth_fine.toml" --frames 40 --width 256 --height 160 --bed-row 150 -o "$tmp/rec" >/dev/null
+expect_rc 0 "track a synthetic recording" "$SPLASH" -q track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --csv --overlay 2 -o "$tmp/trk"
+for f in track.h5 summary.json detections.csv tracks.csv samples.csv overlay/overlay_000001.png; do
+  [ -s "$tmp/trk/$f" ] || { echo "FAIL: track did not write $f"; fail=1; }
+done
+expect_rc 0 "gamma on tracked samples" "$SPLASH" -q gamma "$tmp/trk/track.h5" --resamples 1999 -o "$tmp/trk_gamma"
+mkdir -p "$tmp/nofr"
+expect_rc 2 "track: empty folder" "$SPLASH" track "$tmp/nofr" --calib "$tmp/rec/calibration.toml" -o "$tmp/t2"
+expect_text "$tmp/err" "no image files found" "empty folder is named"
+grep -v pixel_size_m "$tmp/rec/calibration.toml" > "$tmp/nopx.toml"
+expect_rc 2 "track: calibration without pixel size" "$SPLASH" track "$tmp/rec/frames" --calib "$tmp/nopx.toml" -o "$tmp/t2"
+expect_text "$tmp/err" "calibration.pixel_size_m must be > 0" "missing field is named"
+cp -r "$tmp/rec/frames" "$tmp/badfr"
+head -c 100 "$tmp/rec/frames/frame_000005.png" > "$tmp/badfr/frame_000005.png"
+expect_rc 1 "track: truncated frame" "$SPLASH" track "$tmp/badfr" --calib "$tmp/rec/calibration.toml" -o "$tmp/t3"
+expect_text "$tmp/err" "frame_000005.png: unreadable or truncated" "truncated frame is named"
+[ ! -e "$tmp/t3/track.h5" ] || { echo "FAIL: failed track left track.h5"; fail=1; }
+expect_rc 0 "track: --skip-bad" "$SPLASH" -q track "$tmp/badfr" --calib "$tmp/rec/calibration.toml" --skip-bad -o "$tmp/t4"
+expect_text "$tmp/t4/summary.json" '"skipped_frames": 1' "skipped frame is counted"
 
 # synth-samples: deterministic for a seed (bit-identical tables).
 "$SPLASH" -q synth-samples --tracks 50 --frames 400 --seed 3 -o "$tmp/a.csv" >/dev/null

@@ -34,5 +34,6 @@ std::unique_ptr<Command> MakeGammaCommand();
 std::unique_ptr<Command> MakeGammaCoverageCommand();
 std::unique_ptr<Command> MakeSynthSamplesCommand();
 std::unique_ptr<Command> MakeSynthCommand();
+std::unique_ptr<Command> MakeTrackCommand();
 
 }  // namespace splash::tools

@@ -14,12 +14,27 @@ mkdir -p "$OUT"
 
 "$SPLASH" info > "$OUT/build_info.txt"
 
+# Experiment side, images to gamma: synthetic fine- and coarse-sand recordings (the bundled
+# presets, with exact truth) -> splash track -> splash gamma, beside the gamma of the truth.
+for sand in fine coarse; do
+  "$SPLASH" -q synth --config "data_samples/synth_$sand.toml" --frames 1000 --output-dir "$OUT/$sand/recording" >/dev/null
+  "$SPLASH" -q track "$OUT/$sand/recording/frames" --calib "$OUT/$sand/recording/calibration.toml" \
+    --overlay 5 --output-dir "$OUT/$sand/track" | tee "$OUT/$sand/track_summary.txt"
+  "$SPLASH" -q gamma "$OUT/$sand/track/track.h5" --output-dir "$OUT/$sand/gamma" \
+    | tee "$OUT/$sand/gamma_summary.txt"
+  "$SPLASH" -q gamma "$OUT/$sand/recording/samples_truth.h5" --output-dir "$OUT/$sand/gamma_truth" \
+    | tee -a "$OUT/$sand/gamma_summary.txt"
+done
+
 # gamma(13d +- 5d) with 95 % intervals and profiles from the bundled PTV-like samples table
 # (exact gamma of the generating process: -0.385342 m^2/s^3, see data_samples/README.md).
 "$SPLASH" gamma data_samples/ptv_samples_synthetic.h5 --output-dir "$OUT/gamma" | tee "$OUT/gamma_summary.txt"
 
 echo
 echo "splash demo finished. Results:"
+echo "  $OUT/{fine,coarse}/recording/   synthetic frames, truth.h5, calibration.toml"
+echo "  $OUT/{fine,coarse}/track/       track.h5 (detections, tracks, samples), summary.json, overlay/"
+echo "  $OUT/{fine,coarse}/gamma/       gamma from the tracked samples (gamma_truth/: from the truth)"
 echo "  $OUT/gamma_summary.txt      gamma with intervals (printed above)"
 echo "  $OUT/gamma/gamma.json       full result: every interval, SE, count, seed, provenance"
 echo "  $OUT/gamma/gamma.h5         the same plus vertical profiles (HDF5)"

@@ -37,9 +37,11 @@ int Main(int argc, char** argv) {
     std::unique_ptr<Command> command;
   };
   std::vector<Entry> entries;
-  entries.push_back({"synth",
-                     "synthetic wind-tunnel PTV image sequence with exact ground truth",
+  entries.push_back({"synth", "synthetic wind-tunnel PTV image sequence with exact ground truth",
                      MakeSynthCommand()});
+  entries.push_back({"track",
+                     "image sequence -> detections, tracks and calibrated grain velocities",
+                     MakeTrackCommand()});
   entries.push_back({"gamma",
                      "gamma(13d +- 5d) and profiles with cluster-bootstrap 95 % intervals from "
                      "samples tables",

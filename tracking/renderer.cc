@@ -2,6 +2,7 @@
 
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -145,26 +146,25 @@ cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightMod
 cv::Mat Renderer::Finish(const cv::Mat& signal, int frame) const {
   const int depth = o_.camera.bit_depth == 16 ? CV_16U : CV_8U;
   const double full = o_.camera.bit_depth == 16 ? 65535.0 : 255.0;
-  cv::Mat out(signal.rows, signal.cols, depth);
-  RngPtr rng = MakeRng(Mix(o_.seed, 1000 + static_cast<uint64_t>(frame)));
-  const double read_sd = o_.optics.peak_intensity / o_.noise.snr;
-  const double photons = o_.noise.photons_at_full_scale;
-  for (int r = 0; r < signal.rows; ++r) {
-    const float* in = signal.ptr<float>(r);
-    for (int c = 0; c < signal.cols; ++c) {
-      double v = in[c];
-      if (o_.noise.enabled) {
-        const double sd = std::sqrt(std::max(v, 0.0) / photons + read_sd * read_sd);
-        v += sd * gsl_ran_gaussian_ziggurat(rng.get(), 1.0);
-      }
-      const double q = std::clamp(std::round(v * full), 0.0, full);
-      if (depth == CV_8U) {
-        out.ptr<uint8_t>(r)[c] = static_cast<uint8_t>(q);
-      } else {
-        out.ptr<uint16_t>(r)[c] = static_cast<uint16_t>(q);
-      }
-    }
+  cv::Mat v;
+  if (o_.noise.enabled) {
+    // Gaussian noise with variance signal/photons + read^2 (shot + read noise), drawn in bulk
+    // by OpenCV's seeded generator (deterministic for (seed, frame); much faster per pixel
+    // than one GSL call each).
+    cv::Mat z(signal.size(), CV_32F);
+    cv::RNG rng(Mix(o_.seed, 1000 + static_cast<uint64_t>(frame)));
+    rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
+    const double read_sd = o_.optics.peak_intensity / o_.noise.snr;
+    cv::Mat var;
+    cv::max(signal, 0.0, var);
+    var = var * (1.0 / o_.noise.photons_at_full_scale) + read_sd * read_sd;
+    cv::sqrt(var, var);
+    v = signal + var.mul(z);
+  } else {
+    v = signal;
   }
+  cv::Mat out;
+  v.convertTo(out, depth, full);  // rounds to nearest and saturates to [0, full]
   return out;
 }
 

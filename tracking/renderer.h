@@ -7,8 +7,9 @@
 // add. The static background holds a non-uniform illumination, a bright textured bed band below
 // the bed line and a few static reflections. Noise: Gaussian approximation of Poisson shot noise
 // (photons_at_full_scale photons at 1.0; at least ~100 photons everywhere, where it is accurate)
-// plus read noise of sd peak_intensity/snr. Intensities are in [0, 1] of full scale until
-// quantised to 8 or 16 bits. Deterministic for (seed, frame); Render is const and thread-safe.
+// plus read noise of sd peak_intensity/snr, drawn with OpenCV's seeded cv::RNG. Intensities are in
+// [0, 1] of full scale until quantised to 8 or 16 bits. Deterministic for (seed, frame); Render is
+// const and thread-safe.
 #pragma once
 
 #include <opencv2/core.hpp>

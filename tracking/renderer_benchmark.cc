@@ -74,7 +74,7 @@ void BM_RenderFrameAndPng(benchmark::State& state) {
 BENCHMARK(BM_RenderFrameAndPng)->Unit(benchmark::kMillisecond);
 
 void BM_AdvanceScene(benchmark::State& state) {
-  double t = 0;
+  static double t = 0;  // the scene only moves forward: keep time across repetitions
   for (auto _ : state) {
     t += 1.0 / F().o.camera.frame_rate_hz;
     F().scene->AdvanceTo(t);

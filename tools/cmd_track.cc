@@ -1,0 +1,103 @@
+// `splash track FRAMES --calib CALIB --output-dir DIR`: image sequence -> detections -> tracks
+// -> calibrated samples (tracking/track_pipeline.h).
+#include <spdlog/spdlog.h>
+
+#include "core/provenance.h"
+#include "tools/command.h"
+#include "tools/option_binder.h"
+#include "tracking/calibration_file.h"
+#include "tracking/track_pipeline.h"
+
+namespace splash::tools {
+namespace {
+
+class TrackCommand : public Command {
+ public:
+  void Register(CLI::App* sub) override {
+    binder_ = std::make_unique<OptionBinder>(sub);
+    auto& o = o_;
+    sub->add_option("frames", input_,
+                    "folder of PNG/TIFF frames, 'dir/prefix*', a multipage TIFF or a video")
+        ->required();
+    sub->add_option("--calib", calib_, "calibration.toml (docs/formats/calibration.md)")
+        ->required();
+    sub->add_option("--config", config_, "TOML configuration file");
+    binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "output folder");
+    binder_->Add("input.first", "--first", &o.input.first, "first frame index");
+    binder_->Add("input.last", "--last", &o.input.last, "last frame index (-1: all)");
+    binder_->Add("input.stride", "--stride", &o.input.stride, "use every n-th frame");
+    binder_->Add("input.dark_particles", "--dark", &o.input.dark_particles,
+                 "dark particles on a bright background");
+    binder_->Add("input.channel", "--channel", &o.input.channel, "colour channel (-1: grey)");
+    binder_->Add("input.skip_bad", "--skip-bad", &o.input.skip_bad,
+                 "skip unreadable frames (counted) instead of failing");
+    binder_->Add("background.window", "--bg-window", &o.background_window, "median window");
+    binder_->Add("background.update", "", &o.background_update, "recompute every n frames");
+    binder_->Add("detect.spot_sigma_px", "--spot-sigma", &o.detect.spot_sigma_px,
+                 "expected spot sigma, px");
+    binder_->Add("detect.threshold_sigma", "--threshold", &o.detect.threshold_sigma,
+                 "threshold in noise MADs");
+    binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
+    binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit, "Gaussian spot fit");
+    binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass, "minimum mass");
+    binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");
+    binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
+                 "gate around the prediction, px");
+    binder_->Add("link.new_track_radius_px", "--new-track-radius", &o.link.new_track_radius_px,
+                 "gate for one-point tracks, px");
+    binder_->Add("link.max_gap", "--max-gap", &o.link.max_gap, "missing frames bridged");
+    binder_->Add("link.gap_radius_growth_px", "", &o.link.gap_radius_growth_px,
+                 "gate growth per missing frame, px");
+    binder_->Add("link.prior_dx_px", "", &o.link.prior_dx_px, "initial flow prior, px/frame");
+    binder_->Add("velocity.window", "--velocity-window", &o.velocity.window,
+                 "points per quadratic fit");
+    binder_->Add("min_track_length", "--min-length", &o.min_track_length,
+                 "shortest track giving samples");
+    binder_->Add("max_accel", "", &o.max_accel, "flag |a_z + g~| above this many g~");
+    binder_->Add("keep_track_ends", "--keep-track-ends", &o.keep_track_ends,
+                 "also put track-end samples (shifted fit window) into /samples");
+    binder_->Add("max_residual_px", "--max-residual", &o.max_residual_px,
+                 "flag samples whose fit residual exceeds this, px");
+    binder_->Add("write_csv", "--csv", &o.write_csv, "also write CSV copies of the tables");
+    binder_->Add("overlay_frames", "--overlay", &o.overlay_frames,
+                 "draw detections on the first N frames");
+  }
+
+  int Run(const GlobalFlags& global) override {
+    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (output_dir_.empty()) {
+      return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
+    }
+    auto cal = tracking::ReadCalibrationFile(calib_);
+    if (!cal) {
+      core::Error e = cal.error();
+      if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
+      return ReportError(e);
+    }
+    if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
+    auto s = tracking::RunTracking(input_, *cal, o_, output_dir_, prov, !global.quiet);
+    if (!s) return ReportError(s.error());
+    for (const std::string& w : s->warnings) spdlog::warn("{}", w);
+    fmt::print(
+        "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames), "
+        "{} samples ({} flagged)\nbed line: row {:.2f} + {:.5f} x{}; median sigma_vz = {:.3g} "
+        "m/s\nwrote {}/track.h5 and {}/summary.json\n",
+        s->frames, s->skipped_frames, s->detections,
+        s->frames > 0 ? static_cast<double>(s->detections) / s->frames : 0.0, s->tracks,
+        s->tracks_kept, o_.min_track_length, s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
+        s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz, output_dir_, output_dir_);
+    return 0;
+  }
+
+ private:
+  std::unique_ptr<OptionBinder> binder_;
+  std::string input_, calib_, config_, output_dir_;
+  tracking::TrackOptions o_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeTrackCommand() { return std::make_unique<TrackCommand>(); }
+
+}  // namespace splash::tools

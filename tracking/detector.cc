@@ -1,0 +1,332 @@
+#include "tracking/detector.h"
+
+#include <ceres/ceres.h>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace splash::tracking {
+namespace {
+
+double Median(std::vector<float>& v) {
+  if (v.empty()) return 0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+// Residuals of a Gaussian spot A exp(-r^2/(2 s^2)) + b over a window; parameters
+// p = (x0, y0, A, s, b).
+class GaussianSpotCost : public ceres::CostFunction {
+ public:
+  GaussianSpotCost(const cv::Mat& img, int c0, int r0, int w, int h)
+      : img_(img), c0_(c0), r0_(r0), w_(w), h_(h) {
+    set_num_residuals(w * h);
+    mutable_parameter_block_sizes()->push_back(5);
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const double* p = params[0];
+    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
+    const double inv = 1.0 / (2 * s * s);
+    int k = 0;
+    for (int r = 0; r < h_; ++r) {
+      const float* row = img_.ptr<float>(r0_ + r);
+      const double dy = r0_ + r - y0;
+      for (int c = 0; c < w_; ++c, ++k) {
+        const double dx = c0_ + c - x0;
+        const double e = std::exp(-(dx * dx + dy * dy) * inv);
+        residuals[k] = a * e + b - row[c0_ + c];
+        if (jacobians && jacobians[0]) {
+          double* j = jacobians[0] + 5 * k;
+          j[0] = a * e * dx / (s * s);
+          j[1] = a * e * dy / (s * s);
+          j[2] = e;
+          j[3] = a * e * (dx * dx + dy * dy) / (s * s * s);
+          j[4] = 1;
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  const cv::Mat& img_;
+  int c0_, r0_, w_, h_;
+};
+
+}  // namespace
+
+core::Status DetectorOptions::Validate() const {
+  using core::ErrorCode;
+  if (!(spot_sigma_px > 0.2 && spot_sigma_px < 50)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.spot_sigma_px must be in (0.2, 50), got {}", spot_sigma_px);
+  }
+  if (!(threshold_sigma > 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.threshold_sigma must be > 0");
+  }
+  if (radius_px < 0)
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.radius_px must be >= 0");
+  if (centroid_iterations < 1) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
+  }
+  return core::Ok();
+}
+
+std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
+                                    const DetectorOptions& o, FrameNoise* noise_out) {
+  cv::Mat sub = frame - background;
+  cv::Mat smooth;
+  cv::GaussianBlur(sub, smooth, cv::Size(0, 0), o.spot_sigma_px);
+  // Noise of the smoothed image from a subsample (robust: median and MAD).
+  std::vector<float> sample;
+  sample.reserve(smooth.total() / 16 + 1);
+  for (int r = 0; r < smooth.rows; r += 4) {
+    const float* p = smooth.ptr<float>(r);
+    for (int c = 0; c < smooth.cols; c += 4) sample.push_back(p[c]);
+  }
+  const double med = Median(sample);
+  for (float& v : sample) v = std::fabs(v - static_cast<float>(med));
+  const double sigma_n = std::max(1.4826 * Median(sample), 1e-6);
+  if (noise_out) *noise_out = {med, sigma_n};
+  const double threshold = med + o.threshold_sigma * sigma_n;
+  const int radius =
+      o.radius_px > 0 ? o.radius_px : static_cast<int>(std::ceil(2.5 * o.spot_sigma_px)) + 1;
+  cv::Mat dil;
+  cv::dilate(smooth, dil, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  std::vector<Detection> out;
+  for (int r = radius; r < smooth.rows - radius; ++r) {
+    const float* s = smooth.ptr<float>(r);
+    const float* d = dil.ptr<float>(r);
+    for (int c = radius; c < smooth.cols - radius; ++c) {
+      if (s[c] < threshold || s[c] < d[c]) continue;
+      // Plateaus: keep the first maximum only.
+      if (c > 0 && s[c - 1] == s[c]) continue;
+      Detection det;
+      det.frame = index;
+      det.signal = s[c];
+      double x = c, y = r;
+      for (int it = 0; it < o.centroid_iterations; ++it) {
+        const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
+        if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) break;
+        double m = 0, mx = 0, my = 0;
+        for (int rr = -radius; rr <= radius; ++rr) {
+          const float* row = sub.ptr<float>(cy + rr);
+          for (int cc = -radius; cc <= radius; ++cc) {
+            if (rr * rr + cc * cc > radius * radius) continue;
+            const double v = std::max(0.0f, row[cx + cc]);
+            m += v;
+            mx += v * (cx + cc);
+            my += v * (cy + rr);
+          }
+        }
+        if (m <= 0) break;
+        const double nx = mx / m, ny = my / m;
+        const bool done = std::fabs(nx - x) < 1e-3 && std::fabs(ny - y) < 1e-3;
+        x = nx;
+        y = ny;
+        if (done) break;
+      }
+      const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
+      if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) {
+        continue;
+      }
+      // Moments in the window around the refined centre.
+      double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0;
+      int npix = 0;
+      for (int rr = -radius; rr <= radius; ++rr) {
+        const float* row = sub.ptr<float>(cy + rr);
+        const float* rawrow = frame.ptr<float>(cy + rr);
+        for (int cc = -radius; cc <= radius; ++cc) {
+          if (rr * rr + cc * cc > radius * radius) continue;
+          const double v = row[cx + cc];
+          const double dx = cx + cc - x, dy = cy + rr - y;
+          m += v;
+          raw += rawrow[cx + cc];
+          const double vp = std::max(0.0, v);
+          sxx += vp * dx * dx;
+          syy += vp * dy * dy;
+          sxy += vp * dx * dy;
+          ++npix;
+        }
+      }
+      if (m <= 0) continue;
+      const double mp = std::max(m, 1e-12);
+      const double ixx = sxx / mp, iyy = syy / mp, ixy = sxy / mp;
+      const double tr = ixx + iyy, dif = std::sqrt((ixx - iyy) * (ixx - iyy) + 4 * ixy * ixy);
+      det.mass = m;
+      det.raw_mass = raw;
+      det.size = std::sqrt(std::max(0.0, tr / 2));
+      det.ecc = tr > 0 ? dif / tr : 0;
+      if (det.ecc > 0.3) {
+        // A streak: grow the window to cover it and recompute centroid and moments, using only
+        // pixels clearly above the noise (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma).
+        const double floor_v = 2.0 * sigma_n * 2 * std::sqrt(M_PI) * o.spot_sigma_px;
+        double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
+        for (int it = 0; it < 6; ++it) {
+          const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
+          const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
+          double sm = 0, smx = 0, smy = 0;
+          for (int rr = -rr_max; rr <= rr_max; ++rr) {
+            const int row_i = ccy + rr;
+            if (row_i < 0 || row_i >= sub.rows) continue;
+            const float* row = sub.ptr<float>(row_i);
+            for (int cc = -rr_max; cc <= rr_max; ++cc) {
+              const int col_i = ccx + cc;
+              if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
+              const double v = row[col_i];
+              if (v < floor_v) continue;
+              sm += v;
+              smx += v * col_i;
+              smy += v * row_i;
+            }
+          }
+          if (sm <= 0) break;
+          x = smx / sm;
+          y = smy / sm;
+          double qxx = 0, qyy = 0, qxy = 0;
+          for (int rr = -rr_max; rr <= rr_max; ++rr) {
+            const int row_i = ccy + rr;
+            if (row_i < 0 || row_i >= sub.rows) continue;
+            const float* row = sub.ptr<float>(row_i);
+            for (int cc = -rr_max; cc <= rr_max; ++cc) {
+              const int col_i = ccx + cc;
+              if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
+              const double v = row[col_i];
+              if (v < floor_v) continue;
+              qxx += v * (col_i - x) * (col_i - x);
+              qyy += v * (row_i - y) * (row_i - y);
+              qxy += v * (col_i - x) * (row_i - y);
+            }
+          }
+          qxx /= sm;
+          qyy /= sm;
+          qxy /= sm;
+          const double t2 = qxx + qyy;
+          const double d2 = std::sqrt((qxx - qyy) * (qxx - qyy) + 4 * qxy * qxy);
+          const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
+          det.ecc = t2 > 0 ? d2 / t2 : 0;
+          det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2)));  // across the streak
+          det.streak_angle = 0.5 * std::atan2(2 * qxy, qxx - qyy) * 180 / M_PI;
+          const bool converged = std::fabs(new_len - len) < 0.05;
+          len = new_len;
+          if (converged) break;
+        }
+        det.streak_length = len;
+      }
+      double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
+      if (o.gaussian_fit && det.ecc <= 0.3) {
+        const int w = 2 * radius + 1;
+        ceres::Problem problem;
+        problem.AddResidualBlock(new GaussianSpotCost(sub, cx - radius, cy - radius, w, w), nullptr,
+                                 p);
+        ceres::Solver::Options so;
+        so.linear_solver_type = ceres::DENSE_QR;
+        so.max_num_iterations = 25;
+        so.logging_type = ceres::SILENT;
+        ceres::Solver::Summary sum;
+        ceres::Solve(so, &problem, &sum);
+        const bool sane = sum.IsSolutionUsable() && std::fabs(p[0] - x) < 1.5 &&
+                          std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
+        if (sane) {
+          x = p[0];
+          y = p[1];
+          det.amplitude = p[2];
+          det.sigma_fit = p[3];
+          det.fit_rms = std::sqrt(2 * sum.final_cost / (w * w));
+        }
+      }
+      det.x = x;
+      det.y = y;
+      if (det.amplitude == 0) {
+        det.amplitude = s[c];
+        det.sigma_fit = det.size;
+      }
+      // Static error: noise over the spot, relative to the integrated signal (trackpy's ep).
+      det.ep = sigma_n * std::sqrt(static_cast<double>(npix)) * det.size / std::max(m, 1e-12);
+      if (det.mass < o.min_mass || det.size > o.max_size_px ||
+          det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
+        continue;
+      }
+      out.push_back(det);
+    }
+  }
+  // Non-maximum suppression: one detection per image, also along a streak (whose smoothed image
+  // can hold several maxima). Brightest first; a detection is dropped when it lies within the
+  // reach of a kept one, reach = radius + half the streak length.
+  std::sort(out.begin(), out.end(),
+            [](const Detection& a, const Detection& b) { return a.signal > b.signal; });
+  std::vector<Detection> kept;
+  kept.reserve(out.size());
+  auto reach = [&](const Detection& d) { return 0.5 * radius + 0.5 * d.streak_length; };
+  for (const Detection& d : out) {
+    bool suppressed = false;
+    for (const Detection& k : kept) {
+      const double r = std::max(reach(d) + reach(k), 1.5 * o.spot_sigma_px);
+      if ((d.x - k.x) * (d.x - k.x) + (d.y - k.y) * (d.y - k.y) < r * r) {
+        suppressed = true;
+        break;
+      }
+    }
+    if (!suppressed) kept.push_back(d);
+  }
+  std::sort(kept.begin(), kept.end(), [](const Detection& a, const Detection& b) {
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  return kept;
+}
+
+core::Table DetectionsTable(const std::vector<Detection>& d) {
+  core::Table t;
+  auto add = [&](const char* name, const char* unit, bool integer, auto get) {
+    auto& v = t.AddColumn(name, unit, integer).values;
+    v.reserve(d.size());
+    for (const Detection& x : d) v.push_back(get(x));
+  };
+  add("frame", "frame", true, [](const Detection& x) { return x.frame; });
+  add("x", "px", false, [](const Detection& x) { return x.x; });
+  add("y", "px", false, [](const Detection& x) { return x.y; });
+  add("mass", "full scale px^2", false, [](const Detection& x) { return x.mass; });
+  add("size", "px", false, [](const Detection& x) { return x.size; });
+  add("ecc", "1", false, [](const Detection& x) { return x.ecc; });
+  add("signal", "full scale", false, [](const Detection& x) { return x.signal; });
+  add("raw_mass", "full scale px^2", false, [](const Detection& x) { return x.raw_mass; });
+  add("ep", "px", false, [](const Detection& x) { return x.ep; });
+  add("amplitude", "full scale", false, [](const Detection& x) { return x.amplitude; });
+  add("sigma_fit", "px", false, [](const Detection& x) { return x.sigma_fit; });
+  add("streak_length", "px", false, [](const Detection& x) { return x.streak_length; });
+  add("streak_angle", "deg", false, [](const Detection& x) { return x.streak_angle; });
+  add("fit_rms", "full scale", false, [](const Detection& x) { return x.fit_rms; });
+  return t;
+}
+
+void BackgroundModel::Add(const cv::Mat& frame) {
+  if (static_cast<int>(frames_.size()) < window_) {
+    frames_.push_back(frame.clone());
+  } else {
+    frame.copyTo(frames_[next_]);
+    next_ = (next_ + 1) % frames_.size();
+  }
+  if (++since_update_ >= update_ || median_.empty()) stale_ = true;
+}
+
+const cv::Mat& BackgroundModel::Current() {
+  if (!stale_ && !median_.empty()) return median_;
+  since_update_ = 0;
+  stale_ = false;
+  const int n = static_cast<int>(frames_.size());
+  median_.create(frames_[0].size(), CV_32F);
+  std::vector<float> v(n);
+  for (int r = 0; r < median_.rows; ++r) {
+    float* out = median_.ptr<float>(r);
+    for (int c = 0; c < median_.cols; ++c) {
+      for (int k = 0; k < n; ++k) v[k] = frames_[k].ptr<float>(r)[c];
+      std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+      out[c] = v[n / 2];
+    }
+  }
+  return median_;
+}
+
+}  // namespace splash::tracking

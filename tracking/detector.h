@@ -1,0 +1,77 @@
+// Grain detection in one background-subtracted frame (trackpy-style locate, Crocker & Grier 1996):
+// Gaussian smoothing matched to the spot width, candidates at local maxima above a noise-based
+// threshold (median + threshold_sigma * MAD of the smoothed image), iterative intensity
+// centroid, then a least-squares Gaussian spot fit (Ceres, analytic Jacobian) that removes the
+// centroid's pixel locking. Second moments give size, eccentricity and, for elongated images,
+// the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin at the centre of
+// the top-left pixel, y down. Thread-safe (const; no shared state).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+#include "core/error.h"
+#include "core/table.h"
+
+namespace splash::tracking {
+
+struct DetectorOptions {
+  double spot_sigma_px = 1.2;    // expected image sigma (smoothing and fit start)
+  double threshold_sigma = 6.0;  // candidates above median + this many MADs (smoothed image)
+  int radius_px = 0;             // half-size of the fit window; 0: ceil(2.5 sigma) + 1
+  int centroid_iterations = 10;
+  bool gaussian_fit = true;
+  double min_mass = 0;  // filters (full-scale units * px^2)
+  double max_size_px = 6.0;
+  double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)
+  core::Status Validate() const;
+};
+
+struct Detection {
+  int frame = 0;
+  double x = 0, y = 0;       // px
+  double mass = 0;           // integrated background-subtracted intensity in the window
+  double size = 0;           // radius of gyration, px
+  double ecc = 0;            // 0 round .. 1 line
+  double signal = 0;         // peak of the smoothed image
+  double raw_mass = 0;       // integrated raw intensity
+  double ep = 0;             // static position error estimate, px
+  double amplitude = 0;      // fitted peak
+  double sigma_fit = 0;      // fitted width, px
+  double streak_length = 0;  // px (0 for round images)
+  double streak_angle = 0;   // deg, from +x towards +y (image)
+  double fit_rms = 0;        // rms residual of the fit
+};
+
+struct FrameNoise {
+  double median = 0, sigma = 0;  // of the smoothed background-subtracted image
+};
+
+// `frame` and `background` are CV_32F of the same size.
+std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
+                                    const DetectorOptions& options, FrameNoise* noise = nullptr);
+
+// Detections as a table with trackpy's columns (frame, x, y, mass, size, ecc, signal,
+// raw_mass, ep) plus amplitude, sigma_fit, streak_length, streak_angle, fit_rms.
+core::Table DetectionsTable(const std::vector<Detection>& d);
+
+// Background: the per-pixel temporal median of a sliding window of frames, recomputed every
+// `update` frames. Not thread-safe.
+class BackgroundModel {
+ public:
+  BackgroundModel(int window, int update) : window_(window), update_(update) {}
+  void Add(const cv::Mat& frame);
+  const cv::Mat& Current();  // median of the frames in the window
+  bool empty() const { return frames_.empty(); }
+
+ private:
+  int window_, update_;
+  std::vector<cv::Mat> frames_;
+  size_t next_ = 0;
+  int since_update_ = 0;
+  cv::Mat median_;
+  bool stale_ = true;
+};
+
+}  // namespace splash::tracking

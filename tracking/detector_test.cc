@@ -1,0 +1,183 @@
+#include "tracking/detector.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "tracking/renderer.h"
+
+namespace splash::tracking {
+namespace {
+
+constexpr double kPositionRmsTolPx = 0.03;  // issue 4: isolated spots at SNR 20
+constexpr double kLockingTol = 0.03;        // fraction of fractional parts in [0.25, 0.75)
+
+SceneOptions SpotScene(double snr, bool noise) {
+  SceneOptions o;
+  o.camera.width_px = 400;
+  o.camera.height_px = 400;
+  o.camera.bed_row_px = 399;
+  o.camera.pixel_size_m = 60e-6;
+  o.camera.exposure_s = 0;
+  o.background.reflections = 0;
+  o.background.bed_brightness = 0;
+  o.noise.enabled = noise;
+  o.noise.snr = snr;
+  o.optics.reflectivity_sd = 0;
+  return o;
+}
+
+struct SpotResult {
+  double rms = 0, locking = 0;
+  int found = 0, placed = 0;
+};
+
+// A grid of isolated static spots at random sub-pixel positions; sigma ~1.2-1.5 px.
+SpotResult RunSpots(double snr, uint64_t seed, int frames) {
+  SceneOptions o = SpotScene(snr, true);
+  o.seed = seed;
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  double se = 0;
+  int in_mid = 0, n_frac = 0;
+  SpotResult res;
+  for (int f = 0; f < frames; ++f) {
+    std::vector<Grain> grains;
+    std::vector<std::pair<double, double>> truth;
+    for (int gy = 0; gy < 18; ++gy) {
+      for (int gx = 0; gx < 18; ++gx) {
+        Grain g;
+        g.d_p = 230e-6 * (1.0 + 0.4 * u(rng));
+        const double x = 20 + 20 * gx + u(rng), y = 20 + 20 * gy + u(rng);
+        g.state.x = x * o.camera.pixel_size_m;
+        g.state.z = (o.camera.bed_row_px - y) * o.camera.pixel_size_m;
+        grains.push_back(g);
+        truth.emplace_back(x, y);
+      }
+    }
+    res.placed += static_cast<int>(grains.size());
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    DetectorOptions d;
+    d.spot_sigma_px = 1.3;
+    d.threshold_sigma = 8;
+    auto dets = DetectGrains(frame, r.background(), f, d);
+    for (const auto& [tx, ty] : truth) {
+      const Detection* best = nullptr;
+      double b2 = 1.0;
+      for (const Detection& det : dets) {
+        const double d2 = (det.x - tx) * (det.x - tx) + (det.y - ty) * (det.y - ty);
+        if (d2 < b2) {
+          b2 = d2;
+          best = &det;
+        }
+      }
+      if (!best) continue;
+      ++res.found;
+      se += b2;
+      for (double c : {best->x, best->y}) {
+        const double frac = c - std::floor(c);
+        in_mid += frac >= 0.25 && frac < 0.75;
+        ++n_frac;
+      }
+    }
+  }
+  res.rms = std::sqrt(se / std::max(res.found, 1));
+  res.locking = static_cast<double>(in_mid) / std::max(n_frac, 1);
+  return res;
+}
+
+// Cramer-Rao bound of a Gaussian spot's position with white pixel noise sd `noise`, amplitude
+// a and width s: sqrt(2/pi) s noise / a (per coordinate).
+double SpotCrb(double s, double noise, double a) { return std::sqrt(2 / M_PI) * s * noise / a; }
+
+TEST(DetectorTest, IsolatedSpotsReachTheCramerRaoBoundWithoutPixelLocking) {
+  // SNR = peak / read-noise sd (renderer.h); shot and 8-bit quantisation noise come on top.
+  SpotResult r = RunSpots(20, 3, 4);  // 1296 spots, 2592 coordinates
+  EXPECT_EQ(r.found, r.placed);
+  const double a = 0.6, read = a / 20;
+  const double noise = std::sqrt(read * read + a / 4000 + 1.0 / (255.0 * 255 * 12));
+  const double s = 1.35;  // mean spot sigma of the rendered grains
+  EXPECT_LE(r.rms, 1.3 * SpotCrb(s, noise, a));
+  EXPECT_NEAR(r.locking, 0.5, kLockingTol);
+}
+
+TEST(DetectorTest, IsolatedSpotsAtSnr50AreWithinThreeHundredthsOfAPixel) {
+  SpotResult r = RunSpots(50, 4, 2);
+  EXPECT_EQ(r.found, r.placed);
+  EXPECT_LE(r.rms, kPositionRmsTolPx);
+  EXPECT_NEAR(r.locking, 0.5, 0.04);
+}
+
+TEST(DetectorTest, StreakLengthAndAngleFromMoments) {
+  SceneOptions o = SpotScene(20, false);
+  o.sand.drag = false;
+  o.sand.g = 1e-9;  // a straight streak
+  o.camera.exposure_s = 400e-6;
+  Renderer r(o);
+  FlightModel m(o);
+  const double speed = 3.0, angle = 30.0 * M_PI / 180;  // 20 px streak
+  Grain g;
+  g.d_p = 230e-6;
+  g.state.x = 200.3 * o.camera.pixel_size_m;
+  g.state.z = (o.camera.bed_row_px - 180.6) * o.camera.pixel_size_m;
+  g.state.vx = speed * std::cos(angle);
+  g.state.vz = speed * std::sin(angle);
+  cv::Mat frame = r.RenderSignal({g}, m);
+  DetectorOptions d;
+  d.spot_sigma_px = 1.3;
+  auto dets = DetectGrains(frame, r.background(), 0, d);
+  ASSERT_EQ(dets.size(), 1u) << "one detection per streak";
+  const double length = speed * o.camera.exposure_s / o.camera.pixel_size_m;
+  EXPECT_NEAR(dets[0].streak_length / length, 1.0, 0.05);
+  // Image angle from +x towards +y (down): -30 degrees.
+  EXPECT_NEAR(dets[0].streak_angle, -30.0, 2.0);
+  EXPECT_NEAR(dets[0].x, 200.3, 0.1);
+  EXPECT_NEAR(dets[0].y, 180.6, 0.1);
+}
+
+TEST(DetectorTest, NoiseFreeSpotIsExact) {
+  SceneOptions o = SpotScene(20, false);
+  Renderer r(o);
+  FlightModel m(o);
+  Grain g;
+  g.d_p = 230e-6;
+  g.state.x = 100.37 * o.camera.pixel_size_m;
+  g.state.z = (o.camera.bed_row_px - 50.81) * o.camera.pixel_size_m;
+  auto dets = DetectGrains(r.RenderSignal({g}, m), r.background(), 0, DetectorOptions{});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_NEAR(dets[0].x, 100.37, 1e-3);
+  EXPECT_NEAR(dets[0].y, 50.81, 1e-3);
+  EXPECT_NEAR(dets[0].sigma_fit, r.SpotSigmaPx(230e-6), 1e-3);
+}
+
+TEST(DetectorTest, EmptyFrameGivesNoDetections) {
+  cv::Mat flat(100, 100, CV_32F, cv::Scalar(0.1));
+  cv::Mat noise(100, 100, CV_32F);
+  cv::randn(noise, 0, 0.01);
+  auto dets = DetectGrains(flat + noise, flat, 0, DetectorOptions{});
+  EXPECT_TRUE(dets.empty());
+  EXPECT_EQ(DetectionsTable(dets).num_rows(), 0u);
+}
+
+TEST(DetectorTest, BackgroundModelIsTheTemporalMedian) {
+  BackgroundModel bg(5, 1);
+  for (float v : {0.1f, 0.9f, 0.2f, 0.3f, 0.8f}) bg.Add(cv::Mat(4, 4, CV_32F, cv::Scalar(v)));
+  EXPECT_FLOAT_EQ(bg.Current().at<float>(2, 2), 0.3f);
+  bg.Add(cv::Mat(4, 4, CV_32F, cv::Scalar(0.05f)));  // replaces the oldest (0.1)
+  EXPECT_FLOAT_EQ(bg.Current().at<float>(0, 0), 0.3f);
+}
+
+TEST(DetectorTest, OptionsValidateNamesField) {
+  DetectorOptions d;
+  d.spot_sigma_px = 0;
+  auto st = d.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("detect.spot_sigma_px"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace splash::tracking

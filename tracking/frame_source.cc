@@ -1,0 +1,246 @@
+#include "tracking/frame_source.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <cctype>
+
+namespace splash::tracking {
+namespace {
+
+using core::ErrorCode;
+
+bool IsImageFile(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e == ".png" || e == ".tif" || e == ".tiff" || e == ".bmp" || e == ".jpg" || e == ".jpeg" ||
+         e == ".pgm";
+}
+
+class FileListSource : public FrameSource {
+ public:
+  FileListSource(std::vector<std::filesystem::path> files, const FrameSourceOptions& o) {
+    options_ = o;
+    for (size_t i = 0; i < files.size(); ++i) {
+      const int idx = static_cast<int>(i);
+      if (idx < o.first || (o.last >= 0 && idx > o.last) || (idx - o.first) % o.stride != 0) {
+        continue;
+      }
+      files_.push_back(files[i]);
+      indices_.push_back(idx);
+    }
+  }
+  core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
+    while (pos_ < files_.size()) {
+      const auto& path = files_[pos_];
+      *frame_index = indices_[pos_];
+      ++pos_;
+      cv::Mat raw;
+      try {
+        raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+      } catch (const cv::Exception&) {
+        raw.release();
+      }
+      if (raw.empty()) {
+        if (options_.skip_bad) {
+          ++skipped_;
+          continue;
+        }
+        return core::Fail(ErrorCode::kData, "{}: unreadable or truncated image (frame {})",
+                          path.string(), *frame_index);
+      }
+      SPLASH_RETURN_IF_ERROR(Convert(raw, path.string(), frame));
+      return true;
+    }
+    return false;
+  }
+  int size() const override { return static_cast<int>(files_.size()); }
+
+ private:
+  std::vector<std::filesystem::path> files_;
+  std::vector<int> indices_;
+  size_t pos_ = 0;
+};
+
+class VideoSource : public FrameSource {
+ public:
+  VideoSource(std::filesystem::path path, const FrameSourceOptions& o) : path_(std::move(path)) {
+    options_ = o;
+  }
+  core::Status Init() {
+    if (!cap_.open(path_.string())) {
+      return core::Fail(ErrorCode::kInvalidArgument, "{}: cannot open as a video", path_.string());
+    }
+    return core::Ok();
+  }
+  core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
+    cv::Mat raw;
+    while (cap_.read(raw)) {
+      const int idx = index_++;
+      if (idx < options_.first || (idx - options_.first) % options_.stride != 0) continue;
+      if (options_.last >= 0 && idx > options_.last) return false;
+      *frame_index = idx;
+      SPLASH_RETURN_IF_ERROR(Convert(raw, fmt::format("{} frame {}", path_.string(), idx), frame));
+      return true;
+    }
+    return false;
+  }
+  int size() const override { return -1; }
+
+ private:
+  std::filesystem::path path_;
+  cv::VideoCapture cap_;
+  int index_ = 0;
+};
+
+class MultipageSource : public FrameSource {
+ public:
+  MultipageSource(std::vector<cv::Mat> pages, std::filesystem::path path,
+                  const FrameSourceOptions& o)
+      : pages_(std::move(pages)), path_(std::move(path)) {
+    options_ = o;
+  }
+  core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
+    while (pos_ < pages_.size()) {
+      const int idx = static_cast<int>(pos_++);
+      if (idx < options_.first || (idx - options_.first) % options_.stride != 0) continue;
+      if (options_.last >= 0 && idx > options_.last) return false;
+      *frame_index = idx;
+      SPLASH_RETURN_IF_ERROR(
+          Convert(pages_[idx], fmt::format("{} page {}", path_.string(), idx), frame));
+      pages_[idx].release();
+      return true;
+    }
+    return false;
+  }
+  int size() const override { return static_cast<int>(pages_.size()); }
+
+ private:
+  std::vector<cv::Mat> pages_;
+  std::filesystem::path path_;
+  size_t pos_ = 0;
+};
+
+}  // namespace
+
+bool NaturalLess(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
+      size_t i2 = i, j2 = j;
+      while (i2 < a.size() && std::isdigit(static_cast<unsigned char>(a[i2]))) ++i2;
+      while (j2 < b.size() && std::isdigit(static_cast<unsigned char>(b[j2]))) ++j2;
+      std::string na = a.substr(i, i2 - i), nb = b.substr(j, j2 - j);
+      na.erase(0, std::min(na.find_first_not_of('0'), na.size()));
+      nb.erase(0, std::min(nb.find_first_not_of('0'), nb.size()));
+      if (na.size() != nb.size()) return na.size() < nb.size();
+      if (na != nb) return na < nb;
+      i = i2;
+      j = j2;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+core::Status FrameSourceOptions::Validate() const {
+  if (first < 0) return core::Fail(ErrorCode::kInvalidArgument, "input.first must be >= 0");
+  if (last >= 0 && last < first) {
+    return core::Fail(ErrorCode::kInvalidArgument, "input.last must be >= input.first");
+  }
+  if (stride < 1) return core::Fail(ErrorCode::kInvalidArgument, "input.stride must be >= 1");
+  if (channel < -1 || channel > 2) {
+    return core::Fail(ErrorCode::kInvalidArgument, "input.channel must be -1, 0, 1 or 2");
+  }
+  return core::Ok();
+}
+
+core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, cv::Mat* out) {
+  cv::Mat grey;
+  if (raw.channels() == 1) {
+    grey = raw;
+  } else if (options_.channel >= 0 && options_.channel < raw.channels()) {
+    cv::extractChannel(raw, grey, options_.channel);
+  } else {
+    cv::cvtColor(raw, grey, raw.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  }
+  double scale = 1.0;
+  switch (grey.depth()) {
+    case CV_8U:
+      scale = 1.0 / 255;
+      break;
+    case CV_16U:
+      scale = 1.0 / 65535;
+      break;
+    case CV_32F:
+      scale = 1.0;
+      break;
+    default:
+      return core::Fail(ErrorCode::kData, "{}: unsupported pixel type (use 8 or 16 bit)", where);
+  }
+  grey.convertTo(*out, CV_32F, scale);
+  if (options_.dark_particles) *out = 1.0 - *out;
+  if (size_.area() == 0) {
+    size_ = out->size();
+  } else if (out->size() != size_) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "{}: frame size {}x{} differs from the first frame's {}x{}", where, out->cols,
+                      out->rows, size_.width, size_.height);
+  }
+  return core::Ok();
+}
+
+core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesystem::path& input,
+                                                             const FrameSourceOptions& o) {
+  SPLASH_RETURN_IF_ERROR(o.Validate());
+  std::error_code ec;
+  std::vector<std::filesystem::path> files;
+  std::filesystem::path dir = input;
+  std::string prefix;
+  const std::string s = input.string();
+  if (!s.empty() && s.back() == '*') {
+    dir = input.parent_path();
+    prefix = input.filename().string();
+    prefix.pop_back();
+  }
+  if (std::filesystem::is_directory(dir, ec)) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+      if (!entry.is_regular_file()) continue;
+      const std::string name = entry.path().filename().string();
+      if (!prefix.empty() ? name.rfind(prefix, 0) == 0 : IsImageFile(entry.path())) {
+        files.push_back(entry.path());
+      }
+    }
+    if (files.empty()) {
+      return core::Fail(ErrorCode::kInvalidArgument, "{}: no image files found", s);
+    }
+    std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
+      return NaturalLess(a.filename().string(), b.filename().string());
+    });
+    return std::unique_ptr<FrameSource>(new FileListSource(std::move(files), o));
+  }
+  if (!std::filesystem::is_regular_file(input, ec)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "{}: no such file or folder", s);
+  }
+  std::string ext = input.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".tif" || ext == ".tiff") {
+    std::vector<cv::Mat> pages;
+    if (!cv::imreadmulti(s, pages, cv::IMREAD_UNCHANGED) || pages.empty()) {
+      return core::Fail(ErrorCode::kData, "{}: unreadable TIFF", s);
+    }
+    return std::unique_ptr<FrameSource>(new MultipageSource(std::move(pages), input, o));
+  }
+  auto v = std::make_unique<VideoSource>(input, o);
+  SPLASH_RETURN_IF_ERROR(v->Init());
+  return std::unique_ptr<FrameSource>(std::move(v));
+}
+
+}  // namespace splash::tracking

@@ -1,0 +1,54 @@
+// FrameSource: reads an image sequence frame by frame (streaming: one frame in memory at a time):
+// a folder of PNG/TIFF files in natural sort order, a glob-like prefix pattern, a multipage TIFF
+// or a video file OpenCV reads. Frames come back as CV_32F grey in [0, 1] of full scale (8- or
+// 16-bit input), inverted with `dark_particles`; colour frames are converted to grey or to one
+// channel. Errors name the file (and frame). Not thread-safe.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+
+namespace splash::tracking {
+
+struct FrameSourceOptions {
+  int first = 0;  // first frame index to read
+  int last = -1;  // last frame (inclusive); -1: to the end
+  int stride = 1;
+  bool dark_particles = false;  // dark grains on a bright background: invert
+  int channel = -1;             // -1: convert colour to grey; 0, 1, 2: use that channel (BGR)
+  bool skip_bad = false;        // skip unreadable frames (counted) instead of failing
+  core::Status Validate() const;
+};
+
+class FrameSource {
+ public:
+  // `input`: a folder, a file (multipage TIFF or video), or a pattern "dir/prefix*" (files whose
+  // names start with prefix). kInvalidArgument (exit 2) for an empty folder or a missing input.
+  static core::Result<std::unique_ptr<FrameSource>> Open(const std::filesystem::path& input,
+                                                         const FrameSourceOptions& options);
+  virtual ~FrameSource() = default;
+
+  // Reads the next frame; false at the end. `frame_index` receives the frame's index in the
+  // sequence. Errors: unreadable or truncated image (names the file), size change (names the
+  // frame and both sizes).
+  virtual core::Result<bool> Next(cv::Mat* frame, int* frame_index) = 0;
+  virtual int size() const = 0;  // frames to be read (after range and stride), -1 if unknown
+  int skipped() const { return skipped_; }
+
+ protected:
+  core::Status Convert(const cv::Mat& raw, const std::string& where, cv::Mat* out);
+  FrameSourceOptions options_;
+  int skipped_ = 0;
+  cv::Size size_{0, 0};
+};
+
+// Natural ("human") ordering of file names: frame2 < frame10.
+bool NaturalLess(const std::string& a, const std::string& b);
+
+}  // namespace splash::tracking

@@ -1,0 +1,75 @@
+// Linking detections into tracks, frame by frame (streaming).
+//
+// Each live track predicts its next position with a constant-acceleration model: its own recent
+// acceleration (second difference of the last three points) when it has three points, gravity
+// (g~ in px/frame^2, +y down) otherwise; one-point tracks use the mean-flow displacement prior
+// (the running median of established links). Candidates are gated around the prediction (radius
+// growing with the gap) through a uniform grid; each frame pair is solved as a global sparse
+// linear assignment problem: connected components of the gated bipartite graph, each solved
+// exactly by the Hungarian method with a "no link" cost equal to the gate (components above
+// `max_component` fall back to greedy by cost, counted). Tracks survive up to `max_gap` missing
+// frames. Not thread-safe.
+#pragma once
+
+#include <vector>
+
+#include "core/error.h"
+#include "tracking/detector.h"
+
+namespace splash::tracking {
+
+struct LinkerOptions {
+  double search_radius_px = 4.0;            // gate for tracks with >= 2 points
+  double new_track_radius_px = 25.0;        // gate for one-point tracks (around the prior)
+  int max_gap = 2;                          // missing frames a track may bridge
+  double gap_radius_growth_px = 2.0;        // extra gate per missing frame
+  double gravity_px = 0;                    // g~ / (fps^2 px), +y down
+  double prior_dx_px = 0, prior_dy_px = 0;  // initial mean-flow displacement per frame
+  int max_component = 400;
+  core::Status Validate() const;
+};
+
+struct TrackPoint {
+  int frame;
+  int detection;  // index into the detections of that frame (as passed to AddFrame)
+  double x, y;
+};
+
+struct Track {
+  long id = 0;
+  std::vector<TrackPoint> points;
+};
+
+struct LinkStats {
+  long links = 0, gap_links = 0, tracks_started = 0, greedy_components = 0;
+  long largest_component = 0;
+};
+
+class Linker {
+ public:
+  explicit Linker(const LinkerOptions& o) : o_(o) {}
+  void AddFrame(int frame, const std::vector<Detection>& detections);
+  // Tracks that can no longer grow (returned once each); Finish() closes all the others.
+  std::vector<Track> TakeFinished();
+  void Finish();
+  const LinkStats& stats() const { return stats_; }
+
+ private:
+  struct Live {
+    Track track;
+    int last_frame;
+  };
+  void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
+  LinkerOptions o_;
+  std::vector<Live> live_;
+  std::vector<Track> finished_;
+  long next_id_ = 0;
+  LinkStats stats_;
+  std::vector<double> recent_dx_, recent_dy_;
+};
+
+// Exact min-cost assignment of a rows x cols cost matrix (row-major), with rows <= cols:
+// returns for each row its column. Hungarian method (Kuhn-Munkres, O(n^3)).
+std::vector<int> SolveAssignment(const std::vector<double>& cost, int rows, int cols);
+
+}  // namespace splash::tracking

@@ -1,0 +1,116 @@
+#include "tracking/linker.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "tracking/velocity_fit.h"
+
+namespace splash::tracking {
+namespace {
+
+TEST(LinkerTest, HungarianMatchesBruteForce) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 10);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 5;
+    std::vector<double> c(n * n);
+    for (double& x : c) x = u(rng);
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = 1e300;
+    do {
+      double s = 0;
+      for (int i = 0; i < n; ++i) s += c[i * n + perm[i]];
+      best = std::min(best, s);
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    std::vector<int> sol = SolveAssignment(c, n, n);
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += c[i * n + sol[i]];
+    EXPECT_NEAR(s, best, 1e-9);
+  }
+}
+
+// Ballistic grains crossing each other, exact positions, one frame missing for one grain.
+TEST(LinkerTest, LinksCrossingBallisticGrainsAndBridgesAGap) {
+  LinkerOptions o;
+  o.gravity_px = 0.05;
+  o.prior_dx_px = 8;
+  Linker linker(o);
+  struct G {
+    double x0, y0, vx, vy;
+  } grains[] = {{10, 100, 8, -3}, {10, 60, 8, 3}, {200, 50, 6, 0}};
+  for (int f = 0; f < 20; ++f) {
+    std::vector<Detection> dets;
+    for (int k = 0; k < 3; ++k) {
+      if (k == 2 && f == 10) continue;  // missed once
+      Detection d;
+      d.frame = f;
+      d.x = grains[k].x0 + grains[k].vx * f;
+      d.y = grains[k].y0 + grains[k].vy * f + 0.5 * 0.05 * f * f;
+      dets.push_back(d);
+    }
+    linker.AddFrame(f, dets);
+  }
+  linker.Finish();
+  auto tracks = linker.TakeFinished();
+  ASSERT_EQ(tracks.size(), 3u);
+  for (const Track& t : tracks) {
+    // Each track follows one grain: identify it by its first point and check every point.
+    int k = -1;
+    for (int j = 0; j < 3; ++j) {
+      if (std::fabs(t.points[0].x - (grains[j].x0 + grains[j].vx * t.points[0].frame)) < 1e-9 &&
+          std::fabs(t.points[0].y - (grains[j].y0 + grains[j].vy * t.points[0].frame +
+                                     0.025 * t.points[0].frame * t.points[0].frame)) < 1e-9) {
+        k = j;
+      }
+    }
+    ASSERT_GE(k, 0);
+    EXPECT_EQ(t.points.size(), k == 2 ? 19u : 20u);
+    for (const TrackPoint& p : t.points) {
+      EXPECT_NEAR(p.x, grains[k].x0 + grains[k].vx * p.frame, 1e-9);
+    }
+  }
+  EXPECT_EQ(linker.stats().gap_links, 1);
+}
+
+TEST(VelocityFitTest, RecoversAQuadraticExactly) {
+  Track t;
+  for (int f = 0; f < 12; ++f) {
+    if (f == 6) continue;  // a gap: fits use the real frame numbers
+    t.points.push_back({f, f, 3.0 + 2.0 * f + 0.1 * f * f, 50.0 - 1.5 * f + 0.025 * f * f});
+  }
+  auto fit = FitTrack(t, VelocityFitOptions{});
+  ASSERT_EQ(fit.size(), t.points.size());
+  for (const FittedPoint& p : fit) {
+    EXPECT_NEAR(p.vx, 2.0 + 0.2 * p.frame, 1e-9);
+    EXPECT_NEAR(p.vy, -1.5 + 0.05 * p.frame, 1e-9);
+    EXPECT_NEAR(p.ay, 0.05, 1e-9);
+    EXPECT_NEAR(p.residual_rms, 0, 1e-9);
+  }
+  EXPECT_TRUE(fit.front().at_end);
+  EXPECT_FALSE(fit[5].at_end);
+  EXPECT_TRUE(FitTrack(Track{0, {{0, 0, 1, 1}, {1, 1, 2, 2}}}, VelocityFitOptions{}).empty());
+}
+
+TEST(VelocityFitTest, UncertaintyFollowsTheResiduals) {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> noise(0, 0.2);
+  double mean_sigma = 0, err2 = 0;
+  int n = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Track t;
+    for (int f = 0; f < 7; ++f) t.points.push_back({f, f, 1.0 * f + noise(rng), noise(rng)});
+    auto fit = FitTrack(t, VelocityFitOptions{});
+    mean_sigma += fit[3].sigma_vx;
+    err2 += (fit[3].vx - 1.0) * (fit[3].vx - 1.0);
+    ++n;
+  }
+  // The reported sigma matches the actual scatter of the velocity estimate within 10 %.
+  EXPECT_NEAR((mean_sigma / n) / std::sqrt(err2 / n), 1.0, 0.1);
+}
+
+}  // namespace
+}  // namespace splash::tracking

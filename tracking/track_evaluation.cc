@@ -1,0 +1,126 @@
+#include "tracking/track_evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <unordered_map>
+
+namespace splash::tracking {
+
+TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, double match_px, int min_length,
+                         double min_brightness) {
+  TrackScore s;
+  // Truth rows per frame.
+  std::unordered_map<long, std::vector<size_t>> by_frame;
+  const auto& tf = truth.Get("frame").values;
+  for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
+  const auto& txp = truth.Get("x_px").values;
+  const auto& typ = truth.Get("y_px").values;
+  const auto& tid = truth.Get("particle").values;
+  const auto& tin = truth.Get("in_sheet").values;
+  const auto& tbr = truth.Get("brightness").values;
+  const auto& tvz = truth.Get("vz").values;
+  const auto& pid = tracks.Get("particle").values;
+  const auto& pf = tracks.Get("frame").values;
+  const auto& px = tracks.Get("x").values;
+  const auto& py = tracks.Get("y").values;
+  std::vector<long> match(pid.size(), -1);  // truth row
+  double se = 0;
+  for (size_t k = 0; k < pid.size(); ++k) {
+    ++s.track_points;
+    double best = match_px * match_px;
+    for (size_t i : by_frame[static_cast<long>(pf[k])]) {
+      const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
+      if (d2 < best) {
+        best = d2;
+        match[k] = static_cast<long>(i);
+      }
+    }
+    if (match[k] >= 0) {
+      ++s.matched_points;
+      se += best;
+    }
+  }
+  s.position_rms_px = s.matched_points > 0 ? std::sqrt(se / s.matched_points) : NAN;
+  // Group points per track (rows of one track are contiguous, in frame order).
+  std::map<long, std::vector<size_t>> per_track;
+  for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
+  std::vector<char> found(tf.size(), 0);
+  for (const auto& [id, rows] : per_track) {
+    for (size_t a = 1; a < rows.size(); ++a) {
+      ++s.links;
+      const long m0 = match[rows[a - 1]], m1 = match[rows[a]];
+      if (m0 >= 0 && m1 >= 0 && tid[m0] == tid[m1]) ++s.pure_links;
+    }
+    if (static_cast<int>(rows.size()) < min_length) continue;
+    std::map<double, int> votes;
+    for (size_t k : rows) {
+      if (match[k] >= 0) ++votes[tid[match[k]]];
+    }
+    double major = -1;
+    int best = 0;
+    for (const auto& [g, n] : votes) {
+      if (n > best) {
+        best = n;
+        major = g;
+      }
+    }
+    for (size_t k : rows) {
+      if (match[k] >= 0 && tid[match[k]] == major) found[match[k]] = 1;
+    }
+  }
+  for (size_t i = 0; i < tf.size(); ++i) {
+    if (tin[i] == 0) continue;
+    ++s.truth_in_sheet;
+    s.truth_found += found[i];
+    if (tbr[i] >= min_brightness) {
+      ++s.truth_detectable;
+      s.detectable_found += found[i];
+    }
+  }
+  // Velocity errors: samples rows align with track rows by (particle, frame).
+  std::map<std::pair<long, long>, size_t> track_row;
+  for (size_t k = 0; k < pid.size(); ++k) {
+    track_row[{static_cast<long>(pid[k]), static_cast<long>(pf[k])}] = k;
+  }
+  const auto& sid = samples.Get("particle").values;
+  const auto& sf = samples.Get("frame").values;
+  const auto& svz = samples.Get("vz").values;
+  const auto& szd = samples.Get("z_over_d").values;
+  double w2 = 0, wm = 0, wm2 = 0;
+  long wn = 0;
+  double e2 = 0, m = 0, m2 = 0;
+  std::vector<double> abs_err;
+  for (size_t j = 0; j < sid.size(); ++j) {
+    auto it = track_row.find({static_cast<long>(sid[j]), static_cast<long>(sf[j])});
+    if (it == track_row.end() || match[it->second] < 0) continue;
+    const double truth_vz = tvz[match[it->second]];
+    e2 += std::pow(svz[j] - truth_vz, 2);
+    abs_err.push_back(std::fabs(svz[j] - truth_vz));
+    if (szd[j] > 8 && szd[j] < 18) {
+      w2 += std::pow(svz[j] - truth_vz, 2);
+      wm += truth_vz;
+      wm2 += truth_vz * truth_vz;
+      ++wn;
+    }
+    m += truth_vz;
+    m2 += truth_vz * truth_vz;
+    ++s.vz_samples;
+  }
+  if (s.vz_samples > 1) {
+    s.vz_rms_error = std::sqrt(e2 / s.vz_samples);
+    m /= s.vz_samples;
+    s.vz_sd = std::sqrt(std::max(0.0, m2 / s.vz_samples - m * m));
+    std::nth_element(abs_err.begin(), abs_err.begin() + abs_err.size() / 2, abs_err.end());
+    s.vz_median_abs_error = abs_err[abs_err.size() / 2];
+  }
+  if (wn > 1) {
+    s.vz_rms_error_window = std::sqrt(w2 / wn);
+    wm /= wn;
+    s.vz_sd_window = std::sqrt(std::max(0.0, wm2 / wn - wm * wm));
+  }
+  return s;
+}
+
+}  // namespace splash::tracking

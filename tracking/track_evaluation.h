@@ -1,0 +1,38 @@
+// Scores tracking output against the truth of a synthetic recording (`splash synth`): matches
+// every track point to the nearest true grain image in the same frame, then counts link purity,
+// completeness and velocity errors. For the accuracy tests and `bench/` reports. Pure function.
+#pragma once
+
+#include "core/table.h"
+
+namespace splash::tracking {
+
+struct TrackScore {
+  long track_points = 0, matched_points = 0;
+  long links = 0, pure_links = 0;                   // consecutive points of one track
+  long truth_in_sheet = 0, truth_found = 0;         // in-sheet grain-frames; found in a right track
+  long truth_detectable = 0, detectable_found = 0;  // those with brightness >= min_brightness
+  double position_rms_px = 0;
+  double vz_rms_error = 0, vz_sd = 0;  // m/s, over matched samples
+  double vz_median_abs_error = 0;      // m/s
+  double vz_rms_error_window = 0;      // m/s, samples with 8 < z/d < 18
+  double vz_sd_window = 0;
+  long vz_samples = 0;
+  double purity() const { return links > 0 ? static_cast<double>(pure_links) / links : 0; }
+  double completeness() const {
+    return truth_in_sheet > 0 ? static_cast<double>(truth_found) / truth_in_sheet : 0;
+  }
+  double detectable_completeness() const {
+    return truth_detectable > 0 ? static_cast<double>(detectable_found) / truth_detectable : 0;
+  }
+};
+
+// `tracks`: the /tracks table of track.h5 (particle, frame, x, y in px, at_end); `samples`: its
+// /samples table (particle, frame, vz); `truth`: truth.h5's /truth table. A track point matches
+// the true grain within `match_px` of its detected position. A true grain-frame is found when it
+// is matched by a point of a track of >= min_length points whose majority grain is that grain.
+TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, double match_px = 1.5, int min_length = 5,
+                         double min_brightness = 0.1);
+
+}  // namespace splash::tracking

@@ -1,0 +1,69 @@
+// `splash track`: image sequence -> detections -> tracks -> velocities -> samples table.
+//
+// Streams the frames (memory bounded by the background window, not the sequence length):
+// background = sliding temporal median (half the window ahead of the frame processed), detection
+// (tracking/detector.h), linking (tracking/linker.h), per-track quadratic fits
+// (tracking/velocity_fit.h), and one conversion to SI with the calibration. Output: one HDF5 file
+// `track.h5` with the tables `detections`, `tracks` and `samples` (the samples table and
+// `/calibration` make the file a valid `splash gamma` input), provenance and the summary; plus
+// `summary.json`, optional CSV copies and overlay images. Written atomically. Not thread-safe.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/provenance.h"
+#include "tracking/calibration_file.h"
+#include "tracking/detector.h"
+#include "tracking/frame_source.h"
+#include "tracking/linker.h"
+#include "tracking/velocity_fit.h"
+
+namespace splash::tracking {
+
+struct TrackOptions {
+  FrameSourceOptions input;
+  DetectorOptions detect;
+  LinkerOptions link;  // gravity_px is filled from the calibration
+  VelocityFitOptions velocity;
+  int background_window = 15;    // frames in the median
+  int background_update = 5;     // recompute every this many frames
+  int min_track_length = 5;      // shorter tracks give no samples
+  double max_accel = 10;         // flag samples with |a_z + g~| > max_accel * g~
+  bool keep_track_ends = false;  // samples whose fit window was shifted (the first and last
+                                 // window/2 points) are noisier: kept in /tracks, not in /samples
+  double max_residual_px = 0.5;  // flag samples whose local fit leaves a larger rms residual
+                                 // (a mis-link or an overlap inside the window)
+  bool write_csv = false;
+  int overlay_frames = 0;  // draw detections and tracks on the first N frames
+  core::Status Validate() const;
+};
+
+struct TrackSummary {
+  int frames = 0, skipped_frames = 0;
+  long detections = 0, tracks = 0, tracks_kept = 0, samples = 0, flagged = 0;
+  LinkStats link;
+  std::vector<long> length_histogram;  // tracks of length 1, 2, 3-4, 5-9, 10-19, 20-49, >= 50
+  double median_sigma_vz = 0;          // m/s
+  double median_noise = 0;             // detector noise (full scale)
+  double bed_row_px = 0, bed_tilt = 0;
+  bool bed_estimated = false;
+  std::vector<std::string> warnings;
+  std::string ToJson() const;
+};
+
+// Estimates the bed line (row at column 0, tilt) from a time-averaged image: per column, the top
+// of the bright band (the steepest downward rise, refined by a parabola), then a least-squares
+// line. kData when no band is found.
+core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
+
+core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
+                                       const CameraCalibration& calibration,
+                                       const TrackOptions& options,
+                                       const std::filesystem::path& output_dir,
+                                       const core::Provenance& provenance,
+                                       bool show_progress = false);
+
+}  // namespace splash::tracking

@@ -1,0 +1,146 @@
+#include "tracking/track_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+
+#include "core/hdf5_file.h"
+#include "core/samples.h"
+#include "tracking/synth.h"
+#include "tracking/track_evaluation.h"
+
+namespace splash::tracking {
+namespace {
+
+std::filesystem::path TempDir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("splash_track_" + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+SceneOptions FineSmall(uint64_t seed) {
+  SceneOptions o;  // fine sand, 60 um/px, 2 kHz (data_samples/synth_fine.toml, smaller)
+  o.camera.pixel_size_m = 60e-6;
+  o.camera.width_px = 320;
+  o.camera.height_px = 200;
+  o.camera.bed_row_px = 180;
+  o.camera.bed_tilt = 0.004;
+  o.camera.exposure_s = 50e-6;
+  o.wind.u_star = 0.35;
+  o.launch.grains_in_flight = 150;
+  o.frames = 60;
+  o.seed = seed;
+  return o;
+}
+
+TEST(FrameSourceTest, NaturalSortOrder) {
+  EXPECT_TRUE(NaturalLess("frame2.png", "frame10.png"));
+  EXPECT_FALSE(NaturalLess("frame10.png", "frame2.png"));
+  EXPECT_TRUE(NaturalLess("a_001.png", "a_2.png"));
+}
+
+TEST(FrameSourceTest, BadInputsAreNamed) {
+  auto empty = TempDir("empty");
+  auto r = FrameSource::Open(empty, FrameSourceOptions{});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(core::ExitCodeFor(r.error()), 2);
+  EXPECT_NE(r.error().message.find("no image files"), std::string::npos);
+
+  auto dir = TempDir("bad");
+  cv::imwrite((dir / "f_000.png").string(), cv::Mat(20, 30, CV_8U, cv::Scalar(10)));
+  std::ofstream(dir / "f_001.png") << "\x89PNG truncated";
+  cv::imwrite((dir / "f_002.png").string(), cv::Mat(20, 30, CV_8U, cv::Scalar(10)));
+  cv::imwrite((dir / "f_003.png").string(), cv::Mat(25, 30, CV_8U, cv::Scalar(10)));
+  auto src = FrameSource::Open(dir, FrameSourceOptions{});
+  ASSERT_TRUE(src);
+  cv::Mat f;
+  int idx;
+  ASSERT_TRUE(*(*src)->Next(&f, &idx));
+  auto bad = (*src)->Next(&f, &idx);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("f_001.png: unreadable or truncated"), std::string::npos);
+
+  FrameSourceOptions skip;
+  skip.skip_bad = true;
+  auto src2 = FrameSource::Open(dir, skip);
+  ASSERT_TRUE(*(*src2)->Next(&f, &idx));
+  ASSERT_TRUE(*(*src2)->Next(&f, &idx));
+  EXPECT_EQ(idx, 2);
+  EXPECT_EQ((*src2)->skipped(), 1);
+  auto size = (*src2)->Next(&f, &idx);
+  ASSERT_FALSE(size);
+  EXPECT_NE(size.error().message.find("differs from the first frame"), std::string::npos);
+  EXPECT_EQ(core::ExitCodeFor(size.error()), 2);
+}
+
+TEST(TrackPipelineTest, TracksASyntheticRecording) {
+  SceneOptions o = FineSmall(21);
+  auto synth_dir = TempDir("synth");
+  core::Provenance p = core::Provenance::Current("test", "");
+  auto s = RunSynth(o, synth_dir, p);
+  ASSERT_TRUE(s) << s.error().message;
+  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  ASSERT_TRUE(cal);
+  auto out = TempDir("out");
+  TrackOptions to;
+  auto summary = RunTracking(synth_dir / "frames", *cal, to, out, p);
+  ASSERT_TRUE(summary) << summary.error().message;
+  EXPECT_EQ(summary->frames, 60);
+  EXPECT_GT(summary->samples, 300);
+  // track.h5 is a valid samples file for `splash gamma`.
+  auto samples = core::ReadSamples(out / "track.h5");
+  ASSERT_TRUE(samples) << samples.error().message;
+  EXPECT_EQ(static_cast<long>(samples->table.num_rows()), summary->samples);
+  auto f = core::H5File::Open(out / "track.h5");
+  auto truth = core::H5File::Open(synth_dir / "truth.h5")->root().ReadTable("truth");
+  auto score = ScoreTracking(*f->root().ReadTable("tracks"), samples->table, *truth);
+  EXPECT_GE(score.purity(), 0.97);
+  EXPECT_GE(score.detectable_completeness(), 0.8);
+  EXPECT_LE(score.position_rms_px, 0.4);
+  EXPECT_LE(score.vz_median_abs_error, 0.01 * score.vz_sd);
+  EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));
+}
+
+TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
+  SceneOptions o = FineSmall(22);
+  o.frames = 20;
+  auto synth_dir = TempDir("synth_bed");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, synth_dir, p));
+  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  cal->bed_row_px = -1;
+  auto summary = RunTracking(synth_dir / "frames", *cal, TrackOptions{}, TempDir("out_bed"), p);
+  ASSERT_TRUE(summary) << summary.error().message;
+  EXPECT_TRUE(summary->bed_estimated);
+  // Within half a grain diameter (3.8 px) across the whole image: the textured bed band makes
+  // its top fuzzy at the grain scale (docs/model.md 8.4 carries +-d into the window).
+  const double half_d_px = 0.5 * o.sand.d_m / o.camera.pixel_size_m;
+  for (double c : {0.0, 319.0}) {
+    EXPECT_NEAR(summary->bed_row_px + summary->bed_tilt * c, 180 + 0.004 * c, half_d_px) << c;
+  }
+}
+
+TEST(TrackPipelineTest, NoGrainsGivesEmptyTablesAndAWarning) {
+  SceneOptions o = FineSmall(23);
+  o.launch.grains_in_flight = 0;
+  o.frames = 12;
+  auto synth_dir = TempDir("synth_empty");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, synth_dir, p));
+  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  auto out = TempDir("out_empty");
+  auto summary = RunTracking(synth_dir / "frames", *cal, TrackOptions{}, out, p);
+  ASSERT_TRUE(summary) << summary.error().message;
+  EXPECT_EQ(summary->detections, 0);
+  ASSERT_FALSE(summary->warnings.empty());
+  auto f = core::H5File::Open(out / "track.h5");
+  auto t = f->root().ReadTable("samples");
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->num_rows(), 0u);
+}
+
+}  // namespace
+}  // namespace splash::tracking

@@ -1,0 +1,68 @@
+#include "tracking/velocity_fit.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+
+namespace splash::tracking {
+
+core::Status VelocityFitOptions::Validate() const {
+  if (window < 3) {
+    return core::Fail(core::ErrorCode::kInvalidArgument, "velocity.window must be >= 3, got {}",
+                      window);
+  }
+  if (!(position_sigma_px >= 0)) {
+    return core::Fail(core::ErrorCode::kInvalidArgument, "velocity.position_sigma_px must be >= 0");
+  }
+  return core::Ok();
+}
+
+std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& o) {
+  const int n = static_cast<int>(track.points.size());
+  std::vector<FittedPoint> out;
+  if (n < 3) return out;
+  const int w = std::min(o.window, n);
+  out.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    int lo = i - w / 2;
+    lo = std::clamp(lo, 0, n - w);
+    const double t0 = track.points[i].frame;
+    Eigen::MatrixXd X(w, 3);
+    Eigen::VectorXd bx(w), by(w);
+    for (int k = 0; k < w; ++k) {
+      const TrackPoint& p = track.points[lo + k];
+      const double tau = p.frame - t0;
+      X(k, 0) = 1;
+      X(k, 1) = tau;
+      X(k, 2) = tau * tau;
+      bx(k) = p.x;
+      by(k) = p.y;
+    }
+    const Eigen::Matrix3d xtx = X.transpose() * X;
+    const Eigen::Matrix3d inv = xtx.inverse();
+    const Eigen::Vector3d cx = inv * (X.transpose() * bx);
+    const Eigen::Vector3d cy = inv * (X.transpose() * by);
+    const double rss = (X * cx - bx).squaredNorm() + (X * cy - by).squaredNorm();
+    const int dof = 2 * (w - 3);
+    double s = dof > 0 ? std::sqrt(rss / dof) : 0.0;
+    const double rms = std::sqrt(rss / (2.0 * w));
+    s = std::max(s, o.position_sigma_px);
+    FittedPoint f;
+    f.frame = track.points[i].frame;
+    f.detection = track.points[i].detection;
+    f.x = cx(0);
+    f.y = cy(0);
+    f.vx = cx(1);
+    f.vy = cy(1);
+    f.ax = 2 * cx(2);
+    f.ay = 2 * cy(2);
+    f.sigma_vx = f.sigma_vy = s * std::sqrt(inv(1, 1));
+    f.residual_rms = rms;
+    f.at_end = lo != i - w / 2;
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace splash::tracking

@@ -1,0 +1,34 @@
+// Per-track local polynomial fits: at every point of a track, a least-squares quadratic in time
+// over a window of `window` points (centred; shifted at the track ends) gives position,
+// velocity and acceleration, with standard errors from the fit residuals (s^2 (X'X)^-1; with no
+// residual degrees of freedom, from `position_sigma_px`). Units: px and frames. Pure, thread-safe.
+#pragma once
+
+#include <vector>
+
+#include "core/error.h"
+#include "tracking/linker.h"
+
+namespace splash::tracking {
+
+struct VelocityFitOptions {
+  int window = 7;                   // points per fit (>= 3)
+  double position_sigma_px = 0.05;  // floor for the residual sd
+  core::Status Validate() const;
+};
+
+struct FittedPoint {
+  int frame = 0;
+  int detection = 0;
+  double x = 0, y = 0;    // fitted position, px
+  double vx = 0, vy = 0;  // px/frame
+  double ax = 0, ay = 0;  // px/frame^2
+  double sigma_vx = 0, sigma_vy = 0;
+  double residual_rms = 0;  // px
+  bool at_end = false;      // the window was shifted (track end)
+};
+
+// Tracks with fewer than 3 points give no fitted points.
+std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& o);
+
+}  // namespace splash::tracking
