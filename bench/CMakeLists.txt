@@ -4,3 +4,5 @@ add_executable(gamma_benchmark ${CMAKE_SOURCE_DIR}/compare/gamma_estimator_bench
 target_link_libraries(gamma_benchmark PRIVATE splash_compare benchmark::benchmark)
 add_executable(renderer_benchmark ${CMAKE_SOURCE_DIR}/tracking/renderer_benchmark.cc)
 target_link_libraries(renderer_benchmark PRIVATE splash_tracking benchmark::benchmark)
+add_executable(detector_benchmark ${CMAKE_SOURCE_DIR}/tracking/detector_benchmark.cc)
+target_link_libraries(detector_benchmark PRIVATE splash_tracking benchmark::benchmark)

@@ -167,7 +167,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         for (int it = 0; it < 6; ++it) {
           const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
           const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
-          double sm = 0, smx = 0, smy = 0;
+          // Raw moments of the pixels above the floor in the window, in one pass.
+          double sm = 0, smx = 0, smy = 0, smxx = 0, smyy = 0, smxy = 0;
           for (int rr = -rr_max; rr <= rr_max; ++rr) {
             const int row_i = ccy + rr;
             if (row_i < 0 || row_i >= sub.rows) continue;
@@ -177,32 +178,22 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
               if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
               const double v = row[col_i];
               if (v < floor_v) continue;
+              const double dx = cc, dy = rr;  // relative to the window centre (precision)
               sm += v;
-              smx += v * col_i;
-              smy += v * row_i;
+              smx += v * dx;
+              smy += v * dy;
+              smxx += v * dx * dx;
+              smyy += v * dy * dy;
+              smxy += v * dx * dy;
             }
           }
           if (sm <= 0) break;
-          x = smx / sm;
-          y = smy / sm;
-          double qxx = 0, qyy = 0, qxy = 0;
-          for (int rr = -rr_max; rr <= rr_max; ++rr) {
-            const int row_i = ccy + rr;
-            if (row_i < 0 || row_i >= sub.rows) continue;
-            const float* row = sub.ptr<float>(row_i);
-            for (int cc = -rr_max; cc <= rr_max; ++cc) {
-              const int col_i = ccx + cc;
-              if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
-              const double v = row[col_i];
-              if (v < floor_v) continue;
-              qxx += v * (col_i - x) * (col_i - x);
-              qyy += v * (row_i - y) * (row_i - y);
-              qxy += v * (col_i - x) * (row_i - y);
-            }
-          }
-          qxx /= sm;
-          qyy /= sm;
-          qxy /= sm;
+          const double mx = smx / sm, my = smy / sm;
+          x = ccx + mx;
+          y = ccy + my;
+          const double qxx = smxx / sm - mx * mx;
+          const double qyy = smyy / sm - my * my;
+          const double qxy = smxy / sm - mx * my;
           const double t2 = qxx + qyy;
           const double d2 = std::sqrt((qxx - qyy) * (qxx - qyy) + 4 * qxy * qxy);
           const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
