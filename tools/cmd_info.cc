@@ -18,8 +18,13 @@ namespace {
 
 class InfoCommand : public Command {
  public:
-  void Register(CLI::App* sub) override { sub->add_flag("--json", json_, "print as JSON"); }
+  void Register(CLI::App* sub) override {
+    binder_ = std::make_unique<OptionBinder>(sub);
+    sub->add_option("--config", config_, "TOML configuration file");
+    binder_->Add("json", "--json", &json_, "print as JSON");
+  }
   int Run(const GlobalFlags&) override {
+    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
     nlohmann::json j;
     j["version"] = core::Version();
     j["git_revision"] = core::GitRevision();
@@ -47,6 +52,8 @@ class InfoCommand : public Command {
   }
 
  private:
+  std::unique_ptr<OptionBinder> binder_;
+  std::string config_;
   bool json_ = false;
 };
 
