@@ -55,7 +55,7 @@ core::Result<Window> SelectWindow(const core::SamplesFile& in, const GammaOption
   size_t first_nan_row = SIZE_MAX;
   res->n_rows = t.num_rows();
   for (size_t i = 0; i < t.num_rows(); ++i) {
-    const double weight = mass ? mass->values[i] : 1.0;
+    const double weight = o.weighting == Weighting::kMass ? mass->values[i] : 1.0;
     const double s = sigma ? sigma->values[i] : 0.0;
     if (!std::isfinite(z[i]) || !std::isfinite(vz[i]) || !std::isfinite(weight) ||
         !std::isfinite(particle[i]) || !std::isfinite(frame[i]) ||

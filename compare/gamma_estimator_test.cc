@@ -62,6 +62,14 @@ TEST(GammaEstimatorTest, CustomWindow) {
   EXPECT_NEAR(r->gamma, -0.25 * 9.0 / 5.0, kExactTol);
 }
 
+TEST(GammaEstimatorTest, NumberWeightingIgnoresAMassColumn) {
+  auto s = MakeSamples({{0, 0, 9, 1.0, 2.0}, {1, 0, 10, -1.0, 1.0}, {2, 1, 11, 2.0, 0.5}}, true);
+  auto r = EstimateGamma(s, Fast());
+  ASSERT_TRUE(r) << r.error().message;
+  // Number-weighted: sum v^3 = 1 - 1 + 8 = 8; sum v^2 = 1 + 1 + 4 = 6.
+  EXPECT_NEAR(r->gamma, -0.25 * 8.0 / 6.0, kExactTol);
+}
+
 TEST(GammaEstimatorTest, MassWeighting) {
   auto s = MakeSamples({{0, 0, 9, 1.0, 2.0}, {1, 0, 10, -1.0, 1.0}, {2, 1, 11, 2.0, 0.5}}, true);
   GammaOptions o = Fast();

@@ -95,7 +95,7 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
   const size_t n_blocks = (n_frames + L - 1) / L;
   std::vector<Sums> sums(n_blocks * n_bins);
   for (size_t i = 0; i < t.num_rows(); ++i) {
-    const double w = mass ? mass->values[i] : 1.0;
+    const double w = o.weighting == Weighting::kMass ? mass->values[i] : 1.0;
     if (!std::isfinite(z[i]) || !std::isfinite(vx[i]) || !std::isfinite(vz[i]) ||
         !std::isfinite(w) || !std::isfinite(frame[i])) {
       continue;

@@ -36,6 +36,19 @@ TEST(ProfilesTest, HandComputedBins) {
   EXPECT_GE(t->Get("vz2_mean_hi").values[0], 2.0);
 }
 
+TEST(ProfilesTest, WeightingFollowsTheOption) {
+  auto s = MakeSamples({{0, 0, 0.5, 1.0, 3.0}, {1, 1, 0.5, 2.0, 1.0}}, true);
+  ProfileOptions o;
+  o.z_max = 1;
+  o.resamples = 200;
+  auto number = ComputeProfiles(s, o);
+  o.weighting = Weighting::kMass;
+  auto mass = ComputeProfiles(s, o);
+  ASSERT_TRUE(number && mass);
+  EXPECT_DOUBLE_EQ(number->Get("vz2_mean").values[0], 2.5);
+  EXPECT_DOUBLE_EQ(mass->Get("vz2_mean").values[0], (3.0 + 4.0) / 4.0);
+}
+
 TEST(ProfilesTest, RejectsBadOptions) {
   auto s = MakeSamples({{0, 0, 0.5, 1.0}});
   ProfileOptions o;
