@@ -9,3 +9,10 @@ splash_add_module_test(tracking detector_test.cc linker_test.cc synth_test.cc tr
 if(SPLASH_BUILD_TESTS)
   target_link_libraries(tracking_test PRIVATE GSL::gsl)
 endif()
+
+if(SPLASH_BUILD_TESTS)
+  add_executable(tracking_validation tracking_validation.cc)
+  target_link_libraries(tracking_validation PRIVATE splash_tracking GTest::gtest_main)
+  add_test(NAME tracking_accuracy COMMAND tracking_validation)
+  set_tests_properties(tracking_accuracy PROPERTIES LABELS validation TIMEOUT 3600)
+endif()

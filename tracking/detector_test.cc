@@ -90,9 +90,9 @@ SpotResult RunSpots(double snr, uint64_t seed, int frames) {
   return res;
 }
 
-// Cramer-Rao bound of a Gaussian spot's position with white pixel noise sd `noise`, amplitude
-// a and width s: sqrt(2/pi) s noise / a (per coordinate).
-double SpotCrb(double s, double noise, double a) { return std::sqrt(2 / M_PI) * s * noise / a; }
+// Cramer-Rao bound of a Gaussian spot's position (per coordinate) with white pixel noise sd
+// `noise` and peak a: the Fisher information is pi a^2 / (2 noise^2) whatever the width.
+double SpotCrb(double noise, double a) { return std::sqrt(2 / M_PI) * noise / a; }
 
 TEST(DetectorTest, IsolatedSpotsReachTheCramerRaoBoundWithoutPixelLocking) {
   // SNR = peak / read-noise sd (renderer.h); shot and 8-bit quantisation noise come on top.
@@ -100,15 +100,15 @@ TEST(DetectorTest, IsolatedSpotsReachTheCramerRaoBoundWithoutPixelLocking) {
   EXPECT_EQ(r.found, r.placed);
   const double a = 0.6, read = a / 20;
   const double noise = std::sqrt(read * read + a / 4000 + 1.0 / (255.0 * 255 * 12));
-  const double s = 1.35;  // mean spot sigma of the rendered grains
-  EXPECT_LE(r.rms, 1.3 * SpotCrb(s, noise, a));
+  // r.rms is the rms of the 2D distance: sqrt(2) times the per-coordinate error.
+  EXPECT_LE(r.rms / std::sqrt(2.0), 1.15 * SpotCrb(noise, a));
   EXPECT_NEAR(r.locking, 0.5, kLockingTol);
 }
 
 TEST(DetectorTest, IsolatedSpotsAtSnr50AreWithinThreeHundredthsOfAPixel) {
   SpotResult r = RunSpots(50, 4, 2);
   EXPECT_EQ(r.found, r.placed);
-  EXPECT_LE(r.rms, kPositionRmsTolPx);
+  EXPECT_LE(r.rms, kPositionRmsTolPx);  // 2D distance, so each coordinate is below 0.021 px
   EXPECT_NEAR(r.locking, 0.5, 0.04);
 }
 

@@ -1,0 +1,140 @@
+// Validation (ctest label `validation`): tracking accuracy against the issue-4 targets on
+// synthetic recordings with exact truth. Prints the figures reported in bench/results/.
+//  - isolated-spot position error against SNR 5..50 (and the Cramer-Rao bound);
+//  - link purity >= 99 %, completeness >= 95 % (in-sheet grain-frames; also reported for grains
+//    bright enough to detect), vz RMS error <= 2 % of sd(vz) on the fine-sand and fast presets.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "core/hdf5_file.h"
+#include "core/samples.h"
+#include "tracking/detector.h"
+#include "tracking/renderer.h"
+#include "tracking/synth.h"
+#include "tracking/track_evaluation.h"
+#include "tracking/track_pipeline.h"
+
+namespace splash::tracking {
+namespace {
+
+SceneOptions Preset(const std::string& name) {
+  SceneOptions o;
+  o.frames = 400;
+  if (name == "fine") {  // data_samples/synth_fine.toml
+    o.sand.d_m = 230e-6;
+    o.wind.u_star = 0.35;
+    o.launch.grains_in_flight = 300;
+    o.camera.pixel_size_m = 60e-6;
+    o.camera.width_px = 512;
+    o.camera.height_px = 256;
+    o.camera.bed_row_px = 230;
+    o.camera.bed_tilt = 0.005;
+    o.camera.exposure_s = 50e-6;
+    o.seed = 230;
+  } else {  // data_samples/synth_fast.toml
+    o.sand.d_m = 630e-6;
+    o.wind.u_star = 0.7;
+    o.launch.grains_in_flight = 150;
+    o.launch.speed_mean = 1.2;
+    o.launch.angle_mean_deg = 40;
+    o.camera.pixel_size_m = 100e-6;
+    o.camera.width_px = 512;
+    o.camera.height_px = 320;
+    o.camera.bed_row_px = 295;
+    o.camera.frame_rate_hz = 1000;
+    o.camera.exposure_s = 500e-6;
+    o.optics.sheet_sigma_m = 1e-3;
+    o.seed = 11;
+  }
+  return o;
+}
+
+TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
+  for (const std::string name : {"fine", "fast"}) {
+    SceneOptions o = Preset(name);
+    auto dir = std::filesystem::temp_directory_path() / ("splash_val_" + name);
+    std::filesystem::remove_all(dir);
+    core::Provenance p = core::Provenance::Current("validation", "");
+    auto s = RunSynth(o, dir / "rec", p);
+    ASSERT_TRUE(s) << s.error().message;
+    auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+    auto sum = RunTracking(dir / "rec" / "frames", *cal, TrackOptions{}, dir / "trk", p);
+    ASSERT_TRUE(sum) << sum.error().message;
+    auto f = core::H5File::Open(dir / "trk" / "track.h5");
+    auto truth = core::H5File::Open(dir / "rec" / "truth.h5")->root().ReadTable("truth");
+    auto samples = f->root().ReadTable("samples");
+    TrackScore sc = ScoreTracking(*f->root().ReadTable("tracks"), *samples, *truth);
+    std::printf(
+        "%s: purity %.4f, completeness %.3f (in-sheet) %.3f (brightness >= 0.1), position rms "
+        "%.3f px, vz rms error %.4f m/s = %.2f %% of sd(vz) %.4f (window 8-18 d: %.2f %%), "
+        "median |error| %.4f m/s\n",
+        name.c_str(), sc.purity(), sc.completeness(), sc.detectable_completeness(),
+        sc.position_rms_px, sc.vz_rms_error, 100 * sc.vz_rms_error / sc.vz_sd, sc.vz_sd,
+        100 * sc.vz_rms_error_window / sc.vz_sd_window, sc.vz_median_abs_error);
+    EXPECT_GE(sc.purity(), 0.99) << name;
+    EXPECT_GE(sc.completeness(), 0.95) << name;
+    EXPECT_LE(sc.vz_rms_error, 0.02 * sc.vz_sd) << name;
+  }
+}
+
+TEST(TrackingValidation, PositionErrorAgainstSnr) {
+  for (double snr : {5.0, 10.0, 20.0, 30.0, 50.0}) {
+    SceneOptions o;
+    o.camera.width_px = 400;
+    o.camera.height_px = 400;
+    o.camera.bed_row_px = 399;
+    o.camera.pixel_size_m = 60e-6;
+    o.camera.exposure_s = 0;
+    o.background.reflections = 0;
+    o.background.bed_brightness = 0;
+    o.noise.snr = snr;
+    o.optics.reflectivity_sd = 0;
+    Renderer r(o);
+    FlightModel m(o);
+    double se = 0;
+    int n = 0, placed = 0;
+    for (int f = 0; f < 4; ++f) {
+      std::vector<Grain> grains;
+      std::vector<std::pair<double, double>> truth;
+      for (int k = 0; k < 324; ++k) {
+        Grain g;
+        g.d_p = 230e-6 * 1.2;
+        const double x = 20 + 20 * (k % 18) + 0.37 * ((k * 7 + f) % 11) / 4.0;
+        const double y = 20 + 20 * (k / 18) + 0.29 * ((k * 5 + 3 * f) % 13) / 4.0;
+        g.state.x = x * o.camera.pixel_size_m;
+        g.state.z = (o.camera.bed_row_px - y) * o.camera.pixel_size_m;
+        grains.push_back(g);
+        truth.emplace_back(x, y);
+      }
+      placed += 324;
+      cv::Mat frame;
+      r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+      DetectorOptions d;
+      d.spot_sigma_px = 1.3;
+      d.threshold_sigma = std::min(8.0, snr / 2);
+      for (const Detection& det : DetectGrains(frame, r.background(), f, d)) {
+        double best = 1.0;
+        for (const auto& [tx, ty] : truth) {
+          best = std::min(best, (det.x - tx) * (det.x - tx) + (det.y - ty) * (det.y - ty));
+        }
+        if (best < 1.0) {
+          se += best;
+          ++n;
+        }
+      }
+    }
+    const double rms = std::sqrt(se / n / 2);  // per coordinate
+    const double a = 0.6,
+                 noise = std::sqrt(std::pow(a / snr, 2) + a / 4000 + 1.0 / (255.0 * 255 * 12));
+    // Cramer-Rao bound per coordinate for a Gaussian spot of peak a in white noise: the Fisher
+    // information is pi a^2 / (2 noise^2), whatever the width.
+    const double crb = std::sqrt(2 / M_PI) * noise / a;
+    std::printf("SNR %4.0f: rms %.4f px per coordinate (CRB %.4f px), %d of %d found\n", snr, rms,
+                crb, n, placed);
+    EXPECT_LE(rms, 1.15 * crb) << "SNR " << snr;
+  }
+}
+
+}  // namespace
+}  // namespace splash::tracking
