@@ -1,4 +1,5 @@
-// FrameSource: reads an image sequence frame by frame (streaming: one frame in memory at a time):
+// FrameSource: reads an image sequence frame by frame (streaming: one frame in memory at a time,
+// except a multipage TIFF, which OpenCV 4.6 decodes whole):
 // a folder of PNG/TIFF files in natural sort order, a glob-like prefix pattern, a multipage TIFF
 // or a video file OpenCV reads. Frames come back as CV_32F grey in [0, 1] of full scale (8- or
 // 16-bit input), inverted with `dark_particles`; colour frames are converted to grey or to one

@@ -295,8 +295,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     return sample_table->Append(sc);
   };
 
-  cv::Mat mean_image;
-  int mean_count = 0;
+  int frames_read = 0;
   std::vector<cv::Mat> overlays;
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
     const cv::Mat& bg = background.Current();
@@ -340,13 +339,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                         frame.cols, cal.width_px);
     }
     background.Add(frame);
-    if (mean_count < 2 * options.background_window) {
-      if (mean_image.empty()) mean_image = cv::Mat::zeros(frame.size(), CV_32F);
-      mean_image += frame;
-      ++mean_count;
-    }
+    ++frames_read;
     pending.emplace_back(index, frame.clone());
-    if (!bed_done && mean_count >= options.background_window) {
+    if (!bed_done && frames_read >= options.background_window) {
       // The temporal median rather than the mean: grains resting on or hopping off the bed
       // would pull the mean's edge up.
       SPLASH_RETURN_IF_ERROR(EstimateBedLine(background.Current(), &cal.bed_row_px, &cal.bed_tilt));
@@ -359,7 +354,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       progress.Add();
     }
   }
-  if (!bed_done && mean_count > 0) {
+  if (!bed_done && frames_read > 0) {
     SPLASH_RETURN_IF_ERROR(EstimateBedLine(background.Current(), &cal.bed_row_px, &cal.bed_tilt));
     si.c = cal;
     summary.bed_estimated = true;

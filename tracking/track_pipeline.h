@@ -54,7 +54,8 @@ struct TrackSummary {
   std::string ToJson() const;
 };
 
-// Estimates the bed line (row at column 0, tilt) from a time-averaged image: per column, the top
+// Estimates the bed line (row at column 0, tilt) from a time-averaged image (the pipeline passes
+// the temporal median, which moving grains do not disturb): per column, the top
 // of the bright band (the steepest downward rise, refined by a parabola), then a least-squares
 // line. kData when no band is found.
 core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
