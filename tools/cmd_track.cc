@@ -22,6 +22,8 @@ class TrackCommand : public Command {
     sub->add_option("--calib", calib_, "calibration.toml (docs/formats/calibration.md)")
         ->required();
     sub->add_option("--config", config_, "TOML configuration file");
+    sub->add_flag("--suggest", suggest_,
+                  "look at a few frames, print a suggested spot size and threshold, and stop");
     binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "output folder");
     binder_->Add("input.first", "--first", &o.input.first, "first frame index");
     binder_->Add("input.last", "--last", &o.input.last, "last frame index (-1: all)");
@@ -75,6 +77,17 @@ class TrackCommand : public Command {
       return ReportError(e);
     }
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    if (suggest_) {
+      auto sg = tracking::SuggestDetector(input_, o_);
+      if (!sg) return ReportError(sg.error());
+      fmt::print(
+          "looked at {} frames: noise {:.3g} (smoothed), {} detections at the suggestion\n"
+          "suggested: --spot-sigma {:.2f} --threshold {:.1f}\n"
+          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f})\n",
+          sg->frames, sg->noise, sg->detections, sg->spot_sigma_px, sg->threshold_sigma,
+          sg->spot_sigma_px, sg->threshold_sigma);
+      return 0;
+    }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     auto s = tracking::RunTracking(input_, *cal, o_, output_dir_, prov, !global.quiet);
     if (!s) return ReportError(s.error());
@@ -93,6 +106,7 @@ class TrackCommand : public Command {
  private:
   std::unique_ptr<OptionBinder> binder_;
   std::string input_, calib_, config_, output_dir_;
+  bool suggest_ = false;
   tracking::TrackOptions o_;
 };
 

@@ -173,6 +173,55 @@ core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* ti
   return core::Ok();
 }
 
+core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
+                                                 const TrackOptions& options, int frames) {
+  SPLASH_RETURN_IF_ERROR(options.Validate());
+  auto source = FrameSource::Open(input, options.input);
+  if (!source) return tl::unexpected(source.error());
+  BackgroundModel background(options.background_window, options.background_window);
+  std::vector<cv::Mat> kept;
+  cv::Mat frame;
+  int index = 0;
+  while (static_cast<int>(kept.size()) < options.background_window + frames) {
+    auto more = source->get()->Next(&frame, &index);
+    if (!more) return tl::unexpected(more.error());
+    if (!*more) break;
+    background.Add(frame);
+    kept.push_back(frame.clone());
+  }
+  if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+  DetectorSuggestion out;
+  DetectorOptions loose = options.detect;
+  loose.threshold_sigma = 4;
+  std::vector<double> sigmas, signals, noises;
+  const int start = std::max(0, static_cast<int>(kept.size()) - frames);
+  for (int k = start; k < static_cast<int>(kept.size()); ++k) {
+    FrameNoise noise;
+    for (const Detection& d : DetectGrains(kept[k], background.Current(), k, loose, &noise)) {
+      signals.push_back((d.signal - noise.median) / noise.sigma);
+      if (d.signal > noise.median + 12 * noise.sigma && d.ecc < 0.3) sigmas.push_back(d.sigma_fit);
+    }
+    noises.push_back(noise.sigma);
+    ++out.frames;
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  out.noise = median(noises);
+  out.spot_sigma_px = sigmas.empty() ? options.detect.spot_sigma_px : median(sigmas);
+  std::vector<double> strong;
+  for (double s : signals) {
+    if (s > 12) strong.push_back(s);
+  }
+  std::sort(strong.begin(), strong.end());
+  const double dim = strong.empty() ? 12 : strong[strong.size() / 3];
+  out.threshold_sigma = std::max(4.0, 0.5 * dim);
+  for (double s : signals) out.detections += s >= out.threshold_sigma;
+  return out;
+}
+
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                        const CameraCalibration& calibration,
                                        const TrackOptions& options,

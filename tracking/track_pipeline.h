@@ -60,6 +60,21 @@ struct TrackSummary {
 // line. kData when no band is found.
 core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
 
+struct DetectorSuggestion {
+  double spot_sigma_px = 0;    // median fitted sigma of the brighter detections
+  double threshold_sigma = 0;  // a threshold that keeps the dimmest real grains
+  double noise = 0;            // median noise of the smoothed, background-subtracted frames
+  long detections = 0;         // at the suggested settings, over the frames looked at
+  int frames = 0;
+};
+
+// `--suggest`: looks at up to `frames` frames (after a background window) and proposes the spot
+// size and threshold: the median fitted width of the detections that stand well above the
+// noise, and a threshold half-way (in noise units) between the noise and the dimmest third of
+// those detections, floored at 4.
+core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
+                                                 const TrackOptions& options, int frames = 10);
+
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                        const CameraCalibration& calibration,
                                        const TrackOptions& options,

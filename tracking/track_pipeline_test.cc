@@ -104,6 +104,23 @@ TEST(TrackPipelineTest, TracksASyntheticRecording) {
   EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));
 }
 
+TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
+  SceneOptions o = FineSmall(24);
+  o.frames = 30;
+  auto synth_dir = TempDir("synth_suggest");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, synth_dir, p));
+  TrackOptions to;
+  to.detect.spot_sigma_px = 3.0;  // a poor guess
+  auto sg = SuggestDetector(synth_dir / "frames", to);
+  ASSERT_TRUE(sg) << sg.error().message;
+  // Rendered sigmas: sqrt((0.25 d_p / px)^2 + 0.7^2) for d_p in 0.8-1.2 d: 1.0-1.3 px.
+  EXPECT_GT(sg->spot_sigma_px, 0.9);
+  EXPECT_LT(sg->spot_sigma_px, 1.5);
+  EXPECT_GE(sg->threshold_sigma, 4.0);
+  EXPECT_GT(sg->detections, 0);
+}
+
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
   SceneOptions o = FineSmall(22);
   o.frames = 20;
