@@ -217,7 +217,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   }
   std::sort(strong.begin(), strong.end());
   const double dim = strong.empty() ? 12 : strong[strong.size() / 3];
-  out.threshold_sigma = std::max(4.0, 0.5 * dim);
+  out.threshold_sigma = std::clamp(0.3 * dim, 5.0, 10.0);
   for (double s : signals) out.detections += s >= out.threshold_sigma;
   return out;
 }

@@ -70,8 +70,8 @@ struct DetectorSuggestion {
 
 // `--suggest`: looks at up to `frames` frames (after a background window) and proposes the spot
 // size and threshold: the median fitted width of the detections that stand well above the
-// noise, and a threshold half-way (in noise units) between the noise and the dimmest third of
-// those detections, floored at 4.
+// noise (> 12 noise sd), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
+// third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
                                                  const TrackOptions& options, int frames = 10);
 

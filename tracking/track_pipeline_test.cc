@@ -117,7 +117,8 @@ TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
   // Rendered sigmas: sqrt((0.25 d_p / px)^2 + 0.7^2) for d_p in 0.8-1.2 d: 1.0-1.3 px.
   EXPECT_GT(sg->spot_sigma_px, 0.9);
   EXPECT_LT(sg->spot_sigma_px, 1.5);
-  EXPECT_GE(sg->threshold_sigma, 4.0);
+  EXPECT_GE(sg->threshold_sigma, 5.0);
+  EXPECT_LE(sg->threshold_sigma, 10.0);
   EXPECT_GT(sg->detections, 0);
 }
 
