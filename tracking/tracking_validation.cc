@@ -11,6 +11,7 @@
 #include "core/samples.h"
 #include "tracking/detector.h"
 #include "tracking/renderer.h"
+#include "tracking/spot_test_util.h"
 #include "tracking/synth.h"
 #include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
@@ -80,58 +81,16 @@ TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
 
 TEST(TrackingValidation, PositionErrorAgainstSnr) {
   for (double snr : {5.0, 10.0, 20.0, 30.0, 50.0}) {
-    SceneOptions o;
-    o.camera.width_px = 400;
-    o.camera.height_px = 400;
-    o.camera.bed_row_px = 399;
-    o.camera.pixel_size_m = 60e-6;
-    o.camera.exposure_s = 0;
-    o.background.reflections = 0;
-    o.background.bed_brightness = 0;
-    o.noise.snr = snr;
-    o.optics.reflectivity_sd = 0;
-    Renderer r(o);
-    FlightModel m(o);
-    double se = 0;
-    int n = 0, placed = 0;
-    for (int f = 0; f < 4; ++f) {
-      std::vector<Grain> grains;
-      std::vector<std::pair<double, double>> truth;
-      for (int k = 0; k < 324; ++k) {
-        Grain g;
-        g.d_p = 230e-6 * 1.2;
-        const double x = 20 + 20 * (k % 18) + 0.37 * ((k * 7 + f) % 11) / 4.0;
-        const double y = 20 + 20 * (k / 18) + 0.29 * ((k * 5 + 3 * f) % 13) / 4.0;
-        g.state.x = x * o.camera.pixel_size_m;
-        g.state.z = (o.camera.bed_row_px - y) * o.camera.pixel_size_m;
-        grains.push_back(g);
-        truth.emplace_back(x, y);
-      }
-      placed += 324;
-      cv::Mat frame;
-      r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
-      DetectorOptions d;
-      d.spot_sigma_px = 1.3;
-      d.threshold_sigma = std::min(8.0, snr / 2);
-      for (const Detection& det : DetectGrains(frame, r.background(), f, d)) {
-        double best = 1.0;
-        for (const auto& [tx, ty] : truth) {
-          best = std::min(best, (det.x - tx) * (det.x - tx) + (det.y - ty) * (det.y - ty));
-        }
-        if (best < 1.0) {
-          se += best;
-          ++n;
-        }
-      }
-    }
-    const double rms = std::sqrt(se / n / 2);  // per coordinate
-    const double a = 0.6,
-                 noise = std::sqrt(std::pow(a / snr, 2) + a / 4000 + 1.0 / (255.0 * 255 * 12));
+    const testing::SpotResult r = testing::RunSpots(snr, 7, 4);
+    const double rms = r.rms / std::sqrt(2.0);  // per coordinate
     // Cramer-Rao bound per coordinate for a Gaussian spot of peak a in white noise: the Fisher
     // information is pi a^2 / (2 noise^2), whatever the width.
+    const double a = 0.6;
+    const double noise = std::sqrt(std::pow(a / snr, 2) + a / 4000 + 1.0 / (255.0 * 255 * 12));
     const double crb = std::sqrt(2 / M_PI) * noise / a;
-    std::printf("SNR %4.0f: rms %.4f px per coordinate (CRB %.4f px), %d of %d found\n", snr, rms,
-                crb, n, placed);
+    std::printf(
+        "SNR %4.0f: rms %.4f px per coordinate (CRB %.4f px), locking %.3f, %d of %d found\n", snr,
+        rms, crb, r.locking, r.found, r.placed);
     EXPECT_LE(rms, 1.15 * crb) << "SNR " << snr;
   }
 }
