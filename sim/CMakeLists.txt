@@ -1,5 +1,6 @@
 # splash_sim: the 2D DEM + 1D mixing-length fluid (docs/model.md). So far: units, drag law,
 # contact law and the quasi-steady fluid column, each pinned by analytic tests.
-add_library(splash_sim STATIC contact.cc dem_system.cc drag.cc fluid_column.cc)
+add_library(splash_sim STATIC contact.cc dem_system.cc drag.cc fluid_column.cc fluid_coupling.cc)
 target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl)
-splash_add_module_test(sim contact_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc)
+splash_add_module_test(sim contact_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc
+  fluid_coupling_test.cc)
