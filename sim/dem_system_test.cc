@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include "sim/fluid_column.h"
+#include "sim/fluid_coupling.h"
 #include "sim/units.h"
 
 namespace splash::sim {
@@ -121,6 +123,96 @@ TEST(DemSystemTest, ImpossibleOverlapStopsTheRunNamingTheParticles) {
                              Options(0.0));
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("particles 0 at"), std::string::npos) << s.error().message;
+}
+
+}  // namespace
+}  // namespace splash::sim
+
+namespace splash::sim {
+namespace {
+
+// model.md Appendix B.4: a bed under a sub-threshold flow (s = 2, Theta = Theta_t / 2) stays at
+// rest, the fluid stops inside it, and fluid plus particle stress equals the imposed stress.
+// The fluid is solved quasi-steadily every 10 steps from the short-time-averaged drag
+// (an exponential average over ~50 updates, model.md 3.5), which keeps the stiff in-bed drag
+// from driving the fixed point unstable.
+TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
+  const FlowParameters flow{2.0, 10.0, 0.06};
+  DemOptions o;
+  o.length_x = 16;
+  o.g_reduced = flow.g_reduced();
+  o.contact = ContactOptions::Cited(flow.g());
+  o.rho_f = flow.rho_f();
+  o.nu = flow.nu();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Particle> ps;
+  for (int i = 0; i < 16; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
+  for (int layer = 0; layer < 4; ++layer) {
+    for (int i = 0; i < 13; ++i) {
+      ps.push_back({(i + 0.5) * 16.0 / 13 + 0.1 * u(rng), 1.2 + 1.25 * layer, 0, 0, 0,
+                    0.8 + 0.4 * u(rng), false});
+    }
+  }
+  auto s = DemSystem::Create(ps, o);
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_TRUE(s->Run(static_cast<long>(40 / s->dt())));  // settle without flow
+  double top = 0;
+  for (const Particle& p : s->particles()) top = std::max(top, p.z + 0.5 * p.d);
+  FluidOptions fo;
+  fo.height = 60;
+  FluidColumn column(fo);
+  // Start from a fluid at rest inside the bed: all the stress carried below the bed top.
+  std::vector<double> f_avg(column.num_cells(), 0.0);
+  {
+    double thick = 0;
+    for (size_t k = 0; k < column.num_cells(); ++k) {
+      if (column.z()[k + 1] <= top) thick += column.cell_height(k);
+    }
+    for (size_t k = 0; k < column.num_cells(); ++k) {
+      if (column.z()[k + 1] <= top) f_avg[k] = flow.tau() / thick;
+    }
+  }
+  ASSERT_TRUE(column.SolveQuasiSteady(flow, f_avg));
+  auto fluid_u = [&](double z) { return column.VelocityAt(z); };
+  DemOptions with_drag = o;
+  with_drag.drag = true;
+  auto coupled = DemSystem::Create(s->particles(), with_drag);
+  ASSERT_TRUE(coupled) << coupled.error().message;
+  std::vector<double> zs, rs, fx;
+  const double alpha = 0.02;
+  for (long step = 0; step < static_cast<long>(40 / coupled->dt()); ++step) {
+    auto st = coupled->Step(fluid_u);
+    ASSERT_TRUE(st) << st.error().message;
+    if (step % 10 == 0) {
+      zs.clear();
+      rs.clear();
+      fx.clear();
+      for (size_t i = 0; i < coupled->particles().size(); ++i) {
+        const Particle& p = coupled->particles()[i];
+        if (p.fixed) continue;
+        zs.push_back(p.z);
+        rs.push_back(0.5 * p.d);
+        fx.push_back(coupled->drag_force(i).x);
+      }
+      const auto f = DragPerVolume(column, zs, rs, fx, o.length_x, 1.0);
+      for (size_t k = 0; k < f.size(); ++k) f_avg[k] += alpha * (f[k] - f_avg[k]);
+      ASSERT_TRUE(column.SolveQuasiSteady(flow, f_avg));
+    }
+  }
+  double vmax = 0;
+  for (const Particle& p : coupled->particles()) vmax = std::max(vmax, std::hypot(p.vx, p.vz));
+  std::printf("bed top %.2f d, vmax %.3g U, u(top-2) %.3g, u(top+10) %.3g U\n", top, vmax,
+              column.VelocityAt(top - 2.0), column.VelocityAt(top + 10.0));
+  EXPECT_LT(vmax, 0.02) << "the bed moved under a sub-threshold flow";
+  EXPECT_LT(std::fabs(column.VelocityAt(top - 2.0)), 0.01 * column.VelocityAt(top + 10.0));
+  EXPECT_GT(column.VelocityAt(top + 10.0), 1.0);
+  // Fluid plus particle shear stress equals the imposed stress at every node.
+  double tau_p = 0;
+  for (size_t k = column.num_cells(); k-- > 0;) {
+    tau_p += f_avg[k] * column.cell_height(k);
+    EXPECT_NEAR(column.tau_f()[k] + tau_p, flow.tau(), 1e-12);
+  }
 }
 
 }  // namespace
