@@ -53,6 +53,11 @@ class Linker {
   std::vector<Track> TakeFinished();
   void Finish();
   const LinkStats& stats() const { return stats_; }
+  // Calls `f` for every live track (for overlays): the points so far.
+  template <typename F>
+  void ForEachLive(F&& f) const {
+    for (const Live& t : live_) f(t.track);
+  }
 
  private:
   struct Live {

@@ -365,6 +365,15 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       for (const Detection& d : dets) {
         cv::circle(o8, cv::Point2d(d.x, d.y), 4, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
       }
+      // The last 15 points of every live track, in green.
+      linker.ForEachLive([&](const Track& t) {
+        const size_t n = t.points.size();
+        for (size_t k = n > 15 ? n - 15 : 1; k < n; ++k) {
+          cv::line(o8, cv::Point2d(t.points[k - 1].x, t.points[k - 1].y),
+                   cv::Point2d(t.points[k].x, t.points[k].y), cv::Scalar(0, 200, 0), 1,
+                   cv::LINE_AA);
+        }
+      });
       overlays.push_back(o8);
     }
     return flush_tracks(linker.TakeFinished());
