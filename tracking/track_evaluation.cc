@@ -9,7 +9,7 @@ namespace splash::tracking {
 
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px, int min_length,
-                         double min_brightness) {
+                         double min_brightness, double d_m) {
   TrackScore s;
   // Truth rows per frame.
   std::unordered_map<long, std::vector<size_t>> by_frame;
@@ -21,6 +21,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tin = truth.Get("in_sheet").values;
   const auto& tbr = truth.Get("brightness").values;
   const auto& tvz = truth.Get("vz").values;
+  const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
   const auto& pf = tracks.Get("frame").values;
   const auto& px = tracks.Get("x").values;
@@ -51,7 +52,12 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
     for (size_t a = 1; a < rows.size(); ++a) {
       ++s.links;
       const long m0 = match[rows[a - 1]], m1 = match[rows[a]];
-      if (m0 >= 0 && m1 >= 0 && tid[m0] == tid[m1]) ++s.pure_links;
+      const bool pure = m0 >= 0 && m1 >= 0 && tid[m0] == tid[m1];
+      if (pure) ++s.pure_links;
+      if (d_m > 0 && m0 >= 0 && m1 >= 0 && tz[m0] >= 2 * d_m && tz[m1] >= 2 * d_m) {
+        ++s.links_above_bed;
+        if (pure) ++s.pure_links_above_bed;
+      }
     }
     if (static_cast<int>(rows.size()) < min_length) continue;
     std::map<double, int> votes;

@@ -9,7 +9,10 @@ namespace splash::tracking {
 
 struct TrackScore {
   long track_points = 0, matched_points = 0;
-  long links = 0, pure_links = 0;                   // consecutive points of one track
+  long links = 0, pure_links = 0;  // consecutive points of one track
+  // Links whose points both lie >= 2 d above the bed: a landing grain re-launched in place
+  // (rebound or ejection) takes a new truth id, so links at the bed are ambiguous.
+  long links_above_bed = 0, pure_links_above_bed = 0;
   long truth_in_sheet = 0, truth_found = 0;         // in-sheet grain-frames; found in a right track
   long truth_detectable = 0, detectable_found = 0;  // those with brightness >= min_brightness
   double position_rms_px = 0;
@@ -19,6 +22,9 @@ struct TrackScore {
   double vz_sd_window = 0;
   long vz_samples = 0;
   double purity() const { return links > 0 ? static_cast<double>(pure_links) / links : 0; }
+  double purity_above_bed() const {
+    return links_above_bed > 0 ? static_cast<double>(pure_links_above_bed) / links_above_bed : 0;
+  }
   double completeness() const {
     return truth_in_sheet > 0 ? static_cast<double>(truth_found) / truth_in_sheet : 0;
   }
@@ -33,6 +39,6 @@ struct TrackScore {
 // is matched by a point of a track of >= min_length points whose majority grain is that grain.
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px = 1.5, int min_length = 5,
-                         double min_brightness = 0.1);
+                         double min_brightness = 0.1, double d_m = 0);
 
 }  // namespace splash::tracking

@@ -65,14 +65,17 @@ TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
     auto f = core::H5File::Open(dir / "trk" / "track.h5");
     auto truth = core::H5File::Open(dir / "rec" / "truth.h5")->root().ReadTable("truth");
     auto samples = f->root().ReadTable("samples");
-    TrackScore sc = ScoreTracking(*f->root().ReadTable("tracks"), *samples, *truth);
+    TrackScore sc =
+        ScoreTracking(*f->root().ReadTable("tracks"), *samples, *truth, 1.5, 5, 0.1, o.sand.d_m);
     std::printf(
-        "%s: purity %.4f, completeness %.3f (in-sheet) %.3f (brightness >= 0.1), position rms "
+        "%s: purity %.4f (%.4f for links >= 2 d above the bed), completeness %.3f (in-sheet) %.3f "
+        "(brightness >= 0.1), position rms "
         "%.3f px, vz rms error %.4f m/s = %.2f %% of sd(vz) %.4f (window 8-18 d: %.2f %%), "
         "median |error| %.4f m/s\n",
-        name.c_str(), sc.purity(), sc.completeness(), sc.detectable_completeness(),
-        sc.position_rms_px, sc.vz_rms_error, 100 * sc.vz_rms_error / sc.vz_sd, sc.vz_sd,
-        100 * sc.vz_rms_error_window / sc.vz_sd_window, sc.vz_median_abs_error);
+        name.c_str(), sc.purity(), sc.purity_above_bed(), sc.completeness(),
+        sc.detectable_completeness(), sc.position_rms_px, sc.vz_rms_error,
+        100 * sc.vz_rms_error / sc.vz_sd, sc.vz_sd, 100 * sc.vz_rms_error_window / sc.vz_sd_window,
+        sc.vz_median_abs_error);
     EXPECT_GE(sc.purity(), 0.99) << name;
     EXPECT_GE(sc.completeness(), 0.95) << name;
     EXPECT_LE(sc.vz_rms_error, 0.02 * sc.vz_sd) << name;
