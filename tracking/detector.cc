@@ -1,6 +1,7 @@
 #include "tracking/detector.h"
 
 #include <ceres/ceres.h>
+#include <omp.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -95,7 +96,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::ceil(2.5 * o.spot_sigma_px)) + 1;
   cv::Mat dil;
   cv::dilate(smooth, dil, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
-  std::vector<Detection> out;
+  // Candidates in raster order, then refined independently (in parallel: the result does not
+  // depend on the thread count).
+  std::vector<std::pair<int, int>> candidates;
   for (int r = radius; r < smooth.rows - radius; ++r) {
     const float* s = smooth.ptr<float>(r);
     const float* d = dil.ptr<float>(r);
@@ -103,145 +106,160 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       if (s[c] < threshold || s[c] < d[c]) continue;
       // Plateaus: keep the first maximum only.
       if (c > 0 && s[c - 1] == s[c]) continue;
-      Detection det;
-      det.frame = index;
-      det.signal = s[c];
-      double x = c, y = r;
-      for (int it = 0; it < o.centroid_iterations; ++it) {
-        const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-        if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) break;
-        double m = 0, mx = 0, my = 0;
-        for (int rr = -radius; rr <= radius; ++rr) {
-          const float* row = sub.ptr<float>(cy + rr);
-          for (int cc = -radius; cc <= radius; ++cc) {
-            if (rr * rr + cc * cc > radius * radius) continue;
-            const double v = std::max(0.0f, row[cx + cc]);
-            m += v;
-            mx += v * (cx + cc);
-            my += v * (cy + rr);
-          }
-        }
-        if (m <= 0) break;
-        const double nx = mx / m, ny = my / m;
-        const bool done = std::fabs(nx - x) < 1e-3 && std::fabs(ny - y) < 1e-3;
-        x = nx;
-        y = ny;
-        if (done) break;
-      }
+      candidates.emplace_back(r, c);
+    }
+  }
+  auto refine = [&](int r, int c, Detection* result) -> bool {
+    const float* s = smooth.ptr<float>(r);
+    Detection det;
+    det.frame = index;
+    det.signal = s[c];
+    double x = c, y = r;
+    for (int it = 0; it < o.centroid_iterations; ++it) {
       const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-      if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) {
-        continue;
-      }
-      // Moments in the window around the refined centre.
-      double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0;
-      int npix = 0;
+      if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) break;
+      double m = 0, mx = 0, my = 0;
       for (int rr = -radius; rr <= radius; ++rr) {
         const float* row = sub.ptr<float>(cy + rr);
-        const float* rawrow = frame.ptr<float>(cy + rr);
         for (int cc = -radius; cc <= radius; ++cc) {
           if (rr * rr + cc * cc > radius * radius) continue;
-          const double v = row[cx + cc];
-          const double dx = cx + cc - x, dy = cy + rr - y;
+          const double v = std::max(0.0f, row[cx + cc]);
           m += v;
-          raw += rawrow[cx + cc];
-          const double vp = std::max(0.0, v);
-          sxx += vp * dx * dx;
-          syy += vp * dy * dy;
-          sxy += vp * dx * dy;
-          ++npix;
+          mx += v * (cx + cc);
+          my += v * (cy + rr);
         }
       }
-      if (m <= 0) continue;
-      const double mp = std::max(m, 1e-12);
-      const double ixx = sxx / mp, iyy = syy / mp, ixy = sxy / mp;
-      const double tr = ixx + iyy, dif = std::sqrt((ixx - iyy) * (ixx - iyy) + 4 * ixy * ixy);
-      det.mass = m;
-      det.raw_mass = raw;
-      det.size = std::sqrt(std::max(0.0, tr / 2));
-      det.ecc = tr > 0 ? dif / tr : 0;
-      if (det.ecc > 0.3) {
-        // A streak: grow the window to cover it and recompute centroid and moments, using only
-        // pixels clearly above the noise (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma).
-        const double floor_v = 2.0 * sigma_n * 2 * std::sqrt(M_PI) * o.spot_sigma_px;
-        double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
-        for (int it = 0; it < 6; ++it) {
-          const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
-          const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
-          // Raw moments of the pixels above the floor in the window, in one pass.
-          double sm = 0, smx = 0, smy = 0, smxx = 0, smyy = 0, smxy = 0;
-          for (int rr = -rr_max; rr <= rr_max; ++rr) {
-            const int row_i = ccy + rr;
-            if (row_i < 0 || row_i >= sub.rows) continue;
-            const float* row = sub.ptr<float>(row_i);
-            for (int cc = -rr_max; cc <= rr_max; ++cc) {
-              const int col_i = ccx + cc;
-              if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
-              const double v = row[col_i];
-              if (v < floor_v) continue;
-              const double dx = cc, dy = rr;  // relative to the window centre (precision)
-              sm += v;
-              smx += v * dx;
-              smy += v * dy;
-              smxx += v * dx * dx;
-              smyy += v * dy * dy;
-              smxy += v * dx * dy;
-            }
-          }
-          if (sm <= 0) break;
-          const double mx = smx / sm, my = smy / sm;
-          x = ccx + mx;
-          y = ccy + my;
-          const double qxx = smxx / sm - mx * mx;
-          const double qyy = smyy / sm - my * my;
-          const double qxy = smxy / sm - mx * my;
-          const double t2 = qxx + qyy;
-          const double d2 = std::sqrt((qxx - qyy) * (qxx - qyy) + 4 * qxy * qxy);
-          const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
-          det.ecc = t2 > 0 ? d2 / t2 : 0;
-          det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2)));  // across the streak
-          det.streak_angle = 0.5 * std::atan2(2 * qxy, qxx - qyy) * 180 / M_PI;
-          const bool converged = std::fabs(new_len - len) < 0.05;
-          len = new_len;
-          if (converged) break;
-        }
-        det.streak_length = len;
-      }
-      double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
-      if (o.gaussian_fit && det.ecc <= 0.3) {
-        const int w = 2 * radius + 1;
-        ceres::Problem problem;
-        problem.AddResidualBlock(new GaussianSpotCost(sub, cx - radius, cy - radius, w, w), nullptr,
-                                 p);
-        ceres::Solver::Options so;
-        so.linear_solver_type = ceres::DENSE_QR;
-        so.max_num_iterations = 25;
-        so.logging_type = ceres::SILENT;
-        ceres::Solver::Summary sum;
-        ceres::Solve(so, &problem, &sum);
-        const bool sane = sum.IsSolutionUsable() && std::fabs(p[0] - x) < 1.5 &&
-                          std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
-        if (sane) {
-          x = p[0];
-          y = p[1];
-          det.amplitude = p[2];
-          det.sigma_fit = p[3];
-          det.fit_rms = std::sqrt(2 * sum.final_cost / (w * w));
-        }
-      }
-      det.x = x;
-      det.y = y;
-      if (det.amplitude == 0) {
-        det.amplitude = s[c];
-        det.sigma_fit = det.size;
-      }
-      // Static error: noise over the spot, relative to the integrated signal (trackpy's ep).
-      det.ep = sigma_n * std::sqrt(static_cast<double>(npix)) * det.size / std::max(m, 1e-12);
-      if (det.mass < o.min_mass || det.size > o.max_size_px ||
-          det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
-        continue;
-      }
-      out.push_back(det);
+      if (m <= 0) break;
+      const double nx = mx / m, ny = my / m;
+      const bool done = std::fabs(nx - x) < 1e-3 && std::fabs(ny - y) < 1e-3;
+      x = nx;
+      y = ny;
+      if (done) break;
     }
+    const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
+    if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) {
+      return false;
+    }
+    // Moments in the window around the refined centre.
+    double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0;
+    int npix = 0;
+    for (int rr = -radius; rr <= radius; ++rr) {
+      const float* row = sub.ptr<float>(cy + rr);
+      const float* rawrow = frame.ptr<float>(cy + rr);
+      for (int cc = -radius; cc <= radius; ++cc) {
+        if (rr * rr + cc * cc > radius * radius) continue;
+        const double v = row[cx + cc];
+        const double dx = cx + cc - x, dy = cy + rr - y;
+        m += v;
+        raw += rawrow[cx + cc];
+        const double vp = std::max(0.0, v);
+        sxx += vp * dx * dx;
+        syy += vp * dy * dy;
+        sxy += vp * dx * dy;
+        ++npix;
+      }
+    }
+    if (m <= 0) return false;
+    const double mp = std::max(m, 1e-12);
+    const double ixx = sxx / mp, iyy = syy / mp, ixy = sxy / mp;
+    const double tr = ixx + iyy, dif = std::sqrt((ixx - iyy) * (ixx - iyy) + 4 * ixy * ixy);
+    det.mass = m;
+    det.raw_mass = raw;
+    det.size = std::sqrt(std::max(0.0, tr / 2));
+    det.ecc = tr > 0 ? dif / tr : 0;
+    if (det.ecc > 0.3) {
+      // A streak: grow the window to cover it and recompute centroid and moments, using only
+      // pixels clearly above the noise (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma).
+      const double floor_v = 2.0 * sigma_n * 2 * std::sqrt(M_PI) * o.spot_sigma_px;
+      double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
+      for (int it = 0; it < 6; ++it) {
+        const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
+        const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
+        // Raw moments of the pixels above the floor in the window, in one pass.
+        double sm = 0, smx = 0, smy = 0, smxx = 0, smyy = 0, smxy = 0;
+        for (int rr = -rr_max; rr <= rr_max; ++rr) {
+          const int row_i = ccy + rr;
+          if (row_i < 0 || row_i >= sub.rows) continue;
+          const float* row = sub.ptr<float>(row_i);
+          for (int cc = -rr_max; cc <= rr_max; ++cc) {
+            const int col_i = ccx + cc;
+            if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
+            const double v = row[col_i];
+            if (v < floor_v) continue;
+            const double dx = cc, dy = rr;  // relative to the window centre (precision)
+            sm += v;
+            smx += v * dx;
+            smy += v * dy;
+            smxx += v * dx * dx;
+            smyy += v * dy * dy;
+            smxy += v * dx * dy;
+          }
+        }
+        if (sm <= 0) break;
+        const double mx = smx / sm, my = smy / sm;
+        x = ccx + mx;
+        y = ccy + my;
+        const double qxx = smxx / sm - mx * mx;
+        const double qyy = smyy / sm - my * my;
+        const double qxy = smxy / sm - mx * my;
+        const double t2 = qxx + qyy;
+        const double d2 = std::sqrt((qxx - qyy) * (qxx - qyy) + 4 * qxy * qxy);
+        const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
+        det.ecc = t2 > 0 ? d2 / t2 : 0;
+        det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2)));  // across the streak
+        det.streak_angle = 0.5 * std::atan2(2 * qxy, qxx - qyy) * 180 / M_PI;
+        const bool converged = std::fabs(new_len - len) < 0.05;
+        len = new_len;
+        if (converged) break;
+      }
+      det.streak_length = len;
+    }
+    double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
+    if (o.gaussian_fit && det.ecc <= 0.3) {
+      const int w = 2 * radius + 1;
+      ceres::Problem problem;
+      problem.AddResidualBlock(new GaussianSpotCost(sub, cx - radius, cy - radius, w, w), nullptr,
+                               p);
+      ceres::Solver::Options so;
+      so.linear_solver_type = ceres::DENSE_QR;
+      so.max_num_iterations = 25;
+      so.logging_type = ceres::SILENT;
+      ceres::Solver::Summary sum;
+      ceres::Solve(so, &problem, &sum);
+      const bool sane = sum.IsSolutionUsable() && std::fabs(p[0] - x) < 1.5 &&
+                        std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
+      if (sane) {
+        x = p[0];
+        y = p[1];
+        det.amplitude = p[2];
+        det.sigma_fit = p[3];
+        det.fit_rms = std::sqrt(2 * sum.final_cost / (w * w));
+      }
+    }
+    det.x = x;
+    det.y = y;
+    if (det.amplitude == 0) {
+      det.amplitude = s[c];
+      det.sigma_fit = det.size;
+    }
+    // Static error: noise over the spot, relative to the integrated signal (trackpy's ep).
+    det.ep = sigma_n * std::sqrt(static_cast<double>(npix)) * det.size / std::max(m, 1e-12);
+    if (det.mass < o.min_mass || det.size > o.max_size_px ||
+        det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
+      return false;
+    }
+    *result = det;
+    return true;
+  };
+  std::vector<Detection> refined(candidates.size());
+  std::vector<char> ok(candidates.size(), 0);
+#pragma omp parallel for schedule(dynamic, 16)
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    ok[k] = refine(candidates[k].first, candidates[k].second, &refined[k]) ? 1 : 0;
+  }
+  std::vector<Detection> out;
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    if (ok[k]) out.push_back(refined[k]);
   }
   // Non-maximum suppression: one detection per image, also along a streak (whose smoothed image
   // can hold several maxima). Brightest first; a detection is dropped when it lies within the
@@ -308,8 +326,9 @@ const cv::Mat& BackgroundModel::Current() {
   stale_ = false;
   const int n = static_cast<int>(frames_.size());
   median_.create(frames_[0].size(), CV_32F);
-  std::vector<float> v(n);
+#pragma omp parallel for schedule(static)
   for (int r = 0; r < median_.rows; ++r) {
+    std::vector<float> v(n);
     float* out = median_.ptr<float>(r);
     for (int c = 0; c < median_.cols; ++c) {
       for (int k = 0; k < n; ++k) v[k] = frames_[k].ptr<float>(r)[c];

@@ -1,6 +1,7 @@
 #include "tracking/detector.h"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <random>
@@ -80,6 +81,33 @@ TEST(DetectorTest, NoiseFreeSpotIsExact) {
   EXPECT_NEAR(dets[0].x, 100.37, 1e-3);
   EXPECT_NEAR(dets[0].y, 50.81, 1e-3);
   EXPECT_NEAR(dets[0].sigma_fit, r.SpotSigmaPx(230e-6), 1e-3);
+}
+
+TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
+  SceneOptions o = SpotScene(20, true);
+  Renderer r(o);
+  FlightModel m(o);
+  std::vector<Grain> grains;
+  for (int k = 0; k < 100; ++k) {
+    Grain g;
+    g.d_p = 230e-6;
+    g.state.x = (30 + 34 * (k % 10) + 0.1 * k / 10.0) * o.camera.pixel_size_m;
+    g.state.z = (o.camera.bed_row_px - 30 - 34 * (k / 10)) * o.camera.pixel_size_m;
+    grains.push_back(g);
+  }
+  cv::Mat frame;
+  r.Finish(r.RenderSignal(grains, m), 0).convertTo(frame, CV_32F, 1.0 / 255);
+  omp_set_num_threads(1);
+  auto a = DetectGrains(frame, r.background(), 0, DetectorOptions{});
+  omp_set_num_threads(2);
+  auto b = DetectGrains(frame, r.background(), 0, DetectorOptions{});
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.size(), 100u);
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].x, b[k].x);
+    EXPECT_EQ(a[k].y, b[k].y);
+    EXPECT_EQ(a[k].mass, b[k].mass);
+  }
 }
 
 TEST(DetectorTest, EmptyFrameGivesNoDetections) {
