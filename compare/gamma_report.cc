@@ -13,8 +13,6 @@ nlohmann::json IntervalJson(const Interval& iv) {
   return {{"lo", iv.lo}, {"hi", iv.hi}};
 }
 
-std::string GammaUnit(const core::Calibration& c) { return c.gamma_unit(); }
-
 nlohmann::json EntryJson(const GammaEntry& e) {
   const GammaResult& r = e.result;
   const GammaOptions& o = r.options;
@@ -23,7 +21,7 @@ nlohmann::json EntryJson(const GammaEntry& e) {
   j["source"] = e.source;
   j["window_d"] = {o.z_lo, o.z_hi};
   j["weighting"] = WeightingName(o.weighting);
-  j["unit"] = GammaUnit(e.calibration);
+  j["unit"] = e.calibration.gamma_unit();
   j["gamma"] = r.gamma;
   j["gamma_dimensionless"] = r.gamma_dimensionless;
   j["gamma_scale"] = r.gamma_scale;
@@ -78,7 +76,7 @@ std::string FormatGammaSummary(const std::vector<GammaEntry>& entries) {
     s += fmt::format(
         "gamma in {}; gamma* = gamma / (g~ sqrt((s-1) g d)); window {} < z/d < {}, {}-weighted, "
         "B = {}, seed {}\n",
-        GammaUnit(entries[0].calibration), entries[0].result.options.z_lo,
+        entries[0].calibration.gamma_unit(), entries[0].result.options.z_lo,
         entries[0].result.options.z_hi, WeightingName(entries[0].result.options.weighting),
         entries[0].result.options.resamples, entries[0].result.options.seed);
   }
@@ -118,7 +116,7 @@ core::Status WriteGammaOutputs(const std::filesystem::path& dir,
           auto g = runs->CreateGroup(e.label);
           if (!g) return tl::unexpected(g.error());
           const GammaResult& r = e.result;
-          const std::string u = GammaUnit(e.calibration);
+          const std::string u = e.calibration.gamma_unit();
           SPLASH_RETURN_IF_ERROR(g->SetAttribute("source", e.source));
           SPLASH_RETURN_IF_ERROR(g->SetAttribute("summary_json", EntryJson(e).dump()));
           SPLASH_RETURN_IF_ERROR(g->WriteScalar("gamma", r.gamma, u));

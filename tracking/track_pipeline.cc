@@ -31,7 +31,6 @@ int LengthBin(size_t n) {
 // Image -> SI conversion at one boundary.
 struct ToSi {
   CameraCalibration c;
-  double g_red;
   double X(double x_px) const {
     return (c.flow_direction == "+x" ? 1 : -1) * x_px * c.pixel_size_m;
   }
@@ -286,7 +285,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                                      {"flags", "1", true}});
   if (!sample_table) return tl::unexpected(sample_table.error());
 
-  ToSi si{cal, g_red};
+  ToSi si{cal};
   auto flush_tracks = [&](std::vector<Track> tracks) -> core::Status {
     std::vector<std::vector<double>> tc(13), sc(11);
     for (const Track& t : tracks) {
