@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <type_traits>
 
 namespace splash::tracking {
 namespace {
@@ -145,26 +146,50 @@ cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightMod
 
 cv::Mat Renderer::Finish(const cv::Mat& signal, int frame) const {
   const int depth = o_.camera.bit_depth == 16 ? CV_16U : CV_8U;
-  const double full = o_.camera.bit_depth == 16 ? 65535.0 : 255.0;
-  cv::Mat v;
+  const float full = o_.camera.bit_depth == 16 ? 65535.0f : 255.0f;
+  cv::Mat out(signal.size(), depth);
+  // Standard normal variates for the whole frame, drawn in bulk by OpenCV's seeded generator
+  // (deterministic for (seed, frame)); a per-thread buffer avoids a fresh 4 MB allocation per
+  // frame.
+  thread_local cv::Mat z;
   if (o_.noise.enabled) {
-    // Gaussian noise with variance signal/photons + read^2 (shot + read noise), drawn in bulk
-    // by OpenCV's seeded generator (deterministic for (seed, frame); much faster per pixel
-    // than one GSL call each).
-    cv::Mat z(signal.size(), CV_32F);
+    z.create(signal.size(), CV_32F);
     cv::RNG rng(Mix(o_.seed, 1000 + static_cast<uint64_t>(frame)));
     rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
-    const double read_sd = o_.optics.peak_intensity / o_.noise.snr;
-    cv::Mat var;
-    cv::max(signal, 0.0, var);
-    var = var * (1.0 / o_.noise.photons_at_full_scale) + read_sd * read_sd;
-    cv::sqrt(var, var);
-    v = signal + var.mul(z);
-  } else {
-    v = signal;
   }
-  cv::Mat out;
-  v.convertTo(out, depth, full);  // rounds to nearest and saturates to [0, full]
+  const float read_var = static_cast<float>(std::pow(o_.optics.peak_intensity / o_.noise.snr, 2));
+  const float inv_photons = static_cast<float>(1.0 / o_.noise.photons_at_full_scale);
+  // Shot + read noise, then quantisation: round half up and saturate to [0, full]. The noise sd
+  // of a row is computed into a buffer and square-rooted by OpenCV's vectorised cv::sqrt.
+  cv::Mat sd_row(1, signal.cols, CV_32F);
+  auto quantise = [&](auto* dst) {
+    using T = std::remove_pointer_t<decltype(dst)>;
+    float* sd = sd_row.ptr<float>(0);
+    for (int r = 0; r < signal.rows; ++r) {
+      const float* in = signal.ptr<float>(r);
+      T* o = out.ptr<T>(r);
+      if (o_.noise.enabled) {
+        const float* zr = z.ptr<float>(r);
+        for (int c = 0; c < signal.cols; ++c)
+          sd[c] = std::max(in[c], 0.0f) * inv_photons + read_var;
+        cv::sqrt(sd_row, sd_row);
+        for (int c = 0; c < signal.cols; ++c) {
+          const float q = std::min(std::max((in[c] + sd[c] * zr[c]) * full + 0.5f, 0.0f), full);
+          o[c] = static_cast<T>(q);
+        }
+      } else {
+        for (int c = 0; c < signal.cols; ++c) {
+          o[c] = static_cast<T>(std::min(std::max(in[c] * full + 0.5f, 0.0f), full));
+        }
+      }
+    }
+    (void)dst;
+  };
+  if (depth == CV_8U) {
+    quantise(static_cast<uint8_t*>(nullptr));
+  } else {
+    quantise(static_cast<uint16_t*>(nullptr));
+  }
   return out;
 }
 
