@@ -34,7 +34,7 @@ struct TrackOptions {
   double max_accel = 10;         // flag samples with |a_z + g~| > max_accel * g~
   bool keep_track_ends = false;  // samples whose fit window was shifted (the first and last
                                  // window/2 points) are noisier: kept in /tracks, not in /samples
-  double max_residual_px = 0.5;  // flag samples whose local fit leaves a larger rms residual
+  double max_residual_px = 0.3;  // flag samples whose local fit leaves a larger rms residual
                                  // (a mis-link or an overlap inside the window)
   bool write_csv = false;
   int overlay_frames = 0;  // draw detections and tracks on the first N frames
