@@ -31,15 +31,29 @@ if(SPLASH_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# splash_add_module_test(<module> <sources...>): one test binary per module, label `unit`.
+# splash_add_module_test(<module> <sources...> [LIBS <libs...>]): one test binary per module,
+# label `unit`.
 function(splash_add_module_test module)
   if(NOT SPLASH_BUILD_TESTS)
     return()
   endif()
-  add_executable(${module}_test ${ARGN})
-  target_link_libraries(${module}_test PRIVATE splash_${module} GTest::gmock_main)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${module}_test ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${module}_test PRIVATE splash_${module} GTest::gmock_main ${ARG_LIBS})
   gtest_discover_tests(${module}_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endfunction()
+
+# splash_add_validation_test(<module> <test name> <source>): a long statistical check, label
+# `validation` (not in the default run).
+function(splash_add_validation_test module name source)
+  if(NOT SPLASH_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${module}_validation ${source})
+  target_link_libraries(${module}_validation PRIVATE splash_${module} GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${module}_validation)
+  set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 3600)
 endfunction()
 
 add_subdirectory(core)

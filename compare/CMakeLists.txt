@@ -7,14 +7,5 @@ target_include_directories(splash_compare SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
 splash_add_module_test(compare
   block_length_test.cc gamma_estimator_test.cc profiles_test.cc ratio_bootstrap_test.cc
-  synthetic_samples_test.cc)
-if(SPLASH_BUILD_TESTS)
-  target_link_libraries(compare_test PRIVATE GSL::gsl)
-endif()
-
-if(SPLASH_BUILD_TESTS)
-  add_executable(compare_validation coverage_study_validation.cc)
-  target_link_libraries(compare_validation PRIVATE splash_compare GTest::gtest_main)
-  add_test(NAME gamma_coverage_study COMMAND compare_validation)
-  set_tests_properties(gamma_coverage_study PROPERTIES LABELS validation TIMEOUT 3600)
-endif()
+  synthetic_samples_test.cc LIBS GSL::gsl)
+splash_add_validation_test(compare gamma_coverage_study coverage_study_validation.cc)

@@ -5,14 +5,6 @@ add_library(splash_tracking STATIC
   saltation_scene.cc scene_options.cc synth.cc track_evaluation.cc track_pipeline.cc velocity_fit.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-splash_add_module_test(tracking detector_test.cc linker_test.cc synth_test.cc track_pipeline_test.cc)
-if(SPLASH_BUILD_TESTS)
-  target_link_libraries(tracking_test PRIVATE GSL::gsl)
-endif()
-
-if(SPLASH_BUILD_TESTS)
-  add_executable(tracking_validation tracking_validation.cc)
-  target_link_libraries(tracking_validation PRIVATE splash_tracking GTest::gtest_main)
-  add_test(NAME tracking_accuracy COMMAND tracking_validation)
-  set_tests_properties(tracking_accuracy PROPERTIES LABELS validation TIMEOUT 3600)
-endif()
+splash_add_module_test(tracking detector_test.cc linker_test.cc synth_test.cc track_pipeline_test.cc
+  LIBS GSL::gsl)
+splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)
