@@ -6,3 +6,5 @@ add_executable(renderer_benchmark ${CMAKE_SOURCE_DIR}/tracking/renderer_benchmar
 target_link_libraries(renderer_benchmark PRIVATE splash_tracking benchmark::benchmark)
 add_executable(detector_benchmark ${CMAKE_SOURCE_DIR}/tracking/detector_benchmark.cc)
 target_link_libraries(detector_benchmark PRIVATE splash_tracking benchmark::benchmark)
+add_executable(dem2d_bed_benchmark ${CMAKE_SOURCE_DIR}/sim/dem2d_bed_benchmark.cc)
+target_link_libraries(dem2d_bed_benchmark PRIVATE splash_sim)

@@ -11,6 +11,9 @@
 // v_c = v_m - v_n - (omega_m r_m + omega_n r_n)(n_z, -n_x). Pure functions, thread-safe.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/error.h"
 #include "sim/drag.h"
 
@@ -26,6 +29,9 @@ struct ContactOptions {
   double k_t = 0;   // tangential stiffness (Cundall-Strack)
   TangentialLaw tangential = TangentialLaw::kRegularisedCoulomb;
   bool clamp_normal = true;
+  // > 0: normal damping per pair nu_n = alpha sqrt(m_eff k_n), which gives the same restitution
+  // for every pair (the DEM2D-BED-4k benchmark); 0: the constant nu_n above (the model).
+  double damping_alpha = 0;
 
   // The cited constants for gravity g (code units: 1/(s-1)) with the stiffness multiplied by
   // `stiffness_multiplier` and nu_n by its square root, which keeps the restitution.
@@ -61,8 +67,60 @@ struct ContactHistory {
 
 // Force between m and n with branch vector `r` = x_m - x_n (minimum image). Returns zeros when
 // the spheres do not overlap. `history` may be null for the regularised Coulomb law; with
-// Cundall-Strack it is updated with time step `dt`.
+// Cundall-Strack it is updated with time step `dt`. `m_eff` is used only with damping_alpha > 0.
 ContactForce ComputeContact(const Body& m, const Body& n, Vec2 r, const ContactOptions& o,
-                            double dt = 0, ContactHistory* history = nullptr);
+                            double dt = 0, ContactHistory* history = nullptr, double m_eff = 0);
+
+// The same law for overlapping bodies at distance `dist` > 0 (the DEM's inner loop): `nu_n` is
+// the pair's normal damping, `spring` the Cundall-Strack state (unused otherwise).
+inline ContactForce ContactKernel(const Body& m, const Body& n, Vec2 r, double dist,
+                                  const ContactOptions& o, double nu_n, double dt, Vec2* spring);
+
+inline ContactForce ContactKernel(const Body& m, const Body& n, Vec2 r, double dist,
+                                  const ContactOptions& o, double nu_n, double dt, Vec2* spring) {
+  ContactForce out;
+  const double delta = m.radius + n.radius - dist;
+  const double inv = 1.0 / dist;
+  const Vec2 nh{r.x * inv, r.z * inv};
+  const Vec2 dv{m.v.x - n.v.x, m.v.z - n.v.z};
+  const double delta_dot = -(dv.x * nh.x + dv.z * nh.z);
+  double fn = o.k_n * delta + nu_n * delta_dot;
+  if (o.clamp_normal && fn < 0) fn = 0;
+  // Tangential relative velocity at the contact point (model.md 2.4).
+  const double spin = m.omega * m.radius + n.omega * n.radius;
+  const Vec2 vc{dv.x - spin * nh.z, dv.z + spin * nh.x};
+  const double vcn = vc.x * nh.x + vc.z * nh.z;
+  const Vec2 vt{vc.x - vcn * nh.x, vc.z - vcn * nh.z};
+  const double fmax = o.mu * (fn > 0 ? fn : 0.0);
+  Vec2 ft;
+  if (o.tangential == TangentialLaw::kRegularisedCoulomb) {
+    const double vt2 = vt.x * vt.x + vt.z * vt.z;
+    if (vt2 > 0) {
+      const double vt_abs = std::sqrt(vt2);
+      const double f = std::min(o.nu_t * vt_abs, fmax);
+      ft = {-f * vt.x / vt_abs, -f * vt.z / vt_abs};
+    }
+  } else {
+    Vec2& s = *spring;
+    // Keep the spring in the current tangent plane, then integrate the slip.
+    const double sn = s.x * nh.x + s.z * nh.z;
+    s = {s.x - sn * nh.x + vt.x * dt, s.z - sn * nh.z + vt.z * dt};
+    ft = {-o.k_t * s.x, -o.k_t * s.z};
+    const double f2 = ft.x * ft.x + ft.z * ft.z;
+    if (f2 > fmax * fmax) {  // sliding: cap the force and the spring (Cundall & Strack 1979)
+      const double scale = f2 > 0 ? fmax / std::sqrt(f2) : 0.0;
+      ft = {ft.x * scale, ft.z * scale};
+      s = {-ft.x / o.k_t, -ft.z / o.k_t};
+    }
+  }
+  out.normal = fn;
+  out.tangential = ft;
+  out.overlap = delta;
+  out.on_m = {fn * nh.x + ft.x, fn * nh.z + ft.z};
+  const double lever = nh.z * ft.x - nh.x * ft.z;
+  out.torque_m = -m.radius * lever;
+  out.torque_n = -n.radius * lever;
+  return out;
+}
 
 }  // namespace splash::sim

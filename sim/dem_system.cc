@@ -2,10 +2,24 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
+#include <omp.h>
+
+#include "core/check.h"
 #include "sim/units.h"
 
 namespace splash::sim {
+namespace {
+
+double BodyMass(BodyShape shape, double d) {
+  return shape == BodyShape::kSphere ? SphereMass(d) : M_PI * d * d / 4;
+}
+double BodyInertia(BodyShape shape, double d) {
+  return shape == BodyShape::kSphere ? SphereInertia(d) : BodyMass(shape, d) * d * d / 8;
+}
+
+}  // namespace
 
 core::Status DemOptions::Validate(double min_diameter) const {
   using core::ErrorCode;
@@ -17,9 +31,9 @@ core::Status DemOptions::Validate(double min_diameter) const {
   if (!(g_reduced >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "g_reduced must be >= 0");
   }
-  const double m_min = SphereMass(min_diameter);
+  const double m_min = BodyMass(shape, min_diameter);
   const double tc_min = contact.ContactTime(m_min / 2);
-  if (dt < 0 || dt > tc_min / 5) {
+  if (!(dt >= 0) || dt > tc_min / 5) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "time.dt = {} is above the stability limit t_c,min/5 = {} (or negative)", dt,
                       tc_min / 5);
@@ -27,6 +41,8 @@ core::Status DemOptions::Validate(double min_diameter) const {
   if (!(max_overlap > 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "max_overlap must be > 0");
   }
+  if (!(skin > 0)) return core::Fail(ErrorCode::kInvalidArgument, "neighbour skin must be > 0");
+  if (threads < 0) return core::Fail(ErrorCode::kInvalidArgument, "threads must be >= 0");
   return core::Ok();
 }
 
@@ -47,9 +63,67 @@ core::Result<DemSystem> DemSystem::Create(std::vector<Particle> particles, const
                       o.length_x, dmax);
   }
   DemSystem s(std::move(particles), o);
-  s.dt_ = o.dt > 0 ? o.dt : o.contact.ContactTime(SphereMass(dmin) / 2) / 20;
+  s.dmin_ = dmin;
+  s.dmax_ = dmax;
+  s.dt_ = o.dt > 0 ? o.dt : o.contact.ContactTime(BodyMass(o.shape, dmin) / 2) / 20;
   SPLASH_RETURN_IF_ERROR(s.ComputeForces(nullptr));
   return s;
+}
+
+core::Result<DemSystem> DemSystem::Restore(DemState st, const DemOptions& o) {
+  const size_t n = st.particles.size();
+  if (n == 0 || st.force.size() != n || st.drag.size() != n || st.torque.size() != n ||
+      !(st.dt > 0)) {
+    return core::Fail(core::ErrorCode::kData, "DEM state is inconsistent ({} particles)", n);
+  }
+  double dmin = INFINITY, dmax = 0;
+  for (const Particle& q : st.particles) {
+    dmin = std::min(dmin, q.d);
+    dmax = std::max(dmax, q.d);
+  }
+  if (!(dmin > 0)) return core::Fail(core::ErrorCode::kData, "DEM state: diameters must be > 0");
+  SPLASH_RETURN_IF_ERROR(o.Validate(dmin));
+  DemSystem s(std::move(st.particles), o);
+  s.dmin_ = dmin;
+  s.dmax_ = dmax;
+  s.f_ = std::move(st.force);
+  s.drag_ = std::move(st.drag);
+  s.torque_ = std::move(st.torque);
+  s.dt_ = st.dt;
+  s.time_ = st.time;
+  s.step_ = st.step;
+  s.BuildNeighbourList();
+  if (o.contact.tangential == TangentialLaw::kCundallStrack) {
+    for (const DemState::Spring& sp : st.springs) {
+      const auto lo = std::lower_bound(s.pi_.begin(), s.pi_.end(), sp.i) - s.pi_.begin();
+      const auto hi = std::upper_bound(s.pi_.begin(), s.pi_.end(), sp.i) - s.pi_.begin();
+      const auto it = std::lower_bound(s.pj_.begin() + lo, s.pj_.begin() + hi, sp.j);
+      if (it == s.pj_.begin() + hi || *it != sp.j) {
+        return core::Fail(core::ErrorCode::kData,
+                          "DEM state: spring of pair ({}, {}) has no contact", sp.i, sp.j);
+      }
+      s.spring_[it - s.pj_.begin()] = sp.spring;
+    }
+  }
+  return s;
+}
+
+DemState DemSystem::SaveState() const {
+  DemState st;
+  st.particles = p_;
+  st.force = f_;
+  st.drag = drag_;
+  st.torque = torque_;
+  st.dt = dt_;
+  st.time = time_;
+  st.step = step_;
+  if (o_.contact.tangential == TangentialLaw::kCundallStrack) {
+    for (size_t k = 0; k < pi_.size(); ++k) {
+      if (spring_[k].x != 0 || spring_[k].z != 0)
+        st.springs.push_back({pi_[k], pj_[k], spring_[k]});
+    }
+  }
+  return st;
 }
 
 DemSystem::DemSystem(std::vector<Particle> p, const DemOptions& o) : o_(o), p_(std::move(p)) {
@@ -57,8 +131,8 @@ DemSystem::DemSystem(std::vector<Particle> p, const DemOptions& o) : o_(o), p_(s
   m_.resize(n);
   inertia_.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    m_[i] = SphereMass(p_[i].d);
-    inertia_[i] = SphereInertia(p_[i].d);
+    m_[i] = BodyMass(o_.shape, p_[i].d);
+    inertia_[i] = BodyInertia(o_.shape, p_[i].d);
     p_[i].x = std::fmod(std::fmod(p_[i].x, o_.length_x) + o_.length_x, o_.length_x);
   }
   f_.assign(n, {});
@@ -76,87 +150,176 @@ double DemSystem::KineticEnergy() const {
   return e;
 }
 
-core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid_u) {
+void DemSystem::BuildNeighbourList() {
   const size_t n = p_.size();
-  double dmax = 0, zmin = INFINITY;
-  for (const Particle& q : p_) {
-    dmax = std::max(dmax, q.d);
-    zmin = std::min(zmin, q.z);
-  }
+  const double cs = dmax_ + o_.skin;
+  const long ncx = std::max(3L, static_cast<long>(std::floor(o_.length_x / cs)));
+  const double cw = o_.length_x / ncx;
+  double zmin = INFINITY;
+  for (const Particle& q : p_) zmin = std::min(zmin, q.z);
+  std::vector<std::pair<long long, int>> keyed(n);
   for (size_t i = 0; i < n; ++i) {
-    f_[i] = {0, -m_[i] * o_.g_reduced};
-    torque_[i] = 0;
-    drag_[i] = {};
-    if (o_.drag && fluid_u && !p_[i].fixed) {
-      drag_[i] = DragForce({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz}, p_[i].d, o_.rho_f, o_.nu,
-                           o_.drag_law);
-      f_[i].x += drag_[i].x;
-      f_[i].z += drag_[i].z;
+    const long cx = std::min(ncx - 1, static_cast<long>(p_[i].x / cw));
+    const long cz = static_cast<long>((p_[i].z - zmin) / cs);
+    keyed[i] = {static_cast<long long>(cz) * ncx + cx, static_cast<int>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<long long> cell_key;
+  std::vector<size_t> cell_start;
+  for (size_t a = 0; a < n; ++a) {
+    if (a == 0 || keyed[a].first != keyed[a - 1].first) {
+      cell_key.push_back(keyed[a].first);
+      cell_start.push_back(a);
     }
   }
-  // Cell list: columns periodic in x, rows from the lowest particle up.
-  const int ncx = std::max(3, static_cast<int>(std::floor(o_.length_x / dmax)));
-  const double cw = o_.length_x / ncx;
-  std::unordered_map<long long, std::vector<int>> cells;
-  auto cell_key = [](long cx, long cz) { return (static_cast<long long>(cz) << 32) + cx; };
-  std::vector<std::pair<long, long>> where(n);
-  for (size_t i = 0; i < n; ++i) {
-    const long cx = std::min<long>(ncx - 1, static_cast<long>(p_[i].x / cw));
-    const long cz = static_cast<long>(std::floor((p_[i].z - zmin) / dmax));
-    where[i] = {cx, cz};
-    cells[cell_key(cx, cz)].push_back(static_cast<int>(i));
-  }
-  std::unordered_map<long long, ContactHistory> new_history;
-  for (size_t i = 0; i < n; ++i) {
-    const auto [cx, cz] = where[i];
-    for (long dz = -1; dz <= 1; ++dz) {
-      for (long dx = -1; dx <= 1; ++dx) {
-        const long nx = ((cx + dx) % ncx + ncx) % ncx;
-        auto it = cells.find(cell_key(nx, cz + dz));
-        if (it == cells.end()) continue;
-        for (int j : it->second) {
-          if (static_cast<size_t>(j) <= i) continue;  // each pair once
-          if (p_[i].fixed && p_[j].fixed) continue;
-          double rx = p_[i].x - p_[j].x;
-          rx -= o_.length_x * std::round(rx / o_.length_x);  // minimum image
-          const double rz = p_[i].z - p_[j].z;
-          const double reach = 0.5 * (p_[i].d + p_[j].d);
-          if (rx * rx + rz * rz >= reach * reach) continue;
-          const long long key = static_cast<long long>(i) * static_cast<long long>(n) + j;
-          ContactHistory* h = nullptr;
-          if (o_.contact.tangential == TangentialLaw::kCundallStrack) {
-            auto old = history_.find(key);
-            h = &new_history[key];
-            if (old != history_.end()) *h = old->second;
-          }
-          const Body bm{{p_[i].vx, p_[i].vz}, p_[i].omega, 0.5 * p_[i].d};
-          const Body bn{{p_[j].vx, p_[j].vz}, p_[j].omega, 0.5 * p_[j].d};
-          const ContactForce cf = ComputeContact(bm, bn, {rx, rz}, o_.contact, dt_, h);
-          if (cf.overlap > o_.max_overlap) {
-            return core::Fail(core::ErrorCode::kRuntime,
-                              "step {}: overlap {:.3g} d between particles {} at ({:.4g}, {:.4g}) "
-                              "and {} at ({:.4g}, {:.4g}) exceeds max_overlap {}",
-                              step_, cf.overlap, i, p_[i].x, p_[i].z, j, p_[j].x, p_[j].z,
-                              o_.max_overlap);
-          }
-          f_[i].x += cf.on_m.x;
-          f_[i].z += cf.on_m.z;
-          f_[j].x -= cf.on_m.x;
-          f_[j].z -= cf.on_m.z;
-          torque_[i] += cf.torque_m;
-          torque_[j] += cf.torque_n;
-          if (observer_) observer_({static_cast<int>(i), j, {rx, rz}, cf});
+  cell_start.push_back(n);
+  const double reach_skin_pad = o_.skin;
+  std::vector<long long> pairs;
+  pairs.reserve(4 * n);
+  auto consider = [&](int i, int j) {
+    if (p_[i].fixed && p_[j].fixed) return;
+    double rx = p_[i].x - p_[j].x;
+    if (rx > 0.5 * o_.length_x) rx -= o_.length_x;
+    if (rx < -0.5 * o_.length_x) rx += o_.length_x;
+    const double rz = p_[i].z - p_[j].z;
+    const double reach = 0.5 * (p_[i].d + p_[j].d) + reach_skin_pad;
+    if (rx * rx + rz * rz >= reach * reach) return;
+    const long long a = std::min(i, j), b = std::max(i, j);
+    pairs.push_back(a * static_cast<long long>(n) + b);
+  };
+  for (size_t c = 0; c < cell_key.size(); ++c) {
+    const long cz = static_cast<long>(cell_key[c] / ncx);
+    const long cx = static_cast<long>(cell_key[c] % ncx);
+    for (size_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+      for (size_t b = a + 1; b < cell_start[c + 1]; ++b) consider(keyed[a].second, keyed[b].second);
+    }
+    const long nb[4][2] = {{cx + 1, cz}, {cx - 1, cz + 1}, {cx, cz + 1}, {cx + 1, cz + 1}};
+    for (const auto& q : nb) {
+      const long key = q[1] * ncx + ((q[0] % ncx) + ncx) % ncx;
+      const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), key);
+      if (it == cell_key.end() || *it != key) continue;
+      const size_t c2 = it - cell_key.begin();
+      for (size_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+        for (size_t b = cell_start[c2]; b < cell_start[c2 + 1]; ++b) {
+          consider(keyed[a].second, keyed[b].second);
         }
       }
     }
   }
-  history_.swap(new_history);
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<int32_t> new_i(pairs.size()), new_j(pairs.size());
+  std::vector<Vec2> new_spring(pairs.size());
+  size_t old = 0;
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    new_i[k] = static_cast<int32_t>(pairs[k] / static_cast<long long>(n));
+    new_j[k] = static_cast<int32_t>(pairs[k] % static_cast<long long>(n));
+    // Carry the tangential springs over (both lists are sorted).
+    while (old < pi_.size() &&
+           (static_cast<long long>(pi_[old]) * static_cast<long long>(n) + pj_[old]) < pairs[k]) {
+      ++old;
+    }
+    if (old < pi_.size() && pi_[old] == new_i[k] && pj_[old] == new_j[k]) {
+      new_spring[k] = spring_[old];
+    }
+  }
+  pi_.swap(new_i);
+  pj_.swap(new_j);
+  spring_.swap(new_spring);
+  pair_force_.resize(pi_.size());
+  pair_r_.resize(pi_.size());
+  x_ref_.resize(n);
+  z_ref_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    x_ref_[i] = p_[i].x;
+    z_ref_[i] = p_[i].z;
+  }
+  list_valid_ = true;
+  ++rebuilds_;
+}
+
+core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid_u) {
+  const long n = static_cast<long>(p_.size());
+  if (!list_valid_) BuildNeighbourList();
+  const int nt = o_.threads > 0 ? o_.threads : omp_get_max_threads();
+  const bool with_drag = o_.drag && fluid_u;
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (long i = 0; i < n; ++i) {
+    f_[i] = {0, -m_[i] * o_.g_reduced};
+    torque_[i] = 0;
+    Vec2 fb{};
+    if (!p_[i].fixed) {
+      if (with_drag) {
+        fb = DragForce({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz}, p_[i].d, o_.rho_f, o_.nu,
+                       o_.drag_law);
+      }
+      if (body_force_) {
+        const Vec2 e = body_force_(i, p_[i]);
+        fb.x += e.x;
+        fb.z += e.z;
+      }
+    }
+    drag_[i] = fb;
+    f_[i].x += fb.x;
+    f_[i].z += fb.z;
+  }
+  const long np = static_cast<long>(pi_.size());
+  const double L = o_.length_x;
+  const ContactOptions& co = o_.contact;
+  const bool alpha = co.damping_alpha > 0;
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (long k = 0; k < np; ++k) {
+    const Particle& a = p_[pi_[k]];
+    const Particle& b = p_[pj_[k]];
+    double rx = a.x - b.x;
+    if (rx > 0.5 * L) rx -= L;
+    if (rx < -0.5 * L) rx += L;
+    const double rz = a.z - b.z;
+    const double ra = 0.5 * a.d, rb = 0.5 * b.d;
+    const double d2 = rx * rx + rz * rz;
+    if (d2 >= (ra + rb) * (ra + rb) || d2 == 0) {
+      pair_force_[k].overlap = 0;
+      spring_[k] = {};
+      continue;
+    }
+    double nu_n = co.nu_n;
+    if (alpha) {
+      const double ma = m_[pi_[k]], mb = m_[pj_[k]];
+      const double meff = a.fixed ? mb : b.fixed ? ma : ma * mb / (ma + mb);
+      nu_n = co.damping_alpha * std::sqrt(meff * co.k_n);
+    }
+    pair_r_[k] = {rx, rz};
+    pair_force_[k] = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb},
+                                   {rx, rz}, std::sqrt(d2), co, nu_n, dt_, &spring_[k]);
+  }
+  // Serial scatter in pair order: the sums do not depend on the thread count.
+  for (long k = 0; k < np; ++k) {
+    const ContactForce& cf = pair_force_[k];
+    if (!(cf.overlap > 0)) continue;
+    const int i = pi_[k], j = pj_[k];
+    if (cf.overlap > o_.max_overlap) {
+      return core::Fail(core::ErrorCode::kRuntime,
+                        "step {}: overlap {:.3g} d between particles {} at ({:.4g}, {:.4g}) and "
+                        "{} at ({:.4g}, {:.4g}) exceeds max_overlap {}",
+                        step_, cf.overlap, i, p_[i].x, p_[i].z, j, p_[j].x, p_[j].z,
+                        o_.max_overlap);
+    }
+    f_[i].x += cf.on_m.x;
+    f_[i].z += cf.on_m.z;
+    f_[j].x -= cf.on_m.x;
+    f_[j].z -= cf.on_m.z;
+    torque_[i] += cf.torque_m;
+    torque_[j] += cf.torque_n;
+    if (observer_) observer_({i, j, pair_r_[k], cf});
+  }
   return core::Ok();
 }
 
 core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   const double h = 0.5 * dt_;
-  for (size_t i = 0; i < p_.size(); ++i) {
+  const double L = o_.length_x;
+  const size_t n = p_.size();
+  double max_disp2 = 0;
+  for (size_t i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
     q.vx += h * f_[i].x / m_[i];
@@ -164,19 +327,34 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
     q.omega += h * torque_[i] / inertia_[i];
     q.x += dt_ * q.vx;
     q.z += dt_ * q.vz;
-    q.x = std::fmod(std::fmod(q.x, o_.length_x) + o_.length_x, o_.length_x);
+    if (q.x >= L) q.x -= L;
+    if (q.x < 0) q.x += L;
+    if (!(q.x >= 0 && q.x < L)) q.x = std::fmod(std::fmod(q.x, L) + L, L);
+    if (list_valid_) {
+      double dx = q.x - x_ref_[i];
+      if (dx > 0.5 * L) dx -= L;
+      if (dx < -0.5 * L) dx += L;
+      const double dz = q.z - z_ref_[i];
+      max_disp2 = std::max(max_disp2, dx * dx + dz * dz);
+    }
+    if (!std::isfinite(q.z) || !std::isfinite(q.vx) || !std::isfinite(q.vz) ||
+        !std::isfinite(q.omega)) {
+      return core::Fail(core::ErrorCode::kRuntime, "step {}: particle {} is not finite", step_, i);
+    }
+    if (q.z > o_.escape_height) {
+      return core::Fail(core::ErrorCode::kRuntime,
+                        "step {}: particle {} at ({:.4g}, {:.4g}) escaped above z = {} d", step_, i,
+                        q.x, q.z, o_.escape_height);
+    }
   }
+  if (!(4 * max_disp2 < o_.skin * o_.skin)) list_valid_ = false;
   SPLASH_RETURN_IF_ERROR(ComputeForces(fluid_u));
-  for (size_t i = 0; i < p_.size(); ++i) {
+  for (size_t i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
     q.vx += h * f_[i].x / m_[i];
     q.vz += h * f_[i].z / m_[i];
     q.omega += h * torque_[i] / inertia_[i];
-    if (!std::isfinite(q.x) || !std::isfinite(q.z) || !std::isfinite(q.vx) ||
-        !std::isfinite(q.vz)) {
-      return core::Fail(core::ErrorCode::kRuntime, "step {}: particle {} is not finite", step_, i);
-    }
   }
   time_ += dt_;
   ++step_;

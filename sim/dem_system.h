@@ -1,18 +1,24 @@
-// The 2D DEM particle system (docs/model.md 1-2, 4): spheres moving in the x-z plane with one
-// rotational degree of freedom, periodic in x with period L_x, open top, optional fixed (glued)
-// particles. Velocity Verlet (kick-drift-kick): forces at step n+1 use the new positions and the
-// half-step velocities. Contacts from a cell-list neighbour search (cells >= the largest
-// diameter), forces from sim/contact.h; gravity + buoyancy -g~ z^ and, optionally, drag in a
-// prescribed fluid profile u(z) (sim/drag.h). Code units of model.md 1.4.
+// The 2D DEM particle system (docs/model.md 1-2, 4): spheres (or, for the DEM2D benchmark, disks)
+// moving in the x-z plane with one rotational degree of freedom, periodic in x with period L_x,
+// open top, optional fixed (glued) particles. Velocity Verlet (kick-drift-kick): forces at step
+// n+1 use the new positions and the half-step velocities. Code units of model.md 1.4.
+//
+// Neighbour search: a Verlet pair list with a skin, built from a sorted cell list (cells >= the
+// largest diameter + skin) and rebuilt when a particle has moved more than skin/2. Pairs are kept
+// sorted by (i, j), so the forces do not depend on when the list was rebuilt. Forces: each pair's
+// contact force is computed in parallel (OpenMP), then added to the particles serially in pair
+// order, so results are bit-identical for any thread count. Body forces: gravity + buoyancy
+// -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h) and/or a body-force callback.
 //
 // Observers: a callback sees every active contact of every step (pair, branch vector, force), so
-// the fluctuation-energy diagnostics can accumulate contact terms without copying the loop.
-// Physics guards: a NaN or an overlap beyond `max_overlap` stops the run with the step, particle
-// ids and positions (kRuntime). Not thread-safe.
+// the fluctuation-energy diagnostics can accumulate contact terms without copying the loop; the
+// per-particle drag of the last step is visible through drag_force().
+// Physics guards: a NaN, an overlap beyond `max_overlap` or a grain above `escape_height` stops
+// the run with the step, particle ids and positions (kRuntime). Not thread-safe per object.
 #pragma once
 
+#include <cstdint>
 #include <functional>
-#include <unordered_map>
 #include <vector>
 
 #include "core/error.h"
@@ -29,28 +35,57 @@ struct Particle {
   bool fixed = false;     // glued: never moves, never integrated
 };
 
+// Mass and inertia of the bodies: spheres of density 1 (the model) or disks of areal density 1
+// with I = m r^2/2 (the DEM2D-BED-4k benchmark only).
+enum class BodyShape { kSphere, kDisk };
+
 struct DemOptions {
   double length_x = 20;    // periodic length L_x, d
   double dt = 0;           // time step; 0: t_c,min / 20
   double g_reduced = 0.5;  // g~ (code units: 1/s)
   ContactOptions contact;  // k_n etc. (ContactOptions::Cited(g))
+  BodyShape shape = BodyShape::kSphere;
   bool drag = false;
   double rho_f = 0.5, nu = 0.1;  // for drag (code units: 1/s, 1/Re)
   DragOptions drag_law;
-  double max_overlap = 0.5;  // d: physics guard
+  double skin = 0.2;           // Verlet-list skin, d
+  double max_overlap = 0.5;    // d: physics guard
+  double escape_height = 1e6;  // d: a grain above this stops the run
+  int threads = 0;             // OpenMP threads for the force loop; 0: OpenMP's default
   core::Status Validate(double min_diameter) const;
 };
 
 struct ContactEvent {
-  int m, n;            // particle indices (n may be fixed)
+  int m, n;            // particle indices (n may be fixed), m < n
   Vec2 r;              // x_m - x_n (minimum image)
   ContactForce force;  // on m
 };
 
+// Everything that determines the future of a system: with the same options, a system restored
+// from a State continues bit for bit as the original would have.
+struct DemState {
+  std::vector<Particle> particles;
+  std::vector<Vec2> force, drag;
+  std::vector<double> torque;
+  struct Spring {
+    int32_t i, j;
+    Vec2 spring;
+  };
+  std::vector<Spring> springs;  // Cundall-Strack history of the touching pairs
+  double dt = 0, time = 0;
+  int64_t step = 0;
+};
+
 class DemSystem {
  public:
+  // Body force on mobile particle i (added to gravity and drag, reported in drag_force()).
+  using BodyForce = std::function<Vec2(size_t i, const Particle& p)>;
+
   // Validates options against the particles (kInvalidArgument naming the field).
   static core::Result<DemSystem> Create(std::vector<Particle> particles, const DemOptions& o);
+  // Restores a saved state (same validation; the forces of the state are used as they are).
+  static core::Result<DemSystem> Restore(DemState state, const DemOptions& o);
+  DemState SaveState() const;
 
   // One time step. `fluid_u(z)` gives the fluid velocity for drag (ignored without drag).
   core::Status Step(const std::function<double(double)>& fluid_u = nullptr);
@@ -59,26 +94,42 @@ class DemSystem {
   void set_contact_observer(std::function<void(const ContactEvent&)> f) {
     observer_ = std::move(f);
   }
+  void set_body_force(BodyForce f) { body_force_ = std::move(f); }
   const std::vector<Particle>& particles() const { return p_; }
+  // Changing positions by more than skin/2 or diameters requires invalidate_neighbours().
   std::vector<Particle>& mutable_particles() { return p_; }
+  void invalidate_neighbours() { list_valid_ = false; }
   double dt() const { return dt_; }
   double time() const { return time_; }
   long step() const { return step_; }
+  const DemOptions& options() const { return o_; }
+  double mass(size_t i) const { return m_[i]; }
   // Kinetic energy (translation + rotation) of the mobile particles.
   double KineticEnergy() const;
-  // Drag force on particle i from the last step (zero without drag).
+  // Drag (plus body-force callback) force on particle i from the last step.
   Vec2 drag_force(size_t i) const { return drag_[i]; }
+  long neighbour_rebuilds() const { return rebuilds_; }
 
  private:
   DemSystem(std::vector<Particle> p, const DemOptions& o);
   core::Status ComputeForces(const std::function<double(double)>& fluid_u);
+  void BuildNeighbourList();
   DemOptions o_;
   std::vector<Particle> p_;
   std::vector<double> m_, inertia_;
   std::vector<Vec2> f_, drag_;
   std::vector<double> torque_;
-  std::unordered_map<long long, ContactHistory> history_;
+  // Verlet list: pairs (i < j) sorted, with their tangential springs and per-pair results.
+  std::vector<int32_t> pi_, pj_;
+  std::vector<Vec2> spring_;
+  std::vector<ContactForce> pair_force_;
+  std::vector<Vec2> pair_r_;
+  std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
+  bool list_valid_ = false;
+  long rebuilds_ = 0;
+  double dmax_ = 1, dmin_ = 1;
   std::function<void(const ContactEvent&)> observer_;
+  BodyForce body_force_;
   double dt_ = 0, time_ = 0;
   long step_ = 0;
 };

@@ -1,0 +1,50 @@
+// Method-of-planes momentum fluxes (docs/model.md 6.7, T1 and T3) at horizontal planes
+// z_e = z_first + k dz, k < count (DEM coordinates, d). Per step it accumulates
+//   contact part  (1/A) sum over mobile-mobile contacts whose branch segment crosses z_e of
+//                 F_i sign(z_m - z_n)  (the force on the upper grain from the lower one),
+//   kinetic part  (1/(A t)) sum over centre crossings of z_e of m v_i sign(dz),
+//   external part (1/A) sum over mobile grains above z_e of the external force (drag - m g~ z^),
+// with A = L_x W. P_zi = contact + kinetic (positive in compression); in steady state the
+// identity T1 reads P_zi(z_e) = -external_i(z_e), and T3: tau_f(z_e) - P_zx(z_e) = tau.
+// Not thread-safe per object (call from the DEM's serial observer and step loop).
+#pragma once
+
+#include <vector>
+
+#include "sim/dem_system.h"
+
+namespace splash::sim {
+
+class PlaneStress {
+ public:
+  PlaneStress() = default;
+  PlaneStress(double z_first, double dz, int count, double area);
+
+  // One contact (from DemSystem's observer) given the particle positions.
+  void AddContact(const ContactEvent& e, const std::vector<Particle>& p);
+  // After a step: `z_before` the centre heights before the step.
+  void AddStep(const DemSystem& sys, const std::vector<double>& z_before, double g_reduced);
+  // Fluid stress at the planes (one sample per call).
+  void AddFluidStress(const std::vector<double>& tau_f_at_planes);
+
+  std::vector<double> heights() const;
+  // Averages (NaN-free only after >= 1 step).
+  std::vector<double> P(int component) const;  // 0: P_zx, 1: P_zz
+  std::vector<double> contact(int component) const;
+  std::vector<double> kinetic(int component) const;
+  std::vector<double> external(int component) const;
+  std::vector<double> tau_f() const;
+  long steps() const { return steps_; }
+
+  // Flat state for checkpoints.
+  std::vector<double> Serialise() const;
+  bool Deserialise(const std::vector<double>& v);
+
+ private:
+  double z_first_ = 0, dz_ = 1, area_ = 1, dt_sum_ = 0;
+  int count_ = 0;
+  long steps_ = 0, fluid_samples_ = 0;
+  std::vector<double> contact_[2], kinetic_[2], external_[2], tau_f_;
+};
+
+}  // namespace splash::sim

@@ -1,0 +1,163 @@
+// A steady sediment-transport run of the Duran et al. (2012) model (docs/model.md 5): the bed is
+// built by random loose placement over a glued row and settled without flow; then the flow is
+// switched on (the quasi-steady fluid column of sim/fluid_column.h, driven by the particles'
+// drag averaged over `drag_average_time`), top-layer grains get an upward kick to seed
+// saltation, and after the spin-up the averages are accumulated: observables every
+// `series_interval`, kinetic profiles every `sample_every` steps, method-of-planes stresses every
+// step (sim/plane_stress.h). Steady state is tested as model.md 5.2 prescribes
+// (sim/steady_state.h) and reported, never assumed.
+//
+// Everything is in the DEM's code units (model.md 1.4): lengths d, velocities U = sqrt((s-1)gd),
+// times d/U, densities rho_p; heights in DEM coordinates (glued-row centres at z = 0) unless named
+// "above the bed". Runs are deterministic for a fixed seed and thread count (and the DEM's sums do
+// not depend on the thread count). Checkpoints hold the complete state: a resumed run gives the
+// same result, bit for bit, as an uninterrupted one. Not thread-safe per object.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "sim/dem_system.h"
+#include "sim/fluid_column.h"
+#include "sim/plane_stress.h"
+#include "sim/steady_state.h"
+#include "sim/units.h"
+
+namespace splash::sim {
+
+// The reference cessation thresholds of the paper at Re = 10 (model.md 5.4): 0.12 at s = 2,
+// 0.004 at s = 2000; 0 for any other (s, Re).
+double ReferenceThetaT(double s, double Re);
+
+struct TransportOptions {
+  // Flow (TOML [flow]). Theta > 0 is used as given; otherwise Theta = theta_ratio * Theta_t with
+  // Theta_t = theta_t (> 0) or the paper's reference value.
+  double s = 2000, Re = 10, theta = 0, theta_ratio = 2, theta_t = 0;
+  // Domain ([domain]); 0 = the model.md 5.2 default for the regime (s >= 100: saltation).
+  double length_x = 0;      // d; saltation 1000, bedload 100
+  double bed_depth = 10;    // d of mobile grains over the glued row
+  double fluid_height = 0;  // H, d; saltation 2000, bedload 100
+  double d_min = 0.8, d_max = 1.2;
+  // Contacts ([contact]).
+  double stiffness_multiplier = 1;
+  std::string tangential = "coulomb";  // "coulomb" (regularised) or "cundall-strack"
+  double mu = 0.5;
+  // Time ([time]); 0 = automatic.
+  double dt = 0;              // t_c,min / 20
+  double settle_time = 0;     // 3 sqrt(2 h_loose / g~)
+  double spinup_time = 0;     // saltation 1e4, bedload 1e3
+  double averaging_time = 0;  // saltation 5e4, bedload 5e3
+  // Fluid ([fluid]).
+  int fluid_every = 10;           // DEM steps per fluid update
+  double drag_average_time = 10;  // exponential average of the drag fed to the fluid
+  double seed_kick = -1;          // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
+  // Output ([output]); 0 = automatic.
+  double series_interval = 0;      // observables; saltation 10, bedload 1
+  double snapshot_interval = 0;    // particle snapshots; averaging_time / 20
+  double checkpoint_interval = 0;  // (spin-up + averaging) / 10
+  int sample_every = 10;           // DEM steps between kinetic profile samples
+  double profile_dz = 0.25;        // profile bins, d
+  double profile_height = 0;       // top of the profiles above the glued row; 150 / 40
+  double plane_dz = 0.5;           // spacing of the method-of-planes planes, d
+  uint64_t seed = 1;
+  int threads = 0;
+
+  // kInvalidArgument naming the TOML key (flow.s, flow.theta, domain.length_x, time.dt, ...).
+  core::Status Validate() const;
+  // Fills every automatic value (idempotent). Call after Validate().
+  TransportOptions Resolved() const;
+  bool saltation() const { return s >= 100; }
+  double Theta() const;
+  double ThetaT() const;
+};
+
+struct TransportSummary {
+  double theta = 0, theta_t = 0, s = 0, Re = 0;
+  long particles = 0, steps = 0;
+  double dt = 0, time = 0;
+  double z0 = 0, phi_b = 0;                 // bed surface (DEM coordinates) and bed solid fraction
+  double Q = 0, Q_se = 0;                   // rho_p d U, block standard error
+  double M = 0, M_se = 0;                   // rho_p d (mass above z0 per unit bed area)
+  double M_reference = 0, Q_reference = 0;  // model.md 7.3
+  double transport_height = 0;              // mass-weighted mean height of grains above the bed, d
+  TrendTest Q_trend, M_trend;
+  StressClosure closure;    // T3 over the planes >= 1 d above the bed surface
+  double t1_max_error = 0;  // max |P_zx + ext_x| / tau over the planes above the exclusion
+  bool steady = false;      // Q and M trend-free and the stress closure within 2 %
+};
+
+class TransportRun {
+ public:
+  struct Series {
+    std::vector<double> time, Q, M, kinetic_energy, tau_f_bed, bed_height;
+    std::vector<int64_t> step;
+  };
+  struct Snapshot {
+    int64_t step = 0;
+    double time = 0;
+    std::vector<double> x, z, vx, vz, omega;
+  };
+
+  // Builds and validates; does not run yet. `options` must already be validated.
+  static core::Result<TransportRun> Create(const TransportOptions& options);
+  // Loads a checkpoint written by WriteCheckpoint (kData naming the file if corrupted).
+  static core::Result<TransportRun> LoadCheckpoint(const std::filesystem::path& path);
+  core::Status WriteCheckpoint(const std::filesystem::path& path) const;
+
+  // Advances up to `max_steps` steps (or to the end). `on_progress` (may be null) is called
+  // every ~1 % of the run.
+  core::Status Advance(long max_steps, const std::function<void(const TransportRun&)>& on_progress);
+  bool done() const { return step_ >= total_steps_; }
+  long step() const { return step_; }
+  long total_steps() const { return total_steps_; }
+  const char* phase() const;
+
+  // Averages and tests; needs at least a few series samples in the averaging window.
+  core::Result<TransportSummary> Summarise() const;
+
+  const TransportOptions& options() const { return o_; }
+  const DemSystem& system() const { return *sys_; }
+  const FluidColumn& fluid() const { return column_; }
+  const Series& series() const { return series_; }
+  const std::vector<Snapshot>& snapshots() const { return snapshots_; }
+  const PlaneStress& planes() const { return planes_; }
+  double z_glue_top() const { return 0.5; }
+  // Time-averaged profiles over the averaging window.
+  struct Profiles {
+    std::vector<double> z;                        // bin centres, d
+    std::vector<double> density, velocity_x;      // rho (rho_p), <v_x> (U)
+    std::vector<double> fluid_z, solid_fraction;  // fluid cell centres and phi
+    std::vector<double> fluid_node_z, fluid_u;    // fluid nodes and <u>
+  };
+  Profiles AveragedProfiles() const;
+
+ private:
+  TransportRun() = default;
+  core::Status StartFlow();
+  void UpdateFluid();
+  void RecordSeries();
+  void SampleProfiles();
+  void TakeSnapshot();
+  double CurrentBedHeight() const;
+
+  TransportOptions o_;
+  FlowParameters flow_;
+  std::unique_ptr<DemSystem> sys_;
+  FluidColumn column_{FluidOptions{}};
+  std::vector<double> f_avg_;
+  long step_ = 0, settle_steps_ = 0, spin_steps_ = 0, avg_steps_ = 0, total_steps_ = 0;
+  long series_every_ = 1, snapshot_every_ = 1;
+  double last_bed_ = 0;
+  Series series_;
+  std::vector<Snapshot> snapshots_;
+  PlaneStress planes_;
+  // Profile accumulators (centre binning) and fluid-grid accumulators.
+  std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;
+  long profile_samples_ = 0, fluid_samples_ = 0;
+};
+
+}  // namespace splash::sim
