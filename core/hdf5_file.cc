@@ -79,9 +79,11 @@ Status WriteNumericAttr(hid_t obj, const std::string& name, T value, hid_t type,
 }
 
 Status WriteDataset(hid_t parent, const std::string& name, hid_t mem_type, hid_t file_type,
-                    const void* data, size_t n, const std::string& unit, const std::string& where) {
-  hsize_t dims[1] = {n};
-  H5Id space(H5Screate_simple(1, dims, nullptr), H5Id::Kind::kDataspace);
+                    const void* data, size_t n, const std::string& unit, const std::string& where,
+                    const std::vector<hsize_t>& shape = {}) {
+  std::vector<hsize_t> dims = shape.empty() ? std::vector<hsize_t>{n} : shape;
+  H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+             H5Id::Kind::kDataspace);
   H5Id dset(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
                        H5P_DEFAULT),
             H5Id::Kind::kDataset);
@@ -214,6 +216,50 @@ Status H5Group::WriteIntColumn(const std::string& name, std::span<const int64_t>
                                const std::string& unit) {
   return WriteDataset(id(), name, H5T_NATIVE_INT64, H5T_STD_I64LE, values.data(), values.size(),
                       unit, Where(name));
+}
+
+Status H5Group::WriteArray(const std::string& name, std::span<const double> values,
+                           const std::vector<size_t>& shape, const std::string& unit) {
+  size_t n = 1;
+  std::vector<hsize_t> dims;
+  for (size_t s : shape) {
+    n *= s;
+    dims.push_back(s);
+  }
+  if (n != values.size()) {
+    return Fail(ErrorCode::kInvalidArgument, "{}: {} values for shape of {} elements", Where(name),
+                values.size(), n);
+  }
+  return WriteDataset(id(), name, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, values.data(), n, unit,
+                      Where(name), dims);
+}
+
+Status H5Group::SetAttribute(const std::string& name, const std::vector<int64_t>& values) {
+  if (H5Aexists(id(), name.c_str()) > 0) H5Adelete(id(), name.c_str());
+  hsize_t dims[1] = {values.size()};
+  H5Id space(H5Screate_simple(1, dims, nullptr), H5Id::Kind::kDataspace);
+  H5Id attr(H5Acreate2(id(), name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            H5Id::Kind::kAttribute);
+  if (!attr.valid() || H5Awrite(attr.get(), H5T_NATIVE_INT64, values.data()) < 0) {
+    return Fail(ErrorCode::kIo, "{}:{}: cannot write attribute '{}'", file_, path_, name);
+  }
+  return Ok();
+}
+
+Status H5Group::SetAttribute(const std::string& name, const std::vector<std::string>& values) {
+  if (H5Aexists(id(), name.c_str()) > 0) H5Adelete(id(), name.c_str());
+  std::vector<const char*> ptrs;
+  for (const auto& s : values) ptrs.push_back(s.c_str());
+  H5Id type(H5Tcopy(H5T_C_S1), H5Id::Kind::kDatatype);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  hsize_t dims[1] = {values.size()};
+  H5Id space(H5Screate_simple(1, dims, nullptr), H5Id::Kind::kDataspace);
+  H5Id attr(H5Acreate2(id(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            H5Id::Kind::kAttribute);
+  if (!attr.valid() || H5Awrite(attr.get(), type.get(), ptrs.data()) < 0) {
+    return Fail(ErrorCode::kIo, "{}:{}: cannot write attribute '{}'", file_, path_, name);
+  }
+  return Ok();
 }
 
 Status H5Group::WriteScalar(const std::string& name, double value, const std::string& unit) {

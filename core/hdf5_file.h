@@ -74,6 +74,12 @@ class H5Group {
                         const std::string& unit);
   // A scalar stored as a 1-element dataset with a unit (calibration constants, parameters).
   Status WriteScalar(const std::string& name, double value, const std::string& unit);
+  // An N-d float64 dataset in C order (row-major) with a `unit` attribute.
+  Status WriteArray(const std::string& name, std::span<const double> values,
+                    const std::vector<size_t>& shape, const std::string& unit);
+  // 1-D integer and variable-length string array attributes (H5MD's version, boundary).
+  Status SetAttribute(const std::string& name, const std::vector<int64_t>& values);
+  Status SetAttribute(const std::string& name, const std::vector<std::string>& values);
   // Reads any numeric 1-D dataset as doubles; `unit` receives its unit attribute ("" if none).
   Result<std::vector<double>> ReadColumn(const std::string& name, std::string* unit = nullptr,
                                          bool* integer = nullptr) const;

@@ -133,7 +133,9 @@ DemSystem::DemSystem(std::vector<Particle> p, const DemOptions& o) : o_(o), p_(s
   for (size_t i = 0; i < n; ++i) {
     m_[i] = BodyMass(o_.shape, p_[i].d);
     inertia_[i] = BodyInertia(o_.shape, p_[i].d);
-    p_[i].x = std::fmod(std::fmod(p_[i].x, o_.length_x) + o_.length_x, o_.length_x);
+    if (!(p_[i].x >= 0 && p_[i].x < o_.length_x)) {  // wrap only when outside (exactness)
+      p_[i].x = std::fmod(std::fmod(p_[i].x, o_.length_x) + o_.length_x, o_.length_x);
+    }
   }
   f_.assign(n, {});
   drag_.assign(n, {});

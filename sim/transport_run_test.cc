@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "sim/dem_output.h"
+
 namespace splash::sim {
 namespace {
 
@@ -24,25 +26,158 @@ TransportOptions SmallBedload() {
   return o;
 }
 
-TEST(TransportRunTest, SmallBedloadRunClosesTheMomentumBalance) {
+TransportOptions Tiny() {
+  TransportOptions o = SmallBedload();
+  o.length_x = 12;
+  o.bed_depth = 3;
+  o.spinup_time = 5;
+  o.averaging_time = 5;
+  o.series_interval = 0.5;
+  o.snapshot_interval = 2;
+  return o;
+}
+
+void ExpectSameState(const TransportRun& a, const TransportRun& b) {
+  const auto& pa = a.system().particles();
+  const auto& pb = b.system().particles();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) {
+    // Bit for bit, not within a tolerance.
+    EXPECT_EQ(pa[i].x, pb[i].x) << i;
+    EXPECT_EQ(pa[i].z, pb[i].z) << i;
+    EXPECT_EQ(pa[i].vx, pb[i].vx) << i;
+    EXPECT_EQ(pa[i].vz, pb[i].vz) << i;
+    EXPECT_EQ(pa[i].omega, pb[i].omega) << i;
+  }
+  EXPECT_EQ(a.series().Q, b.series().Q);
+  EXPECT_EQ(a.series().M, b.series().M);
+  EXPECT_EQ(a.planes().P(0), b.planes().P(0));
+  EXPECT_EQ(a.fluid().u(), b.fluid().u());
+  ASSERT_EQ(a.snapshots().size(), b.snapshots().size());
+}
+
+TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
+  // s = 2 at Theta = 2 Theta_t: transport is sustained, the method-of-planes identity T1 holds
+  // and fluid + granular shear stress equals the imposed stress above the bed (T3).
   auto run = TransportRun::Create(SmallBedload());
   ASSERT_TRUE(run) << run.error().message;
   ASSERT_TRUE(run->Advance(run->total_steps(), nullptr));
   auto s = run->Summarise();
   ASSERT_TRUE(s) << s.error().message;
-  std::printf(
-      "N %ld z0 %.2f phi_b %.3f Q %.4g +- %.2g (ref %.3g) M %.4g +- %.2g (ref %.3g) height %.2f "
-      "T1 %.3g closure %.3g at %.1f steady %d\n",
-      s->particles, s->z0, s->phi_b, s->Q, s->Q_se, s->Q_reference, s->M, s->M_se, s->M_reference,
-      s->transport_height, s->t1_max_error, s->closure.max_relative_error, s->closure.at_height,
-      s->steady);
+  std::printf("%s", FormatSummary(*s).c_str());
+  EXPECT_GT(s->Q, 5 * s->Q_se) << "transport died out";
+  EXPECT_GT(s->M, 0.05);
+  EXPECT_LT(s->t1_max_error, 0.03);
+  EXPECT_TRUE(s->closure.closed) << s->closure.max_relative_error;
+  EXPECT_NEAR(s->phi_b, 0.57, 0.05);  // random 2D packing of spheres with W = d (model.md 5.2)
+  // Above the transport layer the fluid carries all the stress.
   const auto zp = run->planes().heights();
-  const auto pzx = run->planes().P(0), ext = run->planes().external(0), tf = run->planes().tau_f();
-  for (size_t k = 0; k < zp.size(); k += 4) {
-    std::printf("z %.2f  -Pzx %.4g  ext %.4g  tau_f %.4g  sum/tau %.4f\n", zp[k], -pzx[k], ext[k],
-                tf[k], (tf[k] - pzx[k]) / (s->theta / 2));
+  const auto tf = run->planes().tau_f();
+  EXPECT_NEAR(tf.back(), s->theta / 2, 1e-12);
+}
+
+TEST(TransportRunTest, RestartIsBitIdentical) {
+  auto whole = TransportRun::Create(Tiny());
+  ASSERT_TRUE(whole) << whole.error().message;
+  ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
+  auto first = TransportRun::Create(Tiny());
+  ASSERT_TRUE(first);
+  // Stop inside the averaging window, checkpoint, reload, finish.
+  const long cut = first->total_steps() - 1234;
+  ASSERT_TRUE(first->Advance(cut, nullptr));
+  const auto path = std::filesystem::temp_directory_path() / "splash_restart_test.bin";
+  ASSERT_TRUE(first->WriteCheckpoint(path));
+  auto resumed = TransportRun::LoadCheckpoint(path);
+  ASSERT_TRUE(resumed) << resumed.error().message;
+  EXPECT_EQ(resumed->step(), cut);
+  ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
+  ExpectSameState(*whole, *resumed);
+  std::filesystem::remove(path);
+}
+
+TEST(TransportRunTest, DeterministicAndIndependentOfTheThreadCount) {
+  TransportOptions o = Tiny();
+  o.threads = 1;
+  auto a = TransportRun::Create(o);
+  o.threads = 2;
+  auto b = TransportRun::Create(o);
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE(a->Advance(a->total_steps(), nullptr));
+  ASSERT_TRUE(b->Advance(b->total_steps(), nullptr));
+  ExpectSameState(*a, *b);
+}
+
+TEST(TransportRunTest, CorruptedCheckpointIsDetectedNotLoaded) {
+  auto run = TransportRun::Create(Tiny());
+  ASSERT_TRUE(run);
+  ASSERT_TRUE(run->Advance(2000, nullptr));
+  const auto path = std::filesystem::temp_directory_path() / "splash_corrupt_test.bin";
+  ASSERT_TRUE(run->WriteCheckpoint(path));
+  const auto size = std::filesystem::file_size(path);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(size / 2));
+    char c = 0;
+    f.read(&c, 1);
+    f.seekp(static_cast<std::streamoff>(size / 2));
+    c = static_cast<char>(c ^ 0x10);
+    f.write(&c, 1);
   }
-  EXPECT_GT(s->Q, 0);
+  auto bad = TransportRun::LoadCheckpoint(path);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, core::ErrorCode::kData);
+  EXPECT_NE(bad.error().message.find("checksum"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find(path.string()), std::string::npos);
+  std::filesystem::resize_file(path, size - 100);
+  bad = TransportRun::LoadCheckpoint(path);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("truncated"), std::string::npos) << bad.error().message;
+  std::filesystem::remove(path);
+}
+
+TEST(TransportRunTest, ImpossibleParametersNameTheField) {
+  auto expect_field = [](TransportOptions o, const char* field) {
+    auto st = o.Validate();
+    ASSERT_FALSE(st) << field;
+    EXPECT_EQ(st.error().code, core::ErrorCode::kInvalidArgument);
+    EXPECT_NE(st.error().message.find(field), std::string::npos) << st.error().message;
+  };
+  TransportOptions o = SmallBedload();
+  o.s = 1.0;
+  expect_field(o, "flow.s");
+  o = SmallBedload();
+  o.theta = -0.1;
+  expect_field(o, "flow.theta");
+  o = SmallBedload();
+  o.theta_ratio = 0;
+  expect_field(o, "flow.theta_ratio");
+  o = SmallBedload();
+  o.length_x = 2;
+  expect_field(o, "domain.length_x");
+  o = SmallBedload();
+  o.dt = 0.01;  // t_c,min/5 is ~0.004 at s = 2
+  expect_field(o, "time.dt");
+  o = SmallBedload();
+  o.s = 3;  // no reference threshold
+  expect_field(o, "flow.theta_t");
+  o = SmallBedload();
+  o.tangential = "spring";
+  expect_field(o, "contact.tangential");
+}
+
+TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {
+  TransportOptions o = Tiny();
+  o.theta_ratio = 0.5;
+  o.spinup_time = 20;
+  auto run = TransportRun::Create(o);
+  ASSERT_TRUE(run);
+  ASSERT_TRUE(run->Advance(run->total_steps(), nullptr));
+  auto s = run->Summarise();
+  ASSERT_TRUE(s) << s.error().message;
+  // M counts the centres above the half-solid-fraction surface, so a static bed has M > 0: test
+  // the motion instead. Q at 2 Theta_t is ~0.15 (test above).
+  EXPECT_LT(std::fabs(s->Q), 1e-3);
+  EXPECT_LT(run->series().kinetic_energy.back(), 1e-4);
 }
 
 }  // namespace

@@ -120,4 +120,35 @@ expect_text "$tmp/t4/summary.json" '"skipped_frames": 1' "skipped frame is count
 if ! diff <(grep -v '^#' "$tmp/a.csv") <(grep -v '^#' "$tmp/b.csv") >/dev/null; then
   echo "FAIL: synth-samples not deterministic"; fail=1
 fi
+
+# dem run: a quick bedload run end to end, interrupted + resumed = uninterrupted, bad input.
+src=$(cd "$(dirname "$0")/.." && pwd)
+quick=(--config "$src/data_samples/dem/quick_bedload.toml" --spinup 20 --averaging 20)
+expect_rc 0 "dem run: quick bedload" "$SPLASH" -q dem run "${quick[@]}" --output-dir "$tmp/d1"
+expect_text "$tmp/out" "steady state:" "dem run prints the steady-state tests"
+expect_text "$tmp/out" "method of planes" "dem run prints the momentum closure"
+for f in dem.h5 summary.json dem.pvd checkpoint.bin config.toml; do
+  [ -s "$tmp/d1/$f" ] || { echo "FAIL: dem run did not write $f"; fail=1; }
+done
+expect_rc 0 "dem run: stop early with a checkpoint" "$SPLASH" -q dem run "${quick[@]}" --output-dir "$tmp/d2" --max-steps 20000
+expect_text "$tmp/out" "resume" "an interrupted run says how to resume"
+expect_rc 0 "dem run --resume" "$SPLASH" -q dem run --resume "$tmp/d2"
+if ! diff <(grep -v -E '"(created_utc|command_line|host)"' "$tmp/d1/summary.json") \
+          <(grep -v -E '"(created_utc|command_line|host)"' "$tmp/d2/summary.json") >/dev/null; then
+  echo "FAIL: resumed dem run differs from the uninterrupted one"; fail=1
+else
+  echo "ok: resumed dem run equals the uninterrupted one"
+fi
+expect_rc 2 "dem run: existing run needs --resume" "$SPLASH" -q dem run "${quick[@]}" --output-dir "$tmp/d1"
+expect_rc 2 "dem run: s <= 1" "$SPLASH" -q dem run "${quick[@]}" --s 1 --output-dir "$tmp/d3"
+expect_text "$tmp/err" "flow.s" "s <= 1 names the field"
+expect_rc 2 "dem run: Theta <= 0" "$SPLASH" -q dem run "${quick[@]}" --theta -0.1 --output-dir "$tmp/d3"
+expect_text "$tmp/err" "flow.theta" "Theta <= 0 names the field"
+expect_rc 2 "dem run: L_x of two grains" "$SPLASH" -q dem run "${quick[@]}" --length-x 2 --output-dir "$tmp/d3"
+expect_text "$tmp/err" "domain.length_x" "small L_x names the field"
+expect_rc 2 "dem run: dt above the stability limit" "$SPLASH" -q dem run "${quick[@]}" --dt 0.1 --output-dir "$tmp/d3"
+expect_text "$tmp/err" "time.dt" "large dt names the field"
+printf 'garbage' | dd of="$tmp/d2/checkpoint.bin" bs=1 seek=100 conv=notrunc 2>/dev/null
+expect_rc 1 "dem run: corrupted checkpoint is not loaded" "$SPLASH" -q dem run --resume "$tmp/d2"
+expect_text "$tmp/err" "corrupted checkpoint" "corrupted checkpoint is named"
 exit $fail

@@ -35,5 +35,6 @@ std::unique_ptr<Command> MakeGammaCoverageCommand();
 std::unique_ptr<Command> MakeSynthSamplesCommand();
 std::unique_ptr<Command> MakeSynthCommand();
 std::unique_ptr<Command> MakeTrackCommand();
+std::unique_ptr<Command> MakeDemCommand();
 
 }  // namespace splash::tools

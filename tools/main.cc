@@ -52,6 +52,9 @@ int Main(int argc, char** argv) {
   entries.push_back({"synth-samples",
                      "synthetic samples table with exactly known gamma (correlated PTV-like data)",
                      MakeSynthSamplesCommand()});
+  entries.push_back({"dem",
+                     "2D DEM of steady sediment transport coupled to the 1D mixing-length fluid",
+                     MakeDemCommand()});
   entries.push_back(
       {"info", "print version, git revision and library versions", MakeInfoCommand()});
 

@@ -1,0 +1,281 @@
+#include "sim/dem_output.h"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/hdf5_file.h"
+#include "core/version.h"
+
+namespace splash::sim {
+namespace {
+
+using core::H5Group;
+
+core::Status WriteTimeSeries(H5Group& parent, const std::string& name,
+                             const std::vector<int64_t>& step, const std::vector<double>& time,
+                             const std::vector<double>& value, const std::string& unit) {
+  auto g = parent.CreateGroup(name);
+  if (!g) return tl::unexpected(g.error());
+  SPLASH_RETURN_IF_ERROR(g->WriteIntColumn("step", step, ""));
+  SPLASH_RETURN_IF_ERROR(g->WriteColumn("time", time, "d/U"));
+  return g->WriteColumn("value", value, unit);
+}
+
+core::Status WriteSnapshots(H5Group& all, const TransportRun& run) {
+  const auto& snaps = run.snapshots();
+  const size_t t = snaps.size();
+  const size_t n = run.system().particles().size();
+  std::vector<int64_t> step;
+  std::vector<double> time, pos, vel, omega;
+  for (const auto& s : snaps) {
+    step.push_back(s.step);
+    time.push_back(s.time);
+    for (size_t i = 0; i < n; ++i) {
+      pos.push_back(s.x[i]);
+      pos.push_back(s.z[i]);
+      vel.push_back(s.vx[i]);
+      vel.push_back(s.vz[i]);
+      omega.push_back(s.omega[i]);
+    }
+  }
+  struct Element {
+    const char* name;
+    const std::vector<double>* data;
+    std::vector<size_t> shape;
+    const char* unit;
+  };
+  for (const Element& e :
+       {Element{"position", &pos, {t, n, 2}, "d"}, Element{"velocity", &vel, {t, n, 2}, "U"},
+        Element{"angular_velocity", &omega, {t, n}, "U/d (clockwise)"}}) {
+    auto g = all.CreateGroup(e.name);
+    if (!g) return tl::unexpected(g.error());
+    SPLASH_RETURN_IF_ERROR(g->WriteIntColumn("step", step, ""));
+    SPLASH_RETURN_IF_ERROR(g->WriteColumn("time", time, "d/U"));
+    SPLASH_RETURN_IF_ERROR(g->WriteArray("value", *e.data, e.shape, e.unit));
+  }
+  std::vector<double> diameter;
+  std::vector<int64_t> species;
+  for (const Particle& p : run.system().particles()) {
+    diameter.push_back(p.d);
+    species.push_back(p.fixed ? 1 : 0);
+  }
+  SPLASH_RETURN_IF_ERROR(all.WriteColumn("diameter", diameter, "d"));
+  SPLASH_RETURN_IF_ERROR(all.WriteIntColumn("species", species, "0 mobile, 1 glued"));
+  return core::Ok();
+}
+
+core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
+  auto g = root.CreateGroup("summary");
+  if (!g) return tl::unexpected(g.error());
+  const std::pair<const char*, double> v[] = {
+      {"theta", s.theta},
+      {"theta_t", s.theta_t},
+      {"bed_surface_z0", s.z0},
+      {"bed_solid_fraction", s.phi_b},
+      {"Q", s.Q},
+      {"Q_se", s.Q_se},
+      {"M", s.M},
+      {"M_se", s.M_se},
+      {"Q_reference_model_md_7_3", s.Q_reference},
+      {"M_reference_model_md_7_3", s.M_reference},
+      {"transport_layer_height", s.transport_height},
+      {"Q_trend_relative_change", s.Q_trend.change},
+      {"Q_trend_slope", s.Q_trend.slope},
+      {"Q_trend_slope_se", s.Q_trend.slope_se},
+      {"M_trend_relative_change", s.M_trend.change},
+      {"M_trend_slope", s.M_trend.slope},
+      {"M_trend_slope_se", s.M_trend.slope_se},
+      {"stress_closure_max_relative_error", s.closure.max_relative_error},
+      {"stress_closure_worst_height", s.closure.at_height},
+      {"method_of_planes_T1_max_error", s.t1_max_error},
+      {"time", s.time},
+      {"dt", s.dt}};
+  for (const auto& [k, x] : v) SPLASH_RETURN_IF_ERROR(g->SetAttribute(k, x));
+  SPLASH_RETURN_IF_ERROR(g->SetAttribute("steady", static_cast<int64_t>(s.steady)));
+  SPLASH_RETURN_IF_ERROR(g->SetAttribute("particles", static_cast<int64_t>(s.particles)));
+  return g->SetAttribute(
+      "units", "Q: rho_p d U; M: rho_p d; heights: d in DEM coordinates (glued row at 0)");
+}
+
+}  // namespace
+
+core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& run,
+                       const std::optional<TransportSummary>& summary,
+                       const core::Provenance& provenance) {
+  return core::WriteAtomically(path, [&](const std::filesystem::path& tmp) -> core::Status {
+    auto f = core::H5File::Create(tmp);
+    if (!f) return tl::unexpected(f.error());
+    H5Group& root = f->root();
+    const TransportOptions& o = run.options();
+    auto h5md = root.CreateGroup("h5md");
+    if (!h5md) return tl::unexpected(h5md.error());
+    SPLASH_RETURN_IF_ERROR(h5md->SetAttribute("version", std::vector<int64_t>{1, 1}));
+    auto author = h5md->CreateGroup("author");
+    if (!author) return tl::unexpected(author.error());
+    SPLASH_RETURN_IF_ERROR(author->SetAttribute("name", "splash user"));
+    auto creator = h5md->CreateGroup("creator");
+    if (!creator) return tl::unexpected(creator.error());
+    SPLASH_RETURN_IF_ERROR(creator->SetAttribute("name", "splash dem run"));
+    SPLASH_RETURN_IF_ERROR(creator->SetAttribute("version", core::Version()));
+    // Particles.
+    auto particles = root.CreateGroup("particles");
+    if (!particles) return tl::unexpected(particles.error());
+    auto all = particles->CreateGroup("all");
+    if (!all) return tl::unexpected(all.error());
+    auto box = all->CreateGroup("box");
+    if (!box) return tl::unexpected(box.error());
+    SPLASH_RETURN_IF_ERROR(box->SetAttribute("dimension", static_cast<int64_t>(2)));
+    SPLASH_RETURN_IF_ERROR(
+        box->SetAttribute("boundary", std::vector<std::string>{"periodic", "none"}));
+    const std::vector<double> edges = {o.length_x, o.fluid_height};
+    SPLASH_RETURN_IF_ERROR(box->WriteColumn("edges", edges, "d"));
+    SPLASH_RETURN_IF_ERROR(WriteSnapshots(*all, run));
+    // Observables.
+    auto obs = root.CreateGroup("observables");
+    if (!obs) return tl::unexpected(obs.error());
+    const auto& s = run.series();
+    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "Q", s.step, s.time, s.Q, "rho_p d U"));
+    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "M", s.step, s.time, s.M, "rho_p d"));
+    SPLASH_RETURN_IF_ERROR(
+        WriteTimeSeries(*obs, "kinetic_energy", s.step, s.time, s.kinetic_energy, "rho_p d U^2"));
+    SPLASH_RETURN_IF_ERROR(
+        WriteTimeSeries(*obs, "fluid_stress_bed", s.step, s.time, s.tau_f_bed, "rho_p U^2"));
+    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "bed_height", s.step, s.time, s.bed_height, "d"));
+    // Instantaneous fluid profile.
+    auto fluid = root.CreateGroup("fluid");
+    if (!fluid) return tl::unexpected(fluid.error());
+    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("z", run.fluid().z(), "d"));
+    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("u", run.fluid().u(), "U"));
+    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("mixing_length", run.fluid().mixing_length(), "d"));
+    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("tau_f", run.fluid().tau_f(), "rho_p U^2"));
+    // Averaged profiles and planes.
+    auto prof = root.CreateGroup("profiles");
+    if (!prof) return tl::unexpected(prof.error());
+    const auto p = run.AveragedProfiles();
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("z", p.z, "d"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("density", p.density, "rho_p"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("velocity_x", p.velocity_x, "U"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_cell_z", p.fluid_z, "d"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("solid_fraction", p.solid_fraction, "1"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_node_z", p.fluid_node_z, "d"));
+    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_u", p.fluid_u, "U"));
+    const PlaneStress& pl = run.planes();
+    if (pl.steps() > 0) {
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("plane_z", pl.heights(), "d"));
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx", pl.P(0), "rho_p U^2"));
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zz", pl.P(1), "rho_p U^2"));
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_contact", pl.contact(0), "rho_p U^2"));
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_kinetic", pl.kinetic(0), "rho_p U^2"));
+      SPLASH_RETURN_IF_ERROR(
+          prof->WriteColumn("external_force_above_x", pl.external(0), "rho_p U^2"));
+      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("tau_f_planes", pl.tau_f(), "rho_p U^2"));
+    }
+    if (summary) SPLASH_RETURN_IF_ERROR(WriteSummaryGroup(root, *summary));
+    auto params = root.CreateGroup("parameters");
+    if (!params) return tl::unexpected(params.error());
+    SPLASH_RETURN_IF_ERROR(params->SetAttribute("resolved_config", provenance.config_toml));
+    SPLASH_RETURN_IF_ERROR(params->SetAttribute("progress_step", static_cast<int64_t>(run.step())));
+    SPLASH_RETURN_IF_ERROR(
+        params->SetAttribute("total_steps", static_cast<int64_t>(run.total_steps())));
+    SPLASH_RETURN_IF_ERROR(params->SetAttribute("phase", run.phase()));
+    SPLASH_RETURN_IF_ERROR(params->SetAttribute("dt", run.system().dt()));
+    SPLASH_RETURN_IF_ERROR(core::WriteProvenance(root, provenance));
+    return f->Close();
+  });
+}
+
+core::Status WriteParaView(const std::filesystem::path& dir, const TransportRun& run) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir / "snapshots", ec);
+  if (ec) {
+    return core::Fail(core::ErrorCode::kIo, "{}: cannot create directory: {}",
+                      (dir / "snapshots").string(), ec.message());
+  }
+  const auto& ps = run.system().particles();
+  std::string pvd =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  for (const auto& s : run.snapshots()) {
+    const std::string name = fmt::format("snapshots/step_{:010d}.vtp", s.step);
+    std::string x = fmt::format(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+        "byte_order=\"LittleEndian\">\n<PolyData>\n<Piece NumberOfPoints=\"{}\" "
+        "NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+        "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        s.x.size());
+    for (size_t i = 0; i < s.x.size(); ++i) x += fmt::format("{} 0 {}\n", s.x[i], s.z[i]);
+    x += "</DataArray>\n</Points>\n<PointData Scalars=\"diameter\" Vectors=\"velocity\">\n";
+    x += "<DataArray type=\"Float64\" Name=\"diameter\" format=\"ascii\">\n";
+    for (const Particle& p : ps) x += fmt::format("{}\n", p.d);
+    x += "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" "
+         "format=\"ascii\">\n";
+    for (size_t i = 0; i < s.x.size(); ++i) x += fmt::format("{} 0 {}\n", s.vx[i], s.vz[i]);
+    x += "</DataArray>\n<DataArray type=\"Float64\" Name=\"omega\" format=\"ascii\">\n";
+    for (double w : s.omega) x += fmt::format("{}\n", w);
+    x += "</DataArray>\n<DataArray type=\"Int32\" Name=\"glued\" format=\"ascii\">\n";
+    for (const Particle& p : ps) x += p.fixed ? "1\n" : "0\n";
+    x += "</DataArray>\n</PointData>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+    SPLASH_RETURN_IF_ERROR(core::WriteTextAtomically(dir / name, x));
+    pvd +=
+        fmt::format("<DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n", s.time, name);
+  }
+  pvd += "</Collection>\n</VTKFile>\n";
+  return core::WriteTextAtomically(dir / "dem.pvd", pvd);
+}
+
+core::Status WriteSummaryJson(const std::filesystem::path& path, const TransportSummary& s,
+                              const core::Provenance& provenance) {
+  nlohmann::json j;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  j["theta"] = s.theta;
+  j["theta_t"] = s.theta_t;
+  j["theta_over_theta_t"] = s.theta_t > 0 ? num(s.theta / s.theta_t) : nlohmann::json();
+  j["s"] = s.s;
+  j["Re"] = s.Re;
+  j["particles"] = s.particles;
+  j["steps"] = s.steps;
+  j["time"] = s.time;
+  j["bed_surface_z0"] = s.z0;
+  j["bed_solid_fraction"] = s.phi_b;
+  j["Q"] = {{"value", s.Q},
+            {"se", s.Q_se},
+            {"reference_model_md_7_3", s.Q_reference},
+            {"unit", "rho_p d U"}};
+  j["M"] = {{"value", s.M},
+            {"se", s.M_se},
+            {"reference_model_md_7_3", s.M_reference},
+            {"unit", "rho_p d"}};
+  j["transport_layer_height"] = num(s.transport_height);
+  j["steady_state"] = {{"steady", s.steady},
+                       {"Q_trend_no_trend", s.Q_trend.no_trend},
+                       {"Q_trend_relative_change", num(s.Q_trend.change)},
+                       {"M_trend_no_trend", s.M_trend.no_trend},
+                       {"M_trend_relative_change", num(s.M_trend.change)},
+                       {"stress_closure_max_relative_error", s.closure.max_relative_error},
+                       {"stress_closure_worst_height", s.closure.at_height},
+                       {"stress_closure_within_2_percent", s.closure.closed},
+                       {"method_of_planes_T1_max_error", s.t1_max_error}};
+  j["provenance"] = nlohmann::json::parse(provenance.ToJson());
+  return core::WriteTextAtomically(path, j.dump(2) + "\n");
+}
+
+std::string FormatSummary(const TransportSummary& s) {
+  return fmt::format(
+      "Theta = {:.4g} (Theta/Theta_t = {:.3g}), {} grains, t = {:.4g} d/U\n"
+      "bed surface z0 = {:.3f} d (phi_b = {:.3f}); transport layer height {:.3g} d\n"
+      "Q = {:.4g} +- {:.2g} rho_p d U   (model.md 7.3: {:.3g}; ratio {:.2f})\n"
+      "M = {:.4g} +- {:.2g} rho_p d     ((Theta - Theta_t)/0.63 = {:.3g}; ratio {:.2f})\n"
+      "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
+      "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
+      "method of planes T1 max error {:.2f} % of tau)\n",
+      s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
+      s.transport_height, s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se,
+      s.M_reference, s.M / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
+      s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
+      s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
+      s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error);
+}
+
+}  // namespace splash::sim
