@@ -27,11 +27,13 @@ int main(int argc, char** argv) {
   }
   int threads = 1;
   long steps = 20000, warmup = 2000;
+  double skin = 0.2;
   for (int a = 2; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--threads") threads = std::atoi(argv[a + 1]);
     if (k == "--steps") steps = std::atol(argv[a + 1]);
     if (k == "--warmup") warmup = std::atol(argv[a + 1]);
+    if (k == "--skin") skin = std::atof(argv[a + 1]);
   }
   std::ifstream in(argv[1]);
   if (!in) {
@@ -68,7 +70,7 @@ int main(int argc, char** argv) {
   o.g_reduced = 1.0;
   o.shape = BodyShape::kDisk;
   o.dt = 1e-4;
-  o.skin = 0.2;
+  o.skin = skin;
   o.threads = threads;
   o.contact.k_n = 2e5;
   o.contact.nu_n = 0;
@@ -109,8 +111,9 @@ int main(int argc, char** argv) {
   getrusage(RUSAGE_SELF, &ru);
   std::printf(
       "particles %zu threads %d steps %ld wall_s %.3f particle_steps_per_s %.4g rebuilds %ld "
-      "mean_vx %.4f ymax %.3f peak_rss_mb %.1f\n",
+      "mean_vx %.4f ymax %.3f pairs %zu peak_rss_mb %.1f\n",
       ps.size(), threads, steps, wall, ps.size() * static_cast<double>(steps) / wall,
-      sys->neighbour_rebuilds() - rebuilds0, vx / mobile, ymax, ru.ru_maxrss / 1024.0);
+      sys->neighbour_rebuilds() - rebuilds0, vx / mobile, ymax, sys->num_pairs(),
+      ru.ru_maxrss / 1024.0);
   return 0;
 }

@@ -130,9 +130,13 @@ DemSystem::DemSystem(std::vector<Particle> p, const DemOptions& o) : o_(o), p_(s
   const size_t n = p_.size();
   m_.resize(n);
   inertia_.resize(n);
+  inv_m_.resize(n);
+  inv_i_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     m_[i] = BodyMass(o_.shape, p_[i].d);
     inertia_[i] = BodyInertia(o_.shape, p_[i].d);
+    inv_m_[i] = 1.0 / m_[i];
+    inv_i_[i] = 1.0 / inertia_[i];
     if (!(p_[i].x >= 0 && p_[i].x < o_.length_x)) {  // wrap only when outside (exactness)
       p_[i].x = std::fmod(std::fmod(p_[i].x, o_.length_x) + o_.length_x, o_.length_x);
     }
@@ -227,6 +231,7 @@ void DemSystem::BuildNeighbourList() {
   pi_.swap(new_i);
   pj_.swap(new_j);
   spring_.swap(new_spring);
+  pair_out_.resize(pi_.size());
   pair_force_.resize(pi_.size());
   pair_r_.resize(pi_.size());
   x_ref_.resize(n);
@@ -268,8 +273,9 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   const double L = o_.length_x;
   const ContactOptions& co = o_.contact;
   const bool alpha = co.damping_alpha > 0;
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (long k = 0; k < np; ++k) {
+  const bool observe = static_cast<bool>(observer_);
+  if (observe) pair_force_.resize(np);
+  auto pair = [&](long k) -> double {
     const Particle& a = p_[pi_[k]];
     const Particle& b = p_[pj_[k]];
     double rx = a.x - b.x;
@@ -279,9 +285,10 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
     const double ra = 0.5 * a.d, rb = 0.5 * b.d;
     const double d2 = rx * rx + rz * rz;
     if (d2 >= (ra + rb) * (ra + rb) || d2 == 0) {
-      pair_force_[k].overlap = 0;
+      pair_out_[k] = {0, 0, 0, 0};
       spring_[k] = {};
-      continue;
+      if (observe) pair_force_[k].overlap = 0;
+      return 0.0;
     }
     double nu_n = co.nu_n;
     if (alpha) {
@@ -289,29 +296,53 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
       const double meff = a.fixed ? mb : b.fixed ? ma : ma * mb / (ma + mb);
       nu_n = co.damping_alpha * std::sqrt(meff * co.k_n);
     }
-    pair_r_[k] = {rx, rz};
-    pair_force_[k] = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb},
-                                   {rx, rz}, std::sqrt(d2), co, nu_n, dt_, &spring_[k]);
-  }
-  // Serial scatter in pair order: the sums do not depend on the thread count.
-  for (long k = 0; k < np; ++k) {
-    const ContactForce& cf = pair_force_[k];
-    if (!(cf.overlap > 0)) continue;
-    const int i = pi_[k], j = pj_[k];
-    if (cf.overlap > o_.max_overlap) {
-      return core::Fail(core::ErrorCode::kRuntime,
-                        "step {}: overlap {:.3g} d between particles {} at ({:.4g}, {:.4g}) and "
-                        "{} at ({:.4g}, {:.4g}) exceeds max_overlap {}",
-                        step_, cf.overlap, i, p_[i].x, p_[i].z, j, p_[j].x, p_[j].z,
-                        o_.max_overlap);
+    const ContactForce cf = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb},
+                                          {rx, rz}, std::sqrt(d2), co, nu_n, dt_, &spring_[k]);
+    pair_out_[k] = {cf.on_m.x, cf.on_m.z, cf.torque_m, cf.torque_n};
+    if (observe) {
+      pair_r_[k] = {rx, rz};
+      pair_force_[k] = cf;
     }
-    f_[i].x += cf.on_m.x;
-    f_[i].z += cf.on_m.z;
-    f_[j].x -= cf.on_m.x;
-    f_[j].z -= cf.on_m.z;
-    torque_[i] += cf.torque_m;
-    torque_[j] += cf.torque_n;
-    if (observer_) observer_({i, j, pair_r_[k], cf});
+    return cf.overlap;
+  };
+  double max_overlap = 0;
+  auto scatter = [&](long k) {
+    const PairOut& q = pair_out_[k];
+    const int i = pi_[k], j = pj_[k];
+    f_[i].x += q.fx;
+    f_[i].z += q.fz;
+    f_[j].x -= q.fx;
+    f_[j].z -= q.fz;
+    torque_[i] += q.tm;
+    torque_[j] += q.tn;
+  };
+  {
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_overlap)
+    for (long k = 0; k < np; ++k) max_overlap = std::max(max_overlap, pair(k));
+    // Serial scatter in pair order: the sums do not depend on the thread count. Pairs out of
+    // contact add exact zeros.
+    for (long k = 0; k < np; ++k) scatter(k);
+  }
+  if (max_overlap > o_.max_overlap) {
+    for (long k = 0; k < np; ++k) {
+      const int i = pi_[k], j = pj_[k];
+      double rx = p_[i].x - p_[j].x;
+      rx -= L * std::round(rx / L);
+      const double overlap =
+          0.5 * (p_[i].d + p_[j].d) - std::sqrt(rx * rx + std::pow(p_[i].z - p_[j].z, 2));
+      if (overlap > o_.max_overlap) {
+        return core::Fail(core::ErrorCode::kRuntime,
+                          "step {}: overlap {:.3g} d between particles {} at ({:.4g}, {:.4g}) "
+                          "and {} at ({:.4g}, {:.4g}) exceeds max_overlap {}",
+                          step_, overlap, i, p_[i].x, p_[i].z, j, p_[j].x, p_[j].z, o_.max_overlap);
+      }
+    }
+  }
+  if (observe) {
+    for (long k = 0; k < np; ++k) {
+      if (!(pair_force_[k].overlap > 0)) continue;
+      observer_({pi_[k], pj_[k], pair_r_[k], pair_force_[k]});
+    }
   }
   return core::Ok();
 }
@@ -324,9 +355,9 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   for (size_t i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
-    q.vx += h * f_[i].x / m_[i];
-    q.vz += h * f_[i].z / m_[i];
-    q.omega += h * torque_[i] / inertia_[i];
+    q.vx += h * f_[i].x * inv_m_[i];
+    q.vz += h * f_[i].z * inv_m_[i];
+    q.omega += h * torque_[i] * inv_i_[i];
     q.x += dt_ * q.vx;
     q.z += dt_ * q.vz;
     if (q.x >= L) q.x -= L;
@@ -354,9 +385,9 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   for (size_t i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
-    q.vx += h * f_[i].x / m_[i];
-    q.vz += h * f_[i].z / m_[i];
-    q.omega += h * torque_[i] / inertia_[i];
+    q.vx += h * f_[i].x * inv_m_[i];
+    q.vz += h * f_[i].z * inv_m_[i];
+    q.omega += h * torque_[i] * inv_i_[i];
   }
   time_ += dt_;
   ++step_;

@@ -109,6 +109,7 @@ class DemSystem {
   // Drag (plus body-force callback) force on particle i from the last step.
   Vec2 drag_force(size_t i) const { return drag_[i]; }
   long neighbour_rebuilds() const { return rebuilds_; }
+  size_t num_pairs() const { return pi_.size(); }
 
  private:
   DemSystem(std::vector<Particle> p, const DemOptions& o);
@@ -116,13 +117,17 @@ class DemSystem {
   void BuildNeighbourList();
   DemOptions o_;
   std::vector<Particle> p_;
-  std::vector<double> m_, inertia_;
+  std::vector<double> m_, inertia_, inv_m_, inv_i_;
   std::vector<Vec2> f_, drag_;
   std::vector<double> torque_;
   // Verlet list: pairs (i < j) sorted, with their tangential springs and per-pair results.
   std::vector<int32_t> pi_, pj_;
   std::vector<Vec2> spring_;
-  std::vector<ContactForce> pair_force_;
+  struct PairOut {
+    double fx, fz, tm, tn;  // force on i, torques on i and j
+  };
+  std::vector<PairOut> pair_out_;
+  std::vector<ContactForce> pair_force_;  // full results, kept only while observed
   std::vector<Vec2> pair_r_;
   std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
   bool list_valid_ = false;
