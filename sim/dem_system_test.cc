@@ -217,3 +217,47 @@ TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
 
 }  // namespace
 }  // namespace splash::sim
+
+namespace splash::sim {
+namespace {
+
+TEST(DemSystemTest, EscapedGrainStopsTheRunNamingItsPosition) {
+  DemOptions o = Options(0.0);
+  o.escape_height = 50;
+  auto s = DemSystem::Create({{5.0, 49.0, 0.0, 1.0, 0.0, 1.0, false}}, o);
+  ASSERT_TRUE(s) << s.error().message;
+  auto st = s->Run(static_cast<long>(5 / s->dt()));
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, core::ErrorCode::kRuntime);
+  EXPECT_NE(st.error().message.find("particle 0 at (5"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("escaped"), std::string::npos);
+}
+
+TEST(DemSystemTest, SavedStateContinuesBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Particle> ps;
+  for (int i = 0; i < 10; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
+  for (int i = 0; i < 20; ++i) {
+    ps.push_back(
+        {0.5 + 0.45 * i, 1.3 + (i % 2) * 1.25, 0.2 * u(rng), 0, 0, 0.8 + 0.4 * u(rng), false});
+  }
+  DemOptions o = Options(1.0 / 2000, 10);
+  o.contact.tangential = TangentialLaw::kCundallStrack;  // springs are part of the state
+  auto a = DemSystem::Create(ps, o);
+  ASSERT_TRUE(a) << a.error().message;
+  auto st = a->Run(3000);
+  ASSERT_TRUE(st) << st.error().message;
+  auto b = DemSystem::Restore(a->SaveState(), o);
+  ASSERT_TRUE(b) << b.error().message;
+  ASSERT_TRUE(a->Run(3000));
+  ASSERT_TRUE(b->Run(3000));
+  for (size_t i = 0; i < ps.size(); ++i) {
+    EXPECT_EQ(a->particles()[i].x, b->particles()[i].x);
+    EXPECT_EQ(a->particles()[i].vz, b->particles()[i].vz);
+    EXPECT_EQ(a->particles()[i].omega, b->particles()[i].omega);
+  }
+}
+
+}  // namespace
+}  // namespace splash::sim

@@ -97,6 +97,75 @@ core::Status FluidColumn::SolveQuasiSteady(const FlowParameters& flow,
   return core::Ok();
 }
 
+core::Status FluidColumn::StepTransient(const FlowParameters& flow,
+                                        const std::vector<double>& drag_per_volume, double dt) {
+  const size_t n = num_cells();
+  SPLASH_CHECK(drag_per_volume.empty() || drag_per_volume.size() == n,
+               "drag profile has {} cells, grid has {}", drag_per_volume.size(), n);
+  const double rho_f = flow.rho_f(), nu = flow.nu();
+  // Frozen eddy viscosity per cell (mixing length at the cell's middle).
+  std::vector<double> nut(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double lm = 0.5 * (l_[k] + l_[k + 1]);
+    nut[k] = nu + lm * lm * std::fabs((u_[k + 1] - u_[k]) / cell_height(k));
+  }
+  auto f = [&](size_t k) { return drag_per_volume.empty() ? 0.0 : drag_per_volume[k]; };
+  // Unknowns u_1..u_n; node k's control volume is half of each adjacent cell.
+  std::vector<double> a(n + 1, 0), b(n + 1, 0), c(n + 1, 0), r(n + 1, 0);
+  for (size_t k = 1; k <= n; ++k) {
+    const double below = nut[k - 1] / cell_height(k - 1);
+    const double vol = 0.5 * (cell_height(k - 1) + (k < n ? cell_height(k) : 0.0));
+    const double force =
+        0.5 * (f(k - 1) * cell_height(k - 1) + (k < n ? f(k) * cell_height(k) : 0.0)) / rho_f;
+    b[k] = vol / dt + below;
+    a[k] = -below;
+    r[k] = vol / dt * u_[k] - force;
+    if (k < n) {
+      const double above = nut[k] / cell_height(k);
+      b[k] += above;
+      c[k] = -above;
+    } else {
+      r[k] += flow.tau() / rho_f;  // imposed stress at the top
+    }
+  }
+  // Thomas algorithm (u_0 = 0 drops out of the first row).
+  for (size_t k = 2; k <= n; ++k) {
+    const double w = a[k] / b[k - 1];
+    b[k] -= w * c[k - 1];
+    r[k] -= w * r[k - 1];
+  }
+  u_[0] = 0;
+  u_[n] = r[n] / b[n];
+  for (size_t k = n - 1; k >= 1; --k) u_[k] = (r[k] - c[k] * u_[k + 1]) / b[k];
+  // Mixing length marched upward with the new velocities; stress at the nodes from the cells.
+  l_[0] = o_.l_seed;
+  for (size_t k = 0; k < n; ++k) {
+    const double h = cell_height(k) / o_.substeps;
+    double l = l_[k];
+    for (int s = 0; s < o_.substeps; ++s) {
+      const double um = u_[k] + (u_[k + 1] - u_[k]) * (s + 0.5) / o_.substeps;
+      const double l_half = l + 0.5 * h * MixingLengthSlope(um, l, nu, o_.kappa, o_.r_c);
+      l += h * MixingLengthSlope(um, l_half, nu, o_.kappa, o_.r_c);
+    }
+    l_[k + 1] = l;
+  }
+  for (size_t k = 0; k < n; ++k) {
+    const double lm = 0.5 * (l_[k] + l_[k + 1]);
+    const double s = (u_[k + 1] - u_[k]) / cell_height(k);
+    const double t = rho_f * (nu + lm * lm * std::fabs(s)) * s;
+    tau_f_[k] = k == 0 ? t : 0.5 * (tau_f_[k] + t);
+    tau_f_[k + 1] = t;
+  }
+  tau_f_[n] = flow.tau();
+  for (size_t k = 0; k <= n; ++k) {
+    if (!std::isfinite(u_[k]) || !std::isfinite(l_[k])) {
+      return core::Fail(core::ErrorCode::kRuntime,
+                        "transient fluid step produced a non-finite velocity at z = {} d", z_[k]);
+    }
+  }
+  return core::Ok();
+}
+
 double FluidColumn::VelocityAt(double z) const {
   if (z <= z_.front()) return 0.0;
   if (z >= z_.back()) return u_.back();

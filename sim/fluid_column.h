@@ -44,6 +44,24 @@ class FluidColumn {
   core::Status SolveQuasiSteady(const FlowParameters& flow,
                                 const std::vector<double>& drag_per_volume);
 
+  // Transient option (model.md 3.5, Campmans' scheme): one backward-Euler step of length `dt` of
+  //   rho_f du/dt = d tau_f/dz - f_x,  tau_f = rho_f (nu + l^2 |du/dz|) du/dz,
+  // with the eddy viscosity frozen from the current profile (a tridiagonal solve, unconditionally
+  // stable), u = 0 at the bottom and tau_f = tau at the top; then l is marched upward with the
+  // new u. Starts from the current u (zero, or a previous solve). Its steady limit is the
+  // quasi-steady solution. kRuntime when the result is not finite.
+  core::Status StepTransient(const FlowParameters& flow, const std::vector<double>& drag_per_volume,
+                             double dt);
+
+  // Restores a saved profile (checkpoints); false when the sizes do not match the grid.
+  bool SetState(std::vector<double> u, std::vector<double> l, std::vector<double> tau_f) {
+    if (u.size() != z_.size() || l.size() != z_.size() || tau_f.size() != z_.size()) return false;
+    u_ = std::move(u);
+    l_ = std::move(l);
+    tau_f_ = std::move(tau_f);
+    return true;
+  }
+
   const std::vector<double>& u() const { return u_; }
   const std::vector<double>& mixing_length() const { return l_; }
   const std::vector<double>& tau_f() const { return tau_f_; }

@@ -78,6 +78,35 @@ TEST(FluidColumnTest, ParticleDragCarriesStressAndStopsTheFlowInTheBed) {
   EXPECT_LT(std::fabs(col.VelocityAt(5.0)), 1e-2 * col.VelocityAt(50.0));
 }
 
+TEST(FluidColumnTest, TransientSolveRelaxesToTheQuasiSteadyProfile) {
+  // The transient option's steady limit is the quasi-steady solution, with and without a drag
+  // layer; the backward-Euler step is stable for time steps far above the viscous limit.
+  FlowParameters flow{2, 10, 0.24};
+  FluidOptions o;
+  o.height = 60;
+  for (bool with_bed : {false, true}) {
+    FluidColumn steady(o), transient(o);
+    std::vector<double> f(steady.num_cells(), 0.0);
+    if (with_bed) {
+      double thick = 0;
+      for (size_t k = 0; k < f.size(); ++k) {
+        if (steady.z()[k + 1] <= 5) thick += steady.cell_height(k);
+      }
+      for (size_t k = 0; k < f.size(); ++k) {
+        if (steady.z()[k + 1] <= 5) f[k] = 0.9 * flow.tau() / thick;
+      }
+    }
+    ASSERT_TRUE(steady.SolveQuasiSteady(flow, f));
+    for (int it = 0; it < 3000; ++it) ASSERT_TRUE(transient.StepTransient(flow, f, 5.0));
+    for (double z : {2.0, 6.0, 10.0, 30.0, 59.0}) {
+      EXPECT_NEAR(transient.VelocityAt(z), steady.VelocityAt(z), 0.01 * steady.VelocityAt(59))
+          << "z = " << z << " bed " << with_bed;
+    }
+    EXPECT_NEAR(transient.tau_f()[transient.num_cells() / 2],
+                steady.tau_f()[steady.num_cells() / 2], 0.01 * flow.tau());
+  }
+}
+
 TEST(FluidColumnTest, GridIsStretchedAndCoversTheColumn) {
   FluidOptions o;
   o.height = 100;

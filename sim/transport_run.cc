@@ -80,6 +80,10 @@ core::Status TransportOptions::Validate() const {
     if (!(v >= 0) || !std::isfinite(v)) return Bad(fmt::format("{} must be >= 0, got {}", name, v));
   }
   if (fluid_every < 1) return Bad("fluid.fluid_every must be >= 1");
+  if (fluid_solver != "quasi-steady" && fluid_solver != "transient") {
+    return Bad(fmt::format("fluid.solver must be \"quasi-steady\" or \"transient\", got \"{}\"",
+                           fluid_solver));
+  }
   if (!(drag_average_time >= 0)) return Bad("fluid.drag_average_time must be >= 0");
   if (sample_every < 1) return Bad("output.sample_every must be >= 1");
   if (!(profile_dz > 0)) return Bad("output.profile_dz must be > 0");
@@ -345,7 +349,9 @@ core::Status TransportRun::Advance(long max_steps,
     if (averaging) planes_.AddStep(*sys_, z_before, flow_.g_reduced());
     if (flowing && (step_ - flow_on) % o_.fluid_every == 0) {
       UpdateFluid();
-      auto fs = column_.SolveQuasiSteady(flow_, f_avg_);
+      auto fs = o_.fluid_solver == "transient"
+                    ? column_.StepTransient(flow_, f_avg_, o_.fluid_every * sys_->dt())
+                    : column_.SolveQuasiSteady(flow_, f_avg_);
       if (!fs) {
         sys_->set_contact_observer(nullptr);
         return core::Fail(core::ErrorCode::kRuntime, "step {}: fluid solve failed: {}", step_,
@@ -504,6 +510,7 @@ void PutOptions(CheckpointWriter& w, const TransportOptions& o) {
     w.Put(v);
   }
   w.Put(o.tangential);
+  w.Put(o.fluid_solver);
   for (int64_t v : {static_cast<int64_t>(o.fluid_every), static_cast<int64_t>(o.sample_every),
                     static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads)}) {
     w.Put(v);
@@ -542,6 +549,9 @@ core::Status GetOptions(CheckpointReader& r, TransportOptions& o) {
   auto t = r.GetString("options.tangential");
   if (!t) return tl::unexpected(t.error());
   o.tangential = *t;
+  auto fsolver = r.GetString("options.fluid_solver");
+  if (!fsolver) return tl::unexpected(fsolver.error());
+  o.fluid_solver = *fsolver;
   int64_t iv[4];
   for (int64_t& v : iv) {
     auto x = r.GetInt("options");
@@ -591,6 +601,9 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
   }
   w.Put(planes_.Serialise());
   for (const auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) w.Put(*v);
+  w.Put(column_.u());
+  w.Put(column_.mixing_length());
+  w.Put(column_.tau_f());
   return w.WriteFile(path);
 }
 
@@ -684,11 +697,14 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
     if (x->size() != v->size()) return fail("profile sizes");
     *v = std::move(*x);
   }
-  if (!r->at_end()) return fail("trailing bytes");
-  // The fluid column is a deterministic function of the averaged drag.
-  if (run->step_ > run->settle_steps_) {
-    SPLASH_RETURN_IF_ERROR(run->column_.SolveQuasiSteady(run->flow_, run->f_avg_));
+  auto fu = r->GetDoubles("fluid.u");
+  auto fl = r->GetDoubles("fluid.l");
+  auto ft = r->GetDoubles("fluid.tau_f");
+  if (!fu || !fl || !ft) return fail("fluid profile");
+  if (!run->column_.SetState(std::move(*fu), std::move(*fl), std::move(*ft))) {
+    return fail("fluid profile size");
   }
+  if (!r->at_end()) return fail("trailing bytes");
   return run;
 }
 

@@ -52,9 +52,10 @@ struct TransportOptions {
   double spinup_time = 0;     // saltation 1e4, bedload 1e3
   double averaging_time = 0;  // saltation 5e4, bedload 5e3
   // Fluid ([fluid]).
-  int fluid_every = 10;           // DEM steps per fluid update
-  double drag_average_time = 10;  // exponential average of the drag fed to the fluid
-  double seed_kick = -1;          // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
+  std::string fluid_solver = "quasi-steady";  // or "transient" (model.md 3.5, A15)
+  int fluid_every = 10;                       // DEM steps per fluid update
+  double drag_average_time = 10;              // exponential average of the drag fed to the fluid
+  double seed_kick = -1;  // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
   // Output ([output]); 0 = automatic.
   double series_interval = 0;      // observables; saltation 10, bedload 1
   double snapshot_interval = 0;    // particle snapshots; averaging_time / 20

@@ -95,6 +95,25 @@ TEST(TransportRunTest, RestartIsBitIdentical) {
   std::filesystem::remove(path);
 }
 
+TEST(TransportRunTest, RestartIsBitIdenticalWithTheTransientFluid) {
+  TransportOptions o = Tiny();
+  o.fluid_solver = "transient";
+  auto whole = TransportRun::Create(o);
+  ASSERT_TRUE(whole) << whole.error().message;
+  ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
+  auto first = TransportRun::Create(o);
+  ASSERT_TRUE(first);
+  ASSERT_TRUE(first->Advance(first->total_steps() - 777, nullptr));
+  const auto path = std::filesystem::temp_directory_path() / "splash_restart_transient.bin";
+  ASSERT_TRUE(first->WriteCheckpoint(path));
+  auto resumed = TransportRun::LoadCheckpoint(path);
+  ASSERT_TRUE(resumed) << resumed.error().message;
+  ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
+  ExpectSameState(*whole, *resumed);
+  EXPECT_NE(whole->fluid().u().back(), 0.0);
+  std::filesystem::remove(path);
+}
+
 TEST(TransportRunTest, DeterministicAndIndependentOfTheThreadCount) {
   TransportOptions o = Tiny();
   o.threads = 1;
