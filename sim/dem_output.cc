@@ -91,6 +91,12 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"stress_closure_max_relative_error", s.closure.max_relative_error},
       {"stress_closure_worst_height", s.closure.at_height},
       {"method_of_planes_T1_max_error", s.t1_max_error},
+      {"gamma_13d_mass_weighted", s.gamma_window_mass},
+      {"gamma_13d_number_weighted", s.gamma_window_number},
+      {"P_coll_above_minus_4d", s.p_coll_above_minus4},
+      {"P_coll_whole_range", s.p_coll_all},
+      {"E1_residual_over_peak", s.e1_residual},
+      {"E2_residual_over_peak", s.e2_residual},
       {"time", s.time},
       {"dt", s.dt}};
   for (const auto& [k, x] : v) SPLASH_RETURN_IF_ERROR(g->SetAttribute(k, x));
@@ -172,6 +178,41 @@ core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& ru
       SPLASH_RETURN_IF_ERROR(
           prof->WriteColumn("external_force_above_x", pl.external(0), "rho_p U^2"));
       SPLASH_RETURN_IF_ERROR(prof->WriteColumn("tau_f_planes", pl.tau_f(), "rho_p U^2"));
+    }
+    if (run.energy().kinetic_samples() > 0 && run.energy().contact_steps() > 0) {
+      // Fluctuation-energy balance profiles (model.md 6; code units, DEM coordinates).
+      auto eg = obs->CreateGroup("energy_balance");
+      if (!eg) return tl::unexpected(eg.error());
+      const auto e = run.energy().Compute(1.0 / o.s, run.exclusion_top());
+      const std::pair<const char*, std::pair<const std::vector<double>*, const char*>> cols[] = {
+          {"z", {&e.z, "d"}},
+          {"rho", {&e.rho, "rho_p"}},
+          {"velocity_x", {&e.vx, "U"}},
+          {"T_xx", {&e.T_xx, "U^2"}},
+          {"T_zz", {&e.T_zz, "U^2"}},
+          {"T", {&e.T, "U^2"}},
+          {"P_t_zx", {&e.P_t_zx, "rho_p U^2"}},
+          {"P_t_zz", {&e.P_t_zz, "rho_p U^2"}},
+          {"P_c_zx", {&e.P_c_zx, "rho_p U^2"}},
+          {"P_c_zz", {&e.P_c_zz, "rho_p U^2"}},
+          {"P_c_xx", {&e.P_c_xx, "rho_p U^2"}},
+          {"q_t_zxx", {&e.q_t_zxx, "rho_p U^3"}},
+          {"q_t_zzz", {&e.q_t_zzz, "rho_p U^3"}},
+          {"q_c_zxx", {&e.q_c_zxx, "rho_p U^3"}},
+          {"q_c_zzz", {&e.q_c_zzz, "rho_p U^3"}},
+          {"gamma_drag_xx", {&e.gamma_drag_xx, "rho_p U^3/d"}},
+          {"gamma_drag_zz", {&e.gamma_drag_zz, "rho_p U^3/d"}},
+          {"gamma_coll_xx", {&e.gamma_coll_xx, "rho_p U^3/d"}},
+          {"gamma_coll_zz", {&e.gamma_coll_zz, "rho_p U^3/d"}},
+          {"w_shear", {&e.w_shear, "rho_p U^3/d"}},
+          {"gamma_z", {&e.gamma_z, "U^3/d"}},
+          {"e1_source_integral", {&e.e1_rhs, "rho_p U^3"}},
+          {"e2_source_integral", {&e.e2_rhs, "rho_p U^3"}}};
+      for (const auto& [name, col] : cols) {
+        SPLASH_RETURN_IF_ERROR(eg->WriteColumn(name, *col.first, col.second));
+      }
+      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e1_residual_over_peak", e.e1_residual));
+      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e2_residual_over_peak", e.e2_residual));
     }
     if (summary) SPLASH_RETURN_IF_ERROR(WriteSummaryGroup(root, *summary));
     auto params = root.CreateGroup("parameters");
@@ -257,6 +298,14 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                        {"stress_closure_worst_height", s.closure.at_height},
                        {"stress_closure_within_2_percent", s.closure.closed},
                        {"method_of_planes_T1_max_error", s.t1_max_error}};
+  j["energy_balance"] = {{"gamma_13d_mass_weighted", num(s.gamma_window_mass)},
+                         {"gamma_13d_number_weighted", num(s.gamma_window_number)},
+                         {"gamma_unit", "U^3/d (code units; divide by g~ = 1/s for g~ U)"},
+                         {"P_coll_above_minus_4d", num(s.p_coll_above_minus4)},
+                         {"P_coll_whole_range", num(s.p_coll_all)},
+                         {"E1_residual_over_peak", num(s.e1_residual)},
+                         {"E2_residual_over_peak", num(s.e2_residual)},
+                         {"status", "issue 7 in progress: no intervals, no [c] pairing yet"}};
   j["provenance"] = nlohmann::json::parse(provenance.ToJson());
   return core::WriteTextAtomically(path, j.dump(2) + "\n");
 }
@@ -269,13 +318,18 @@ std::string FormatSummary(const TransportSummary& s) {
       "M = {:.4g} +- {:.2g} rho_p d     ((Theta - Theta_t)/0.63 = {:.3g}; ratio {:.2f})\n"
       "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
       "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
-      "method of planes T1 max error {:.2f} % of tau)\n",
+      "method of planes T1 max error {:.2f} % of tau)\n"
+      "energy balance (issue 7, no intervals yet): gamma(13d +- 5d) = {:.3g} (mass) / {:.3g} "
+      "(number) U^3/d; P^coll = {:.3f} (z - z0 >= -4 d), {:.3f} (all); closures E1 {:.1f} %, E2 "
+      "{:.1f} % of the peak flux\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
       s.transport_height, s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se,
       s.M_reference, s.M / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
       s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
-      s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error);
+      s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,
+      s.gamma_window_mass, s.gamma_window_number, s.p_coll_above_minus4, s.p_coll_all,
+      100 * s.e1_residual, 100 * s.e2_residual);
 }
 
 }  // namespace splash::sim

@@ -188,6 +188,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   const double z_first = 0.5 + 1.2 * o.d_max;
   const int nplanes = static_cast<int>(std::floor((o.profile_height - z_first) / o.plane_dz)) + 1;
   run.planes_ = PlaneStress(z_first, o.plane_dz, std::max(nplanes, 0), o.length_x * kW);
+  run.energy_ = EnergyBalance(o.profile_dz, nbins, o.length_x * kW);
   return run;
 }
 
@@ -295,6 +296,7 @@ void TransportRun::SampleProfiles() {
     r.push_back(0.5 * p[i].d);
   }
   ++profile_samples_;
+  energy_.AddKineticSample(*sys_);
   const auto phi = SolidFraction(column_, z, r, o_.length_x, kW);
   for (size_t k = 0; k < phi.size(); ++k) acc_phi_[k] += phi[k];
   for (size_t k = 0; k < column_.u().size(); ++k) acc_u_[k] += column_.u()[k];
@@ -332,8 +334,10 @@ core::Status TransportRun::Advance(long max_steps,
     const bool flowing = step_ >= flow_on;
     const bool averaging = step_ >= avg_on;
     if (averaging && !observing) {
-      sys_->set_contact_observer(
-          [this](const ContactEvent& e) { planes_.AddContact(e, sys_->particles()); });
+      sys_->set_contact_observer([this](const ContactEvent& e) {
+        planes_.AddContact(e, sys_->particles());
+        contact_buffer_.push_back(e);
+      });
       observing = true;
     }
     if (averaging) {
@@ -346,7 +350,15 @@ core::Status TransportRun::Advance(long max_steps,
       return st;
     }
     ++step_;
-    if (averaging) planes_.AddStep(*sys_, z_before, flow_.g_reduced());
+    if (averaging) {
+      planes_.AddStep(*sys_, z_before, flow_.g_reduced());
+      // Contact terms with the velocities at the end of the step.
+      for (const ContactEvent& e : contact_buffer_) {
+        energy_.AddContact(e.m, e.n, e.r, e.force.on_m, sys_->particles());
+      }
+      energy_.EndContactStep();
+    }
+    contact_buffer_.clear();
     if (flowing && (step_ - flow_on) % o_.fluid_every == 0) {
       UpdateFluid();
       auto fs = o_.fluid_solver == "transient"
@@ -474,6 +486,14 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     }
   }
   s.closure = TestStressClosure(z3, tf3, tp3, tau);
+  const double g = flow_.g_reduced();
+  s.gamma_window_mass = energy_.WindowGamma(s.z0 + 8, s.z0 + 18, g, true);
+  s.gamma_window_number = energy_.WindowGamma(s.z0 + 8, s.z0 + 18, g, false);
+  s.p_coll_above_minus4 = energy_.CollisionalFraction(std::max(s.z0 - 4, exclusion_top()), g);
+  s.p_coll_all = energy_.CollisionalFraction(exclusion_top(), g);
+  const auto eb = energy_.Compute(g, exclusion_top());
+  s.e1_residual = eb.e1_residual;
+  s.e2_residual = eb.e2_residual;
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
   return s;
 }
@@ -600,6 +620,7 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
     for (const auto* v : {&s.x, &s.z, &s.vx, &s.vz, &s.omega}) w.Put(*v);
   }
   w.Put(planes_.Serialise());
+  w.Put(energy_.Serialise());
   for (const auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) w.Put(*v);
   w.Put(column_.u());
   w.Put(column_.mixing_length());
@@ -691,6 +712,9 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
   auto pl = r->GetDoubles("planes");
   if (!pl) return tl::unexpected(pl.error());
   if (!run->planes_.Deserialise(*pl)) return fail("plane accumulators");
+  auto en = r->GetDoubles("energy balance");
+  if (!en) return tl::unexpected(en.error());
+  if (!run->energy_.Deserialise(*en)) return fail("energy-balance accumulators");
   for (auto* v : {&run->acc_mass_, &run->acc_mvx_, &run->acc_phi_, &run->acc_u_}) {
     auto x = r->GetDoubles("profiles");
     if (!x) return tl::unexpected(x.error());

@@ -22,6 +22,7 @@
 
 #include "core/error.h"
 #include "sim/dem_system.h"
+#include "sim/energy_balance.h"
 #include "sim/fluid_column.h"
 #include "sim/plane_stress.h"
 #include "sim/steady_state.h"
@@ -89,6 +90,10 @@ struct TransportSummary {
   StressClosure closure;    // T3 over the planes >= 1 d above the bed surface
   double t1_max_error = 0;  // max |P_zx + ext_x| / tau over the planes above the exclusion
   bool steady = false;      // Q and M trend-free and the stress closure within 2 %
+  // Fluctuation-energy balance (sim/energy_balance.h; issue 7 in progress).
+  double gamma_window_mass = 0, gamma_window_number = 0;  // gamma(13d +- 5d), U^3/d
+  double p_coll_above_minus4 = 0, p_coll_all = 0;         // P^coll over z - z0 >= -4 d, whole range
+  double e1_residual = 0, e2_residual = 0;  // max residual / peak flux above the exclusion
 };
 
 class TransportRun {
@@ -126,6 +131,9 @@ class TransportRun {
   const Series& series() const { return series_; }
   const std::vector<Snapshot>& snapshots() const { return snapshots_; }
   const PlaneStress& planes() const { return planes_; }
+  const EnergyBalance& energy() const { return energy_; }
+  // Lowest analysed height: glued top + 1.2 d_max (model.md A9), DEM coordinates.
+  double exclusion_top() const { return 0.5 + 1.2 * o_.d_max; }
   double z_glue_top() const { return 0.5; }
   // Time-averaged profiles over the averaging window.
   struct Profiles {
@@ -156,6 +164,8 @@ class TransportRun {
   Series series_;
   std::vector<Snapshot> snapshots_;
   PlaneStress planes_;
+  EnergyBalance energy_;
+  std::vector<ContactEvent> contact_buffer_;
   // Profile accumulators (centre binning) and fluid-grid accumulators.
   std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;
   long profile_samples_ = 0, fluid_samples_ = 0;

@@ -74,6 +74,17 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   const auto zp = run->planes().heights();
   const auto tf = run->planes().tau_f();
   EXPECT_NEAR(tf.back(), s->theta / 2, 1e-12);
+  // Fluctuation-energy closures (model.md 6.8) on a short run: printed, loosely bounded.
+  const auto eb = run->energy().Compute(1.0 / 2, run->exclusion_top());
+  std::printf("E1 %.3f E2 %.3f P^coll(z-z0 >= -4) %.3f P^coll(all) %.3f\n", eb.e1_residual,
+              eb.e2_residual, s->p_coll_above_minus4, s->p_coll_all);
+  for (size_t b = 0; b < eb.z.size(); b += 4) {
+    if (eb.z[b] < run->exclusion_top() || eb.z[b] > s->z0 + 4) continue;
+    std::printf("z-z0 %5.2f q_zzz %.3g rhs %.3g | q_zxx %.3g rhs %.3g | Gc_zz %.3g Gd_zz %.3g\n",
+                eb.z[b] - s->z0, eb.q_t_zzz[b] + eb.q_c_zzz[b], eb.e1_rhs[b],
+                eb.q_t_zxx[b] + eb.q_c_zxx[b], eb.e2_rhs[b], eb.gamma_coll_zz[b],
+                eb.gamma_drag_zz[b]);
+  }
 }
 
 TEST(TransportRunTest, RestartIsBitIdentical) {

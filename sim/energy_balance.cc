@@ -1,0 +1,201 @@
+#include "sim/energy_balance.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace splash::sim {
+
+EnergyBalance::EnergyBalance(double dz, int bins, double area)
+    : dz_(dz),
+      area_(area),
+      bins_(bins),
+      kin_(static_cast<size_t>(bins) * kKinetic, 0.0),
+      con_(static_cast<size_t>(bins) * kContact, 0.0) {}
+
+void EnergyBalance::AddKineticSample(const DemSystem& sys) {
+  const auto& p = sys.particles();
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (p[i].fixed) continue;
+    const int b = static_cast<int>(std::floor(p[i].z / dz_));
+    if (b < 0 || b >= bins_) continue;
+    const double m = sys.mass(i), vx = p[i].vx, vz = p[i].vz;
+    const Vec2 fd = sys.drag_force(i);
+    double* k = &kin_[static_cast<size_t>(b) * kKinetic];
+    k[kS0] += m;
+    k[kS1x] += m * vx;
+    k[kS1z] += m * vz;
+    k[kS2xx] += m * vx * vx;
+    k[kS2xz] += m * vx * vz;
+    k[kS2zz] += m * vz * vz;
+    k[kS3xxz] += m * vx * vx * vz;
+    k[kS3zzz] += m * vz * vz * vz;
+    k[kSAx] += fd.x;
+    k[kSAz] += fd.z;
+    k[kSAVxx] += fd.x * vx;
+    k[kSAVzz] += fd.z * vz;
+    k[kN0] += 1;
+    k[kN2zz] += vz * vz;
+    k[kN3zzz] += vz * vz * vz;
+  }
+  ++kinetic_samples_;
+}
+
+void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<Particle>& p) {
+  const Particle& a = p[m];
+  const Particle& b = p[n];
+  if (a.fixed || b.fixed) return;
+  // Delta-line weights of the branch segment over the bins.
+  const double lo = std::min(a.z, b.z), hi = std::max(a.z, b.z);
+  const double vxm = 0.5 * (a.vx + b.vx), vzm = 0.5 * (a.vz + b.vz);
+  auto add_line = [&](int k, double w) {
+    if (k < 0 || k >= bins_) return;
+    double* c = &con_[static_cast<size_t>(k) * kContact];
+    c[kPcxx] += w * f.x * r.x;
+    c[kPczx] += w * f.x * r.z;
+    c[kPczz] += w * f.z * r.z;
+    c[kRawZxx] += w * f.x * r.z * vxm;
+    c[kRawZzz] += w * f.z * r.z * vzm;
+  };
+  if (hi - lo < 1e-12) {
+    add_line(static_cast<int>(std::floor(0.5 * (lo + hi) / dz_)), 1.0);
+  } else {
+    const int k0 = static_cast<int>(std::floor(lo / dz_));
+    const int k1 = static_cast<int>(std::floor(hi / dz_));
+    for (int k = k0; k <= k1; ++k) {
+      const double top = std::min(hi, (k + 1) * dz_), bot = std::max(lo, k * dz_);
+      if (top > bot) add_line(k, (top - bot) / (hi - lo));
+    }
+  }
+  // Collisional dissipation with the full velocities, half to each grain's bin.
+  const double gx = -0.5 * f.x * (a.vx - b.vx), gz = -0.5 * f.z * (a.vz - b.vz);
+  for (const Particle* q : {&a, &b}) {
+    const int k = static_cast<int>(std::floor(q->z / dz_));
+    if (k < 0 || k >= bins_) continue;
+    con_[static_cast<size_t>(k) * kContact + kGxx] += gx;
+    con_[static_cast<size_t>(k) * kContact + kGzz] += gz;
+  }
+}
+
+EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) const {
+  (void)g_reduced;
+  Profiles pr;
+  const double vol = area_ * dz_;
+  const double ns = std::max<long>(kinetic_samples_, 1), nc = std::max<long>(contact_steps_, 1);
+  for (int b = 0; b < bins_; ++b) {
+    const double* k = &kin_[static_cast<size_t>(b) * kKinetic];
+    const double* c = &con_[static_cast<size_t>(b) * kContact];
+    const double s0 = k[kS0];
+    const double rho = s0 / (ns * vol);
+    const double vx = s0 > 0 ? k[kS1x] / s0 : 0, vz = s0 > 0 ? k[kS1z] / s0 : 0;
+    const double exx = s0 > 0 ? k[kS2xx] / s0 : 0, exz = s0 > 0 ? k[kS2xz] / s0 : 0;
+    const double ezz = s0 > 0 ? k[kS2zz] / s0 : 0;
+    const double exxz = s0 > 0 ? k[kS3xxz] / s0 : 0, ezzz = s0 > 0 ? k[kS3zzz] / s0 : 0;
+    const double txx = exx - vx * vx, tzz = ezz - vz * vz, txz = exz - vx * vz;
+    pr.z.push_back((b + 0.5) * dz_);
+    pr.rho.push_back(rho);
+    pr.vx.push_back(vx);
+    pr.T_xx.push_back(txx);
+    pr.T_zz.push_back(tzz);
+    pr.T.push_back(0.5 * (txx + tzz));
+    pr.P_t_zx.push_back(rho * txz);
+    pr.P_t_zz.push_back(rho * tzz);
+    // <c_z c_x c_x> and <c_z^3> from raw moments (model.md 6.2).
+    const double cxxz = exxz - vz * exx - 2 * vx * exz + 2 * vx * vx * vz;
+    const double czzz = ezzz - 3 * vz * ezz + 2 * vz * vz * vz;
+    pr.q_t_zxx.push_back(0.5 * rho * cxxz);
+    pr.q_t_zzz.push_back(0.5 * rho * czzz);
+    const double sax = s0 > 0 ? k[kSAx] / s0 : 0, saz = s0 > 0 ? k[kSAz] / s0 : 0;
+    pr.gamma_drag_xx.push_back(-rho * ((s0 > 0 ? k[kSAVxx] / s0 : 0) - sax * vx));
+    pr.gamma_drag_zz.push_back(-rho * ((s0 > 0 ? k[kSAVzz] / s0 : 0) - saz * vz));
+    const double pczx = c[kPczx] / (nc * vol), pczz = c[kPczz] / (nc * vol);
+    pr.P_c_zx.push_back(pczx);
+    pr.P_c_zz.push_back(pczz);
+    pr.P_c_xx.push_back(c[kPcxx] / (nc * vol));
+    pr.q_c_zxx.push_back(c[kRawZxx] / (nc * vol) - pczx * vx);
+    pr.q_c_zzz.push_back(c[kRawZzz] / (nc * vol) - pczz * vz);
+    pr.gamma_coll_xx.push_back(c[kGxx] / (nc * vol));
+    pr.gamma_coll_zz.push_back(c[kGzz] / (nc * vol));
+    pr.gamma_z.push_back(k[kS2zz] > 0 ? -0.5 * g_reduced * k[kS3zzz] / k[kS2zz] : NAN);
+  }
+  // Shear work with the total stress, central differences.
+  for (int b = 0; b < bins_; ++b) {
+    const int lo = std::max(0, b - 1), hi = std::min(bins_ - 1, b + 1);
+    const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
+    pr.w_shear.push_back(-(pr.P_t_zx[b] + pr.P_c_zx[b]) * dvdz);
+  }
+  // Integrated closures from the top (fluxes vanish above the transport layer). The flux at a
+  // bin centre is compared with the integral of the sources above that centre.
+  pr.e1_rhs.assign(bins_, 0.0);
+  pr.e2_rhs.assign(bins_, 0.0);
+  double s1 = 0, s2 = 0;
+  for (int b = bins_ - 1; b >= 0; --b) {
+    const double src1 = pr.gamma_drag_zz[b] + pr.gamma_coll_zz[b];
+    const double src2 = pr.gamma_drag_xx[b] + pr.gamma_coll_xx[b] - pr.w_shear[b];
+    pr.e1_rhs[b] = s1 + 0.5 * src1 * dz_;
+    pr.e2_rhs[b] = s2 + 0.5 * src2 * dz_;
+    s1 += src1 * dz_;
+    s2 += src2 * dz_;
+  }
+  double peak1 = 0, peak2 = 0, r1 = 0, r2 = 0;
+  for (int b = 0; b < bins_; ++b) {
+    if (pr.z[b] < z_from) continue;
+    const double q1 = pr.q_t_zzz[b] + pr.q_c_zzz[b], q2 = pr.q_t_zxx[b] + pr.q_c_zxx[b];
+    peak1 = std::max(peak1, std::fabs(q1));
+    peak2 = std::max(peak2, std::fabs(q2));
+    r1 = std::max(r1, std::fabs(q1 - pr.e1_rhs[b]));
+    r2 = std::max(r2, std::fabs(q2 - pr.e2_rhs[b]));
+  }
+  pr.e1_residual = peak1 > 0 ? r1 / peak1 : NAN;
+  pr.e2_residual = peak2 > 0 ? r2 / peak2 : NAN;
+  return pr;
+}
+
+double EnergyBalance::WindowGamma(double lo, double hi, double g_reduced,
+                                  bool mass_weighted) const {
+  double s2 = 0, s3 = 0;
+  for (int b = 0; b < bins_; ++b) {
+    const double w = std::max(0.0, std::min(hi, (b + 1) * dz_) - std::max(lo, b * dz_)) / dz_;
+    if (w <= 0) continue;
+    const double* k = &kin_[static_cast<size_t>(b) * kKinetic];
+    s2 += w * (mass_weighted ? k[kS2zz] : k[kN2zz]);
+    s3 += w * (mass_weighted ? k[kS3zzz] : k[kN3zzz]);
+  }
+  return s2 > 0 ? -0.5 * g_reduced * s3 / s2 : NAN;
+}
+
+double EnergyBalance::CollisionalFraction(double lo, double g_reduced) const {
+  const Profiles pr = Compute(g_reduced, lo);
+  double coll = 0, drag = 0;
+  for (int b = 0; b < bins_; ++b) {
+    if (pr.z[b] < lo) continue;
+    coll += pr.gamma_coll_xx[b] + pr.gamma_coll_zz[b];
+    drag += pr.gamma_drag_xx[b] + pr.gamma_drag_zz[b];
+  }
+  return coll + drag != 0 ? coll / (coll + drag) : NAN;
+}
+
+std::vector<double> EnergyBalance::Serialise() const {
+  std::vector<double> v = {dz_, area_, static_cast<double>(bins_),
+                           static_cast<double>(kinetic_samples_),
+                           static_cast<double>(contact_steps_)};
+  v.insert(v.end(), kin_.begin(), kin_.end());
+  v.insert(v.end(), con_.begin(), con_.end());
+  return v;
+}
+
+bool EnergyBalance::Deserialise(const std::vector<double>& v) {
+  if (v.size() < 5) return false;
+  const int bins = static_cast<int>(v[2]);
+  if (bins < 0 || v.size() != 5 + static_cast<size_t>(bins) *
+                                      (static_cast<int>(kKinetic) + static_cast<int>(kContact))) {
+    return false;
+  }
+  *this = EnergyBalance(v[0], bins, v[1]);
+  kinetic_samples_ = static_cast<long>(v[3]);
+  contact_steps_ = static_cast<long>(v[4]);
+  std::copy(v.begin() + 5, v.begin() + 5 + kin_.size(), kin_.begin());
+  std::copy(v.begin() + 5 + kin_.size(), v.end(), con_.begin());
+  return true;
+}
+
+}  // namespace splash::sim

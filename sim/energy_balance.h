@@ -1,0 +1,88 @@
+// Fluctuation-energy balance accumulators (docs/model.md 6.1-6.8; the reference paper's
+// balances). Horizontal bins of height dz from z = 0 (the glued row's centres) up to `height`, in
+// DEM coordinates; heights above the bed are z - z0 at analysis time. Fixed (glued) particles
+// and contacts with them are excluded (model.md A9).
+//
+//  * Kinetic sums (AddKineticSample, every few steps): S0 = sum m, S1_i, S2_ij, S3 (xxz, zzz),
+//    drag sums SA^d_i = sum F^d_i and SAV_ii = sum F^d_i v_i, number sums for gamma; particles
+//    binned by centre.
+//  * Contact sums (AddContact, every step, with the velocities at the end of the step): the
+//    delta-line weights f_k of the branch segment give P^c_ij(k) += F_j r_i f_k and the
+//    field-point heat-flux raw sums F_j r_z f_k (v^m_k + v^n_k)/2; Gamma^coll_ii[v] adds
+//    -F_i (v^m_i - v^n_i)/2 to the bins of m and of n (model.md 6.3, default pair of 6.5).
+//  * Derived (Profiles): rho, <v_x>, T_xx, T_zz, P^t, P^c, q^t, q^c (zxx, zzz), Gamma^drag_ii,
+//    Gamma^coll_ii, W^shear (total stress, central difference), gamma(z), and the closures
+//    E1 (q_zzz = int_z (Gamma^drag_zz + Gamma^coll_zz)) and E2 (q_zxx = int_z (Gamma^drag_xx +
+//    Gamma^coll_xx - W^shear)), each as the largest residual over the peak flux.
+// Code units (model.md 1.4). Not thread-safe per object.
+#pragma once
+
+#include <vector>
+
+#include "sim/dem_system.h"
+
+namespace splash::sim {
+
+class EnergyBalance {
+ public:
+  EnergyBalance() = default;
+  EnergyBalance(double dz, int bins, double area);
+
+  void AddKineticSample(const DemSystem& sys);
+  // One contact (indices into `p`), with the velocities at the end of the step.
+  void AddContact(int m, int n, Vec2 r, Vec2 force, const std::vector<Particle>& p);
+  // Marks the end of one DEM step of contact accumulation.
+  void EndContactStep() { ++contact_steps_; }
+
+  struct Profiles {
+    std::vector<double> z;  // bin centres, DEM coordinates
+    std::vector<double> rho, vx, T_xx, T_zz, T;
+    std::vector<double> P_t_zx, P_t_zz, P_c_zx, P_c_zz, P_c_xx;
+    std::vector<double> q_t_zxx, q_t_zzz, q_c_zxx, q_c_zzz;
+    std::vector<double> gamma_drag_xx, gamma_drag_zz, gamma_coll_xx, gamma_coll_zz;
+    std::vector<double> w_shear, gamma_z;
+    std::vector<double> e1_rhs, e2_rhs;  // int_z^top of the sources (compare with q_zzz, q_zxx)
+    double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
+  };
+  // `z_from`: lower limit of the closure check (above the exclusion zone), DEM coordinates.
+  Profiles Compute(double g_reduced, double z_from) const;
+
+  // Pooled gamma over centres with z in (lo, hi): -(g~/2) sum w v_z^3 / sum w v_z^2, mass or
+  // number weighted; bins cut by the window edges are taken in proportion to their overlap.
+  double WindowGamma(double lo, double hi, double g_reduced, bool mass_weighted) const;
+  // Collisional fraction int Gamma^coll_ii / int (Gamma^coll_ii + Gamma^drag_ii) over z >= lo.
+  double CollisionalFraction(double lo, double g_reduced) const;
+
+  long kinetic_samples() const { return kinetic_samples_; }
+  long contact_steps() const { return contact_steps_; }
+  std::vector<double> Serialise() const;
+  bool Deserialise(const std::vector<double>& v);
+
+ private:
+  enum K {
+    kS0,
+    kS1x,
+    kS1z,
+    kS2xx,
+    kS2xz,
+    kS2zz,
+    kS3xxz,
+    kS3zzz,
+    kSAx,
+    kSAz,
+    kSAVxx,
+    kSAVzz,
+    kN0,
+    kN2zz,
+    kN3zzz,
+    kKinetic
+  };
+  enum C { kPcxx, kPczx, kPczz, kRawZxx, kRawZzz, kGxx, kGzz, kContact };
+  double dz_ = 0.25, area_ = 1;
+  int bins_ = 0;
+  long kinetic_samples_ = 0, contact_steps_ = 0;
+  std::vector<double> kin_;  // bins x kKinetic
+  std::vector<double> con_;  // bins x kContact
+};
+
+}  // namespace splash::sim
