@@ -1,0 +1,83 @@
+#include "sim/energy_balance.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace splash::sim {
+namespace {
+
+DemOptions Gas() {
+  DemOptions o;
+  o.length_x = 10;
+  o.g_reduced = 0;
+  o.contact = ContactOptions::Cited(1.0);
+  return o;
+}
+
+TEST(EnergyBalanceTest, KineticMomentsMatchTheirDefinitions) {
+  // Two grains in bin 4 (z in [1, 1.25)), far apart: rho, <v_x>, T_ij and q^t exactly.
+  auto s = DemSystem::Create(
+      {{1.0, 1.1, 1.0, 0.5, 0, 1.0, false}, {6.0, 1.2, 3.0, -0.5, 0, 1.0, false}}, Gas());
+  ASSERT_TRUE(s) << s.error().message;
+  EnergyBalance e(0.25, 8, 10.0);
+  e.AddKineticSample(*s);
+  const auto p = e.Compute(0.5, 0.0);
+  const double m = s->mass(0);
+  EXPECT_DOUBLE_EQ(p.rho[4], 2 * m / (10.0 * 0.25));
+  EXPECT_DOUBLE_EQ(p.vx[4], 2.0);
+  EXPECT_DOUBLE_EQ(p.T_xx[4], 1.0);
+  EXPECT_DOUBLE_EQ(p.T_zz[4], 0.25);
+  // c = (-1, 0.5) and (1, -0.5): <c_z c_x^2> = 0, <c_z^3> = 0; P^t_zx = rho <c_x c_z> = -0.5 rho.
+  EXPECT_NEAR(p.q_t_zxx[4], 0.0, 1e-15);
+  EXPECT_NEAR(p.q_t_zzz[4], 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(p.P_t_zx[4], -0.5 * p.rho[4]);
+  EXPECT_EQ(p.rho[3], 0.0);
+  // gamma over the window: -(g~/2) sum v_z^3 / sum v_z^2 = 0 (symmetric v_z).
+  EXPECT_NEAR(e.WindowGamma(1.0, 1.25, 0.5, true), 0.0, 1e-15);
+}
+
+TEST(EnergyBalanceTest, ContactTermsUseDeltaLineWeightsAndHalfTheDissipationPerGrain) {
+  std::vector<Particle> p = {{1.0, 1.1, 0.2, -1.0, 0, 1.0, false},
+                             {1.1, 0.6, 0.0, 1.0, 0, 1.0, false}};
+  EnergyBalance e(0.25, 8, 10.0);
+  const Vec2 r{-0.1, 0.5}, f{0.3, 2.0};  // force on m (upper) from n
+  e.AddContact(0, 1, r, f, p);
+  e.EndContactStep();
+  const auto q = e.Compute(0.5, 0.0);
+  const double vol = 10.0 * 0.25;
+  // Segment z in [0.6, 1.1]: fractions 0.3 (bin 2), 0.5 (bin 3), 0.2 (bin 4).
+  EXPECT_NEAR(q.P_c_zz[2], 0.3 * f.z * r.z / vol, 1e-15);
+  EXPECT_NEAR(q.P_c_zz[3], 0.5 * f.z * r.z / vol, 1e-15);
+  EXPECT_NEAR(q.P_c_zz[4], 0.2 * f.z * r.z / vol, 1e-15);
+  EXPECT_NEAR(q.P_c_zx[3], 0.5 * f.x * r.z / vol, 1e-15);
+  // Integral of P^c over the bins: F_j r_i / (A) for one contact (independent of dz).
+  double sum = 0;
+  for (double v : q.P_c_zz) sum += v * 0.25;
+  EXPECT_NEAR(sum, f.z * r.z / 10.0, 1e-15);
+  // Gamma^coll_zz: -F_z (v^m_z - v^n_z)/2 to the bins of m (4) and n (2).
+  const double g = -0.5 * f.z * (-1.0 - 1.0) / vol;
+  EXPECT_NEAR(q.gamma_coll_zz[4], g, 1e-15);
+  EXPECT_NEAR(q.gamma_coll_zz[2], g, 1e-15);
+  EXPECT_GT(g, 0);  // approaching grains lose energy
+  // Contacts with glued grains are external: ignored.
+  p[1].fixed = true;
+  EnergyBalance e2(0.25, 8, 10.0);
+  e2.AddContact(0, 1, r, f, p);
+  e2.EndContactStep();
+  EXPECT_EQ(e2.Compute(0.5, 0.0).P_c_zz[3], 0.0);
+}
+
+TEST(EnergyBalanceTest, SerialisesExactly) {
+  std::vector<Particle> p = {{1.0, 1.1, 0.2, -1.0, 0, 1.0, false},
+                             {1.1, 0.6, 0.0, 1.0, 0, 1.0, false}};
+  EnergyBalance e(0.25, 8, 10.0), back;
+  e.AddContact(0, 1, {-0.1, 0.5}, {0.3, 2.0}, p);
+  e.EndContactStep();
+  ASSERT_TRUE(back.Deserialise(e.Serialise()));
+  EXPECT_EQ(back.Serialise(), e.Serialise());
+  EXPECT_FALSE(back.Deserialise({1.0, 2.0}));
+}
+
+}  // namespace
+}  // namespace splash::sim
