@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
+#include "core/samples.h"
 #include "core/version.h"
 
 namespace splash::sim {
@@ -308,6 +309,29 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"status", "issue 7 in progress: no intervals, no [c] pairing yet"}};
   j["provenance"] = nlohmann::json::parse(provenance.ToJson());
   return core::WriteTextAtomically(path, j.dump(2) + "\n");
+}
+
+core::Status WriteDemSamples(const std::filesystem::path& path, const TransportRun& run, double z0,
+                             const core::Provenance& provenance) {
+  const auto& s = run.samples();
+  core::SamplesFile f;
+  f.calibration.unit_system = "dimensionless";
+  f.calibration.d = 1;
+  f.calibration.rho_p = 1;
+  f.calibration.rho_f = 1.0 / run.options().s;
+  f.calibration.g = 1.0 / (run.options().s - 1);
+  f.calibration.frame_rate = 1.0 / (run.sample_every() * run.system().dt());
+  std::vector<double> z(s.z.size());
+  for (size_t k = 0; k < z.size(); ++k) z[k] = s.z[k] - z0;
+  f.table.AddColumn("particle", "1", s.particle, true);
+  f.table.AddColumn("frame", "frame", s.frame, true);
+  f.table.AddColumn("t", "d/U", s.t);
+  f.table.AddColumn("x", "d", s.x);
+  f.table.AddColumn("z", "d", z);
+  f.table.AddColumn("vx", "U", s.vx);
+  f.table.AddColumn("vz", "U", s.vz);
+  f.table.AddColumn("mass", "rho_p d^3", s.mass);
+  return core::WriteSamplesHdf5(path, f, provenance);
 }
 
 std::string FormatSummary(const TransportSummary& s) {

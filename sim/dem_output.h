@@ -29,6 +29,13 @@ core::Status WriteParaView(const std::filesystem::path& dir, const TransportRun&
 core::Status WriteSummaryJson(const std::filesystem::path& path, const TransportSummary& s,
                               const core::Provenance& provenance);
 
+// The particle samples around the gamma window as a samples file (docs/formats/samples.md) in
+// the DEM's dimensionless units: z above the bed surface z0; grains sampled 6-20 d above the
+// instantaneous bed (margins around 8-18 d); calibration d = 1, rho_p = 1,
+// rho_f = 1/s, g = 1/(s-1), frame rate = 1/(sample_every dt). `splash gamma` reads it.
+core::Status WriteDemSamples(const std::filesystem::path& path, const TransportRun& run, double z0,
+                             const core::Provenance& provenance);
+
 // Human-readable summary lines (the result with its steadiness and closure figures).
 std::string FormatSummary(const TransportSummary& s);
 

@@ -292,6 +292,17 @@ void TransportRun::SampleProfiles() {
       acc_mass_[b] += sys_->mass(i);
       acc_mvx_[b] += sys_->mass(i) * p[i].vx;
     }
+    const double above = p[i].z - last_bed_;
+    if (above > 6 && above < 20) {
+      samples_.particle.push_back(static_cast<double>(i));
+      samples_.frame.push_back(static_cast<double>(profile_samples_));
+      samples_.t.push_back(sys_->time());
+      samples_.x.push_back(p[i].x);
+      samples_.z.push_back(p[i].z);
+      samples_.vx.push_back(p[i].vx);
+      samples_.vz.push_back(p[i].vz);
+      samples_.mass.push_back(sys_->mass(i));
+    }
     z.push_back(p[i].z);
     r.push_back(0.5 * p[i].d);
   }
@@ -619,6 +630,10 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
     w.Put(s.time);
     for (const auto* v : {&s.x, &s.z, &s.vx, &s.vz, &s.omega}) w.Put(*v);
   }
+  for (const auto* v : {&samples_.particle, &samples_.frame, &samples_.t, &samples_.x, &samples_.z,
+                        &samples_.vx, &samples_.vz, &samples_.mass}) {
+    w.Put(*v);
+  }
   w.Put(planes_.Serialise());
   w.Put(energy_.Serialise());
   for (const auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) w.Put(*v);
@@ -708,6 +723,12 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
       if (!x) return tl::unexpected(x.error());
       *v = std::move(*x);
     }
+  }
+  for (auto* v : {&run->samples_.particle, &run->samples_.frame, &run->samples_.t, &run->samples_.x,
+                  &run->samples_.z, &run->samples_.vx, &run->samples_.vz, &run->samples_.mass}) {
+    auto x = r->GetDoubles("samples");
+    if (!x) return tl::unexpected(x.error());
+    *v = std::move(*x);
   }
   auto pl = r->GetDoubles("planes");
   if (!pl) return tl::unexpected(pl.error());

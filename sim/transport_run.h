@@ -102,6 +102,11 @@ class TransportRun {
     std::vector<double> time, Q, M, kinetic_energy, tau_f_bed, bed_height;
     std::vector<int64_t> step;
   };
+  // Particle samples for gamma with intervals (`splash gamma DIR/samples.h5`): every kinetic
+  // sample of every grain 6-20 d above the instantaneous bed (the file keeps 8-18 d margins).
+  struct Samples {
+    std::vector<double> particle, frame, t, x, z, vx, vz, mass;
+  };
   struct Snapshot {
     int64_t step = 0;
     double time = 0;
@@ -130,6 +135,8 @@ class TransportRun {
   const FluidColumn& fluid() const { return column_; }
   const Series& series() const { return series_; }
   const std::vector<Snapshot>& snapshots() const { return snapshots_; }
+  const Samples& samples() const { return samples_; }
+  long sample_every() const { return o_.sample_every; }
   const PlaneStress& planes() const { return planes_; }
   const EnergyBalance& energy() const { return energy_; }
   // Lowest analysed height: glued top + 1.2 d_max (model.md A9), DEM coordinates.
@@ -163,6 +170,7 @@ class TransportRun {
   double last_bed_ = 0;
   Series series_;
   std::vector<Snapshot> snapshots_;
+  Samples samples_;
   PlaneStress planes_;
   EnergyBalance energy_;
   std::vector<ContactEvent> contact_buffer_;

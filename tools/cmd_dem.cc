@@ -177,8 +177,14 @@ class DemCommand : public Command {
     if (auto w = sim::WriteSummaryJson(dir / "summary.json", *summary, prov); !w) {
       return ReportError(w.error());
     }
-    fmt::print("{}wrote {}/dem.h5, summary.json{}\n", sim::FormatSummary(*summary), dir.string(),
-               paraview_ ? ", dem.pvd" : "");
+    if (auto w = sim::WriteDemSamples(dir / "samples.h5", run, summary->z0, prov); !w) {
+      return ReportError(w.error());
+    }
+    fmt::print(
+        "{}wrote {}/dem.h5, summary.json, samples.h5 ({} samples 6-20 d above the bed; "
+        "intervals: splash gamma {}/samples.h5){}\n",
+        sim::FormatSummary(*summary), dir.string(), run.samples().z.size(), dir.string(),
+        paraview_ ? ", dem.pvd" : "");
     return 0;
   }
 
