@@ -240,6 +240,19 @@ void DemSystem::BuildNeighbourList() {
     x_ref_[i] = p_[i].x;
     z_ref_[i] = p_[i].z;
   }
+  // Per-particle lists of its pairs in pair order (CSR), for the gather of the forces.
+  csr_start_.assign(n + 1, 0);
+  for (size_t k = 0; k < pi_.size(); ++k) {
+    ++csr_start_[pi_[k] + 1];
+    ++csr_start_[pj_[k] + 1];
+  }
+  for (size_t i = 0; i < n; ++i) csr_start_[i + 1] += csr_start_[i];
+  csr_pair_.resize(2 * pi_.size());
+  std::vector<int32_t> fill(csr_start_.begin(), csr_start_.end() - 1);
+  for (size_t k = 0; k < pi_.size(); ++k) {  // increasing k: each list is in pair order
+    csr_pair_[fill[pi_[k]]++] = static_cast<int32_t>(2 * k);
+    csr_pair_[fill[pj_[k]]++] = static_cast<int32_t>(2 * k + 1);
+  }
   list_valid_ = true;
   ++rebuilds_;
 }
@@ -319,9 +332,29 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   {
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_overlap)
     for (long k = 0; k < np; ++k) max_overlap = std::max(max_overlap, pair(k));
-    // Serial scatter in pair order: the sums do not depend on the thread count. Pairs out of
-    // contact add exact zeros.
-    for (long k = 0; k < np; ++k) scatter(k);
+    // Each particle sums its pairs in pair order (the order a serial scatter would use), so the
+    // sums do not depend on the thread count. Pairs out of contact add exact zeros.
+    (void)scatter;
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (long i = 0; i < n; ++i) {
+      Vec2 f = f_[i];
+      double t = torque_[i];
+      for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
+        const int32_t code = csr_pair_[a];
+        const PairOut& q = pair_out_[code >> 1];
+        if (code & 1) {  // second member: the opposite force
+          f.x -= q.fx;
+          f.z -= q.fz;
+          t += q.tn;
+        } else {
+          f.x += q.fx;
+          f.z += q.fz;
+          t += q.tm;
+        }
+      }
+      f_[i] = f;
+      torque_[i] = t;
+    }
   }
   if (max_overlap > o_.max_overlap) {
     for (long k = 0; k < np; ++k) {

@@ -127,7 +127,8 @@ class DemSystem {
     double fx, fz, tm, tn;  // force on i, torques on i and j
   };
   std::vector<PairOut> pair_out_;
-  std::vector<ContactForce> pair_force_;  // full results, kept only while observed
+  std::vector<int32_t> csr_start_, csr_pair_;  // per particle: 2k (+1 if second member)
+  std::vector<ContactForce> pair_force_;       // full results, kept only while observed
   std::vector<Vec2> pair_r_;
   std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
   bool list_valid_ = false;
