@@ -99,9 +99,17 @@ core::Status FluidColumn::SolveQuasiSteady(const FlowParameters& flow,
 
 core::Status FluidColumn::StepTransient(const FlowParameters& flow,
                                         const std::vector<double>& drag_per_volume, double dt) {
+  std::vector<double> beta(num_cells(), 0.0), source(num_cells(), 0.0);
+  for (size_t k = 0; k < drag_per_volume.size(); ++k) source[k] = -drag_per_volume[k];
+  return SolveImplicitDrag(flow, beta, source, dt);
+}
+
+core::Status FluidColumn::SolveImplicitDrag(const FlowParameters& flow,
+                                            const std::vector<double>& beta,
+                                            const std::vector<double>& source, double dt) {
   const size_t n = num_cells();
-  SPLASH_CHECK(drag_per_volume.empty() || drag_per_volume.size() == n,
-               "drag profile has {} cells, grid has {}", drag_per_volume.size(), n);
+  SPLASH_CHECK(beta.size() == n && source.size() == n,
+               "drag coefficients: {} and {} cells, grid {}", beta.size(), source.size(), n);
   const double rho_f = flow.rho_f(), nu = flow.nu();
   // Frozen eddy viscosity per cell (mixing length at the cell's middle).
   std::vector<double> nut(n);
@@ -109,26 +117,27 @@ core::Status FluidColumn::StepTransient(const FlowParameters& flow,
     const double lm = 0.5 * (l_[k] + l_[k + 1]);
     nut[k] = nu + lm * lm * std::fabs((u_[k + 1] - u_[k]) / cell_height(k));
   }
-  auto f = [&](size_t k) { return drag_per_volume.empty() ? 0.0 : drag_per_volume[k]; };
   // Unknowns u_1..u_n; node k's control volume is half of each adjacent cell.
   std::vector<double> a(n + 1, 0), b(n + 1, 0), c(n + 1, 0), r(n + 1, 0);
+  const double inv_dt = dt > 0 ? 1.0 / dt : 0.0;
   for (size_t k = 1; k <= n; ++k) {
-    const double below = nut[k - 1] / cell_height(k - 1);
-    const double vol = 0.5 * (cell_height(k - 1) + (k < n ? cell_height(k) : 0.0));
-    const double force =
-        0.5 * (f(k - 1) * cell_height(k - 1) + (k < n ? f(k) * cell_height(k) : 0.0)) / rho_f;
-    b[k] = vol / dt + below;
-    a[k] = -below;
-    r[k] = vol / dt * u_[k] - force;
+    const double hb = cell_height(k - 1);
+    const double vol = 0.5 * (hb + (k < n ? cell_height(k) : 0.0));
+    const double below = nut[k - 1] / hb;
+    b[k] = vol * inv_dt + below + hb * beta[k - 1] / (4 * rho_f);
+    a[k] = -below + hb * beta[k - 1] / (4 * rho_f);
+    r[k] = vol * inv_dt * u_[k] + hb * source[k - 1] / (2 * rho_f);
     if (k < n) {
-      const double above = nut[k] / cell_height(k);
-      b[k] += above;
-      c[k] = -above;
+      const double ha = cell_height(k);
+      const double above = nut[k] / ha;
+      b[k] += above + ha * beta[k] / (4 * rho_f);
+      c[k] = -above + ha * beta[k] / (4 * rho_f);
+      r[k] += ha * source[k] / (2 * rho_f);
     } else {
       r[k] += flow.tau() / rho_f;  // imposed stress at the top
     }
   }
-  // Thomas algorithm (u_0 = 0 drops out of the first row).
+  // Thomas algorithm (u_0 = 0 drops out of the first row); diagonally dominant.
   for (size_t k = 2; k <= n; ++k) {
     const double w = a[k] / b[k - 1];
     b[k] -= w * c[k - 1];
@@ -137,7 +146,7 @@ core::Status FluidColumn::StepTransient(const FlowParameters& flow,
   u_[0] = 0;
   u_[n] = r[n] / b[n];
   for (size_t k = n - 1; k >= 1; --k) u_[k] = (r[k] - c[k] * u_[k + 1]) / b[k];
-  // Mixing length marched upward with the new velocities; stress at the nodes from the cells.
+  // Mixing length marched upward with the new velocities.
   l_[0] = o_.l_seed;
   for (size_t k = 0; k < n; ++k) {
     const double h = cell_height(k) / o_.substeps;
@@ -149,18 +158,17 @@ core::Status FluidColumn::StepTransient(const FlowParameters& flow,
     }
     l_[k + 1] = l;
   }
-  for (size_t k = 0; k < n; ++k) {
-    const double lm = 0.5 * (l_[k] + l_[k + 1]);
-    const double s = (u_[k + 1] - u_[k]) / cell_height(k);
-    const double t = rho_f * (nu + lm * lm * std::fabs(s)) * s;
-    tau_f_[k] = k == 0 ? t : 0.5 * (tau_f_[k] + t);
-    tau_f_[k + 1] = t;
-  }
+  // Fluid stress: the imposed stress minus the drag carried above (steady momentum balance).
   tau_f_[n] = flow.tau();
+  for (size_t k = n; k-- > 0;) {
+    const double f = beta[k] * 0.5 * (u_[k] + u_[k + 1]) - source[k];
+    tau_f_[k] = tau_f_[k + 1] - f * cell_height(k);
+  }
   for (size_t k = 0; k <= n; ++k) {
     if (!std::isfinite(u_[k]) || !std::isfinite(l_[k])) {
       return core::Fail(core::ErrorCode::kRuntime,
-                        "transient fluid step produced a non-finite velocity at z = {} d", z_[k]);
+                        "fluid solve produced a non-finite velocity at z = {} d (node {})", z_[k],
+                        k);
     }
   }
   return core::Ok();

@@ -53,6 +53,20 @@ class FluidColumn {
   core::Status StepTransient(const FlowParameters& flow, const std::vector<double>& drag_per_volume,
                              double dt);
 
+  // Implicit-drag solve (the default coupling of the run driver): the drag on the particles in
+  // cell k is linearised in the cell's fluid velocity, f_k = beta_k (u_k + u_{k+1})/2 - source_k
+  // (beta from the particles' current drag coefficients, so f equals their drag at the current
+  // state), and
+  //   rho_f du/dt = d tau_f/dz - f(u),  tau_f = rho_f (nu + l^2 |du/dz|) du/dz
+  // is solved with the eddy viscosity frozen from the current profile in one tridiagonal solve:
+  // dt > 0 is one backward-Euler step, dt = 0 the steady limit (one Picard step of the
+  // quasi-steady problem). Implicit drag keeps the coupling stable in dense beds where the
+  // explicit quasi-steady solve, fed the drag of the previous update, oscillates and diverges
+  // (at s = 2000 the loop gain is ~10 (h/d)^2 for a leak h into the bed). tau_f at the nodes is
+  // tau minus the drag above (momentum-conservative). kRuntime when the result is not finite.
+  core::Status SolveImplicitDrag(const FlowParameters& flow, const std::vector<double>& beta,
+                                 const std::vector<double>& source, double dt);
+
   // Restores a saved profile (checkpoints); false when the sizes do not match the grid.
   bool SetState(std::vector<double> u, std::vector<double> l, std::vector<double> tau_f) {
     if (u.size() != z_.size() || l.size() != z_.size() || tau_f.size() != z_.size()) return false;

@@ -121,3 +121,58 @@ TEST(FluidColumnTest, GridIsStretchedAndCoversTheColumn) {
 
 }  // namespace
 }  // namespace splash::sim
+
+namespace splash::sim {
+namespace {
+
+TEST(FluidColumnTest, ImplicitDragSolveHasTheMarchingSolutionAsItsFixedPoint) {
+  // With f(u) = f + beta (u - u_now), the profile of the marching quasi-steady solve for drag f
+  // is a fixed point of the steady implicit solve, and the iteration converges to it from a
+  // perturbed start (slowly inside the bed, where the eddy viscosity lags: one Picard step per
+  // fluid update, thousands of updates per spin-up).
+  FlowParameters flow{2000, 10, 0.008};
+  FluidOptions o;
+  o.height = 200;
+  FluidColumn marching(o);
+  std::vector<double> f(marching.num_cells(), 0.0), beta(f.size(), 0.0);
+  double thick = 0;
+  for (size_t k = 0; k < f.size(); ++k) {
+    if (marching.z()[k + 1] <= 8) thick += marching.cell_height(k);
+  }
+  for (size_t k = 0; k < f.size(); ++k) {
+    if (marching.z()[k + 1] <= 8) {
+      f[k] = 0.95 * flow.tau() / thick;
+      beta[k] = 0.01;  // a dense bed's drag sensitivity at s = 2000
+    }
+  }
+  ASSERT_TRUE(marching.SolveQuasiSteady(flow, f));
+  auto iterate = [&](FluidColumn& col, int n) {
+    for (int it = 0; it < n; ++it) {
+      std::vector<double> src(f.size());
+      for (size_t k = 0; k < f.size(); ++k) {
+        src[k] = beta[k] * 0.5 * (col.u()[k] + col.u()[k + 1]) - f[k];
+      }
+      ASSERT_TRUE(col.SolveImplicitDrag(flow, beta, src, 0.0));
+    }
+  };
+  const double u_top = marching.VelocityAt(199);
+  FluidColumn fixed = marching;
+  iterate(fixed, 200);
+  FluidColumn perturbed(o);
+  std::vector<double> f_start = f;
+  for (double& x : f_start) x *= 0.8;
+  ASSERT_TRUE(perturbed.SolveQuasiSteady(flow, f_start));
+  const double err0 = std::fabs(perturbed.VelocityAt(8.5) - marching.VelocityAt(8.5));
+  iterate(perturbed, 30000);
+  for (double z : {4.0, 8.5, 20.0, 100.0, 199.0}) {
+    EXPECT_NEAR(fixed.VelocityAt(z), marching.VelocityAt(z), 2e-3 * u_top) << "z = " << z;
+    EXPECT_NEAR(perturbed.VelocityAt(z), marching.VelocityAt(z), 0.01 * u_top) << "z = " << z;
+  }
+  EXPECT_LT(std::fabs(perturbed.VelocityAt(8.5) - marching.VelocityAt(8.5)), 0.2 * err0);
+  for (size_t k = 0; k < f.size(); k += 50) {
+    EXPECT_NEAR(fixed.tau_f()[k], marching.tau_f()[k], 1e-3 * flow.tau()) << k;
+  }
+}
+
+}  // namespace
+}  // namespace splash::sim

@@ -6,6 +6,8 @@ namespace splash::sim {
 
 TrendTest TestTrend(const std::vector<double>& t, const std::vector<double>& y, int blocks) {
   TrendTest r;
+  r.mean_se = NAN;
+  r.slope_se = NAN;
   const size_t n = std::min(t.size(), y.size());
   if (n < 3 || blocks < 3) return r;
   const double t0 = t.front(), t1 = t.back();

@@ -80,9 +80,12 @@ core::Status TransportOptions::Validate() const {
     if (!(v >= 0) || !std::isfinite(v)) return Bad(fmt::format("{} must be >= 0, got {}", name, v));
   }
   if (fluid_every < 1) return Bad("fluid.fluid_every must be >= 1");
-  if (fluid_solver != "quasi-steady" && fluid_solver != "transient") {
-    return Bad(fmt::format("fluid.solver must be \"quasi-steady\" or \"transient\", got \"{}\"",
-                           fluid_solver));
+  if (fluid_solver != "quasi-steady" && fluid_solver != "quasi-steady-explicit" &&
+      fluid_solver != "transient") {
+    return Bad(fmt::format(
+        "fluid.solver must be \"quasi-steady\", \"quasi-steady-explicit\" or \"transient\", got "
+        "\"{}\"",
+        fluid_solver));
   }
   if (!(drag_average_time >= 0)) return Bad("fluid.drag_average_time must be >= 0");
   if (sample_every < 1) return Bad("output.sample_every must be >= 1");
@@ -172,6 +175,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   SPLASH_RETURN_IF_ERROR(fo.Validate());
   run.column_ = FluidColumn(fo);
   run.f_avg_.assign(run.column_.num_cells(), 0.0);
+  run.beta_avg_.assign(run.column_.num_cells(), 0.0);
   const double dt = run.sys_->dt();
   run.settle_steps_ = std::lround(o.settle_time / dt);
   run.spin_steps_ = std::lround(o.spinup_time / dt);
@@ -227,6 +231,13 @@ core::Status TransportRun::StartFlow() {
     f_avg_[k] = (zc <= last_bed_ && zc > last_bed_ - 2 && thick > 0) ? flow_.tau() / thick : 0;
   }
   SPLASH_RETURN_IF_ERROR(column_.SolveQuasiSteady(flow_, f_avg_));
+  if (o_.fluid_solver != "quasi-steady-explicit") {
+    // Drag sensitivity of the grains at rest; the averaged drag keeps the in-bed stress profile
+    // above until the grains' own drag takes over.
+    const std::vector<double> f0 = f_avg_;
+    UpdateFluid(1.0);
+    f_avg_ = f0;
+  }
   // Seed transport (model.md 5.2): an upward kick to the grains of the top layer.
   if (o_.seed_kick > 0) {
     for (Particle& q : sys_->mutable_particles()) {
@@ -236,8 +247,14 @@ core::Status TransportRun::StartFlow() {
   return core::Ok();
 }
 
-void TransportRun::UpdateFluid() {
+void TransportRun::UpdateFluid(double alpha) {
   const auto& p = sys_->particles();
+  if (alpha < 0) {
+    alpha = o_.drag_average_time > 0
+                ? std::min(1.0, o_.fluid_every * sys_->dt() / o_.drag_average_time)
+                : 1.0;
+  }
+  // The grains' drag per volume (exactly what they feel), averaged.
   std::vector<double> z, r, fx;
   for (size_t i = 0; i < p.size(); ++i) {
     if (p[i].fixed) continue;
@@ -246,10 +263,39 @@ void TransportRun::UpdateFluid() {
     fx.push_back(sys_->drag_force(i).x);
   }
   const auto f = DragPerVolume(column_, z, r, fx, o_.length_x, kW);
-  const double alpha = o_.drag_average_time > 0
-                           ? std::min(1.0, o_.fluid_every * sys_->dt() / o_.drag_average_time)
-                           : 1.0;
   for (size_t k = 0; k < f.size(); ++k) f_avg_[k] += alpha * (f[k] - f_avg_[k]);
+  if (o_.fluid_solver == "quasi-steady-explicit") return;
+  // Its sensitivity to the fluid velocity, dF/du ~ beta = |F|/|u_r| per grain, per volume: the
+  // solver uses f(u) = f_avg + beta (u - u_now), so the fluid feels exactly the grains' average
+  // drag at a steady state while the beta term keeps the coupling stable.
+  const size_t nc = column_.num_cells();
+  std::vector<double> beta(nc, 0.0);
+  const DemOptions& d = sys_->options();
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (p[i].fixed) continue;
+    const double ux = column_.VelocityAt(p[i].z) - p[i].vx, uz = -p[i].vz;
+    const double ur = std::sqrt(ux * ux + uz * uz);
+    const double b = ur > 1e-12 ? DragMagnitude(ur, p[i].d, d.rho_f, d.nu, d.drag_law) / ur
+                                : M_PI / 8 * d.rho_f * p[i].d * d.nu * d.drag_law.a;
+    for (const auto& [k, w] : SliceWeights(column_.z(), p[i].z, 0.5 * p[i].d)) beta[k] += b * w;
+  }
+  for (size_t k = 0; k < nc; ++k) {
+    const double vol = o_.length_x * kW * column_.cell_height(k);
+    beta_avg_[k] += alpha * (beta[k] / vol - beta_avg_[k]);
+  }
+}
+
+core::Status TransportRun::SolveFluid(bool steady) {
+  if (o_.fluid_solver == "quasi-steady-explicit") {
+    return column_.SolveQuasiSteady(flow_, f_avg_);
+  }
+  const size_t nc = column_.num_cells();
+  std::vector<double> src(nc);
+  for (size_t k = 0; k < nc; ++k) {
+    src[k] = beta_avg_[k] * 0.5 * (column_.u()[k] + column_.u()[k + 1]) - f_avg_[k];
+  }
+  const double dt = (o_.fluid_solver == "transient" && !steady) ? o_.fluid_every * sys_->dt() : 0.0;
+  return column_.SolveImplicitDrag(flow_, beta_avg_, src, dt);
 }
 
 void TransportRun::RecordSeries() {
@@ -372,9 +418,7 @@ core::Status TransportRun::Advance(long max_steps,
     contact_buffer_.clear();
     if (flowing && (step_ - flow_on) % o_.fluid_every == 0) {
       UpdateFluid();
-      auto fs = o_.fluid_solver == "transient"
-                    ? column_.StepTransient(flow_, f_avg_, o_.fluid_every * sys_->dt())
-                    : column_.SolveQuasiSteady(flow_, f_avg_);
+      auto fs = SolveFluid(false);
       if (!fs) {
         sys_->set_contact_observer(nullptr);
         return core::Fail(core::ErrorCode::kRuntime, "step {}: fluid solve failed: {}", step_,
@@ -613,6 +657,7 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
   w.Put(st.time);
   w.Put(static_cast<int64_t>(st.step));
   w.Put(f_avg_);
+  w.Put(beta_avg_);
   for (int64_t v : {static_cast<int64_t>(step_), static_cast<int64_t>(settle_steps_),
                     static_cast<int64_t>(spin_steps_), static_cast<int64_t>(avg_steps_),
                     static_cast<int64_t>(profile_samples_), static_cast<int64_t>(fluid_samples_)}) {
@@ -687,6 +732,9 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
   if (!f) return tl::unexpected(f.error());
   if (f->size() != run->f_avg_.size()) return fail("fluid grid size");
   run->f_avg_ = std::move(*f);
+  auto fb = r->GetDoubles("fluid drag coefficients");
+  if (!fb || fb->size() != run->f_avg_.size()) return fail("fluid drag coefficients");
+  run->beta_avg_ = std::move(*fb);
   long* counters[] = {&run->step_,      &run->settle_steps_,    &run->spin_steps_,
                       &run->avg_steps_, &run->profile_samples_, &run->fluid_samples_};
   for (long* c : counters) {

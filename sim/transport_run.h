@@ -53,10 +53,14 @@ struct TransportOptions {
   double spinup_time = 0;     // saltation 1e4, bedload 1e3
   double averaging_time = 0;  // saltation 5e4, bedload 5e3
   // Fluid ([fluid]).
-  std::string fluid_solver = "quasi-steady";  // or "transient" (model.md 3.5, A15)
-  int fluid_every = 10;                       // DEM steps per fluid update
-  double drag_average_time = 10;              // exponential average of the drag fed to the fluid
-  double seed_kick = -1;  // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
+  // "quasi-steady" (default): the steady limit with the averaged drag f and its linear response
+  // f + beta (u - u_now) implicit (stable in dense beds, exact momentum balance at steady state);
+  // "quasi-steady-explicit": tau_f = tau - int f marched upward (oscillates and diverges in
+  // dense beds at large s); "transient": backward-Euler steps of the same (model.md 3.5).
+  std::string fluid_solver = "quasi-steady";
+  int fluid_every = 10;           // DEM steps per fluid update
+  double drag_average_time = 10;  // exponential average of the drag fed to the fluid
+  double seed_kick = -1;          // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
   // Output ([output]); 0 = automatic.
   double series_interval = 0;      // observables; saltation 10, bedload 1
   double snapshot_interval = 0;    // particle snapshots; averaging_time / 20
@@ -154,7 +158,8 @@ class TransportRun {
  private:
   TransportRun() = default;
   core::Status StartFlow();
-  void UpdateFluid();
+  void UpdateFluid(double alpha = -1);  // < 0: from drag_average_time
+  core::Status SolveFluid(bool steady);
   void RecordSeries();
   void SampleProfiles();
   void TakeSnapshot();
@@ -164,7 +169,8 @@ class TransportRun {
   FlowParameters flow_;
   std::unique_ptr<DemSystem> sys_;
   FluidColumn column_{FluidOptions{}};
-  std::vector<double> f_avg_;
+  std::vector<double> f_avg_;               // explicit solver: averaged drag per volume
+  std::vector<double> beta_avg_, src_avg_;  // implicit drag: f = beta u - src (averaged)
   long step_ = 0, settle_steps_ = 0, spin_steps_ = 0, avg_steps_ = 0, total_steps_ = 0;
   long series_every_ = 1, snapshot_every_ = 1;
   double last_bed_ = 0;

@@ -59,7 +59,8 @@ class DemCommand : public Command {
     binder_->Add("time.averaging_time", "--averaging", &o.averaging_time,
                  "averaging window, d/U (0: auto)");
     binder_->Add("fluid.solver", "--fluid-solver", &o.fluid_solver,
-                 "quasi-steady (default) or transient (semi-implicit, model.md 3.5)");
+                 "quasi-steady (implicit drag, default), quasi-steady-explicit, or transient "
+                 "(model.md 3.5)");
     binder_->Add("fluid.fluid_every", "", &o.fluid_every, "DEM steps per fluid update");
     binder_->Add("fluid.drag_average_time", "", &o.drag_average_time,
                  "averaging time of the drag fed to the fluid, d/U");
