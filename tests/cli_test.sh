@@ -148,6 +148,15 @@ expect_rc 2 "dem run: L_x of two grains" "$SPLASH" -q dem run "${quick[@]}" --le
 expect_text "$tmp/err" "domain.length_x" "small L_x names the field"
 expect_rc 2 "dem run: dt above the stability limit" "$SPLASH" -q dem run "${quick[@]}" --dt 0.1 --output-dir "$tmp/d3"
 expect_text "$tmp/err" "time.dt" "large dt names the field"
+# A run killed at an arbitrary moment (after its first checkpoint) resumes to the end.
+"$SPLASH" -q dem run --config "$src/data_samples/dem/quick_bedload.toml" --spinup 20 --averaging 60 --checkpoint-interval 5 --output-dir "$tmp/d4" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do [ -s "$tmp/d4/checkpoint.bin" ] && break; sleep 0.1; done
+sleep 0.3
+kill -9 "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
+[ -s "$tmp/d4/dem.h5" ] || { echo "FAIL: a killed run left no readable dem.h5"; fail=1; }
+expect_rc 0 "dem run: a killed run resumes" "$SPLASH" -q dem run --resume "$tmp/d4"
+[ -s "$tmp/d4/summary.json" ] || { echo "FAIL: resumed killed run has no summary"; fail=1; }
 printf 'garbage' | dd of="$tmp/d2/checkpoint.bin" bs=1 seek=100 conv=notrunc 2>/dev/null
 expect_rc 1 "dem run: corrupted checkpoint is not loaded" "$SPLASH" -q dem run --resume "$tmp/d2"
 expect_text "$tmp/err" "corrupted checkpoint" "corrupted checkpoint is named"

@@ -68,7 +68,7 @@ class DemCommand : public Command {
     binder_->Add("output.series_interval", "", &o.series_interval, "observables, d/U (0: auto)");
     binder_->Add("output.snapshot_interval", "", &o.snapshot_interval,
                  "particle snapshots, d/U (0: auto)");
-    binder_->Add("output.checkpoint_interval", "", &o.checkpoint_interval,
+    binder_->Add("output.checkpoint_interval", "--checkpoint-interval", &o.checkpoint_interval,
                  "checkpoints, d/U (0: auto)");
     binder_->Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
     binder_->Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
