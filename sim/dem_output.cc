@@ -102,6 +102,7 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"dt", s.dt}};
   for (const auto& [k, x] : v) SPLASH_RETURN_IF_ERROR(g->SetAttribute(k, x));
   SPLASH_RETURN_IF_ERROR(g->SetAttribute("steady", static_cast<int64_t>(s.steady)));
+  SPLASH_RETURN_IF_ERROR(g->SetAttribute("transport_sustained", static_cast<int64_t>(s.sustained)));
   SPLASH_RETURN_IF_ERROR(g->SetAttribute("particles", static_cast<int64_t>(s.particles)));
   return g->SetAttribute(
       "units", "Q: rho_p d U; M: rho_p d; heights: d in DEM coordinates (glued row at 0)");
@@ -338,6 +339,7 @@ std::string FormatSummary(const TransportSummary& s) {
   return fmt::format(
       "Theta = {:.4g} (Theta/Theta_t = {:.3g}), {} grains, t = {:.4g} d/U\n"
       "bed surface z0 = {:.3f} d (phi_b = {:.3f}); transport layer height {:.3g} d\n"
+      "transport {}\n"
       "Q = {:.4g} +- {:.2g} rho_p d U   (model.md 7.3: {:.3g}; ratio {:.2f})\n"
       "M = {:.4g} +- {:.2g} rho_p d     ((Theta - Theta_t)/0.63 = {:.3g}; ratio {:.2f})\n"
       "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
@@ -347,8 +349,9 @@ std::string FormatSummary(const TransportSummary& s) {
       "(number) U^3/d; P^coll = {:.3f} (z - z0 >= -4 d), {:.3f} (all); closures E1 {:.1f} %, E2 "
       "{:.1f} % of the peak flux\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
-      s.transport_height, s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se,
-      s.M_reference, s.M / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
+      s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",
+      s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_reference,
+      s.M / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
       s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,

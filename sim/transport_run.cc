@@ -550,6 +550,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   s.e1_residual = eb.e1_residual;
   s.e2_residual = eb.e2_residual;
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
+  s.sustained = s.Q_reference > 0 ? s.Q > 0.05 * s.Q_reference : s.Q > 5 * s.Q_se;
   return s;
 }
 

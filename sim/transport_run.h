@@ -94,6 +94,7 @@ struct TransportSummary {
   StressClosure closure;    // T3 over the planes >= 1 d above the bed surface
   double t1_max_error = 0;  // max |P_zx + ext_x| / tau over the planes above the exclusion
   bool steady = false;      // Q and M trend-free and the stress closure within 2 %
+  bool sustained = false;   // transport alive: Q > 5 % of the model.md 7.3 rate (or > 5 se)
   // Fluctuation-energy balance (sim/energy_balance.h; issue 7 in progress).
   double gamma_window_mass = 0, gamma_window_number = 0;  // gamma(13d +- 5d), U^3/d
   double p_coll_above_minus4 = 0, p_coll_all = 0;         // P^coll over z - z0 >= -4 d, whole range

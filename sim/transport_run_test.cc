@@ -66,6 +66,7 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   ASSERT_TRUE(s) << s.error().message;
   std::printf("%s", FormatSummary(*s).c_str());
   EXPECT_GT(s->Q, 5 * s->Q_se) << "transport died out";
+  EXPECT_TRUE(s->sustained);
   EXPECT_GT(s->M, 0.05);
   EXPECT_LT(s->t1_max_error, 0.03);
   EXPECT_TRUE(s->closure.closed) << s->closure.max_relative_error;
@@ -208,6 +209,7 @@ TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {
   // the motion instead. Q at 2 Theta_t is ~0.15 (test above).
   EXPECT_LT(std::fabs(s->Q), 1e-3);
   EXPECT_LT(run->series().kinetic_energy.back(), 1e-4);
+  EXPECT_FALSE(s->sustained);
 }
 
 }  // namespace
