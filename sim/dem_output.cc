@@ -209,7 +209,12 @@ core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& ru
           {"w_shear", {&e.w_shear, "rho_p U^3/d"}},
           {"gamma_z", {&e.gamma_z, "U^3/d"}},
           {"e1_source_integral", {&e.e1_rhs, "rho_p U^3"}},
-          {"e2_source_integral", {&e.e2_rhs, "rho_p U^3"}}};
+          {"e2_source_integral", {&e.e2_rhs, "rho_p U^3"}},
+          {"P_above", {&e.p_above, "rho_p U^3"}},
+          {"M_above", {&e.m_above, "rho_p d"}},
+          {"gamma_e3", {&e.gamma_e3, "U^3/d"}},
+          {"shear_ratio_R", {&e.shear_ratio, "1"}},
+          {"T_xx_over_T_zz", {&e.anisotropy, "1"}}};
       for (const auto& [name, col] : cols) {
         SPLASH_RETURN_IF_ERROR(eg->WriteColumn(name, *col.first, col.second));
       }

@@ -136,6 +136,23 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     s1 += src1 * dz_;
     s2 += src2 * dz_;
   }
+  double pa = 0, ma = 0;
+  pr.p_above.assign(bins_, 0.0);
+  pr.m_above.assign(bins_, 0.0);
+  pr.gamma_e3.assign(bins_, NAN);
+  for (int b = bins_ - 1; b >= 0; --b) {
+    pa -= (pr.gamma_coll_zz[b] + pr.gamma_drag_zz[b]) * dz_;
+    ma += pr.rho[b] * dz_;
+    pr.p_above[b] = pa;
+    pr.m_above[b] = ma;
+    pr.gamma_e3[b] = ma > 0 ? pa / ma : NAN;
+  }
+  for (int b = 0; b < bins_; ++b) {
+    const int lo = std::max(0, b - 1), hi = std::min(bins_ - 1, b + 1);
+    const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
+    pr.shear_ratio.push_back(pr.T[b] > 0 ? dvdz / std::sqrt(pr.T[b]) : NAN);
+    pr.anisotropy.push_back(pr.T_zz[b] > 0 ? pr.T_xx[b] / pr.T_zz[b] : NAN);
+  }
   double peak1 = 0, peak2 = 0, r1 = 0, r2 = 0;
   for (int b = 0; b < bins_; ++b) {
     if (pr.z[b] < z_from) continue;

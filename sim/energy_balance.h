@@ -42,6 +42,10 @@ class EnergyBalance {
     std::vector<double> gamma_drag_xx, gamma_drag_zz, gamma_coll_xx, gamma_coll_zz;
     std::vector<double> w_shear, gamma_z;
     std::vector<double> e1_rhs, e2_rhs;  // int_z^top of the sources (compare with q_zzz, q_zxx)
+    // E3 (model.md 6.8): P(>z) = -int_z (Gamma^coll_zz + Gamma^drag_zz), M(>z) = int_z rho,
+    // gamma_e3 = P(>z)/M(>z) (the paper's approximation of gamma(z), same units); the shear ratio
+    // R = (d<v_x>/dz)/sqrt(T) (d = 1) and the anisotropy T_xx/T_zz.
+    std::vector<double> p_above, m_above, gamma_e3, shear_ratio, anisotropy;
     double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
   };
   // `z_from`: lower limit of the closure check (above the exclusion zone), DEM coordinates.
