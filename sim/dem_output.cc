@@ -80,6 +80,8 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"Q_se", s.Q_se},
       {"M", s.M},
       {"M_se", s.M_se},
+      {"M_moving", s.M_moving},
+      {"M_moving_se", s.M_moving_se},
       {"Q_reference_model_md_7_3", s.Q_reference},
       {"M_reference_model_md_7_3", s.M_reference},
       {"transport_layer_height", s.transport_height},
@@ -147,6 +149,8 @@ core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& ru
     const auto& s = run.series();
     SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "Q", s.step, s.time, s.Q, "rho_p d U"));
     SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "M", s.step, s.time, s.M, "rho_p d"));
+    SPLASH_RETURN_IF_ERROR(
+        WriteTimeSeries(*obs, "M_moving", s.step, s.time, s.M_moving, "rho_p d"));
     SPLASH_RETURN_IF_ERROR(
         WriteTimeSeries(*obs, "kinetic_energy", s.step, s.time, s.kinetic_energy, "rho_p d U^2"));
     SPLASH_RETURN_IF_ERROR(
@@ -346,7 +350,9 @@ std::string FormatSummary(const TransportSummary& s) {
       "bed surface z0 = {:.3f} d (phi_b = {:.3f}); transport layer height {:.3g} d\n"
       "transport {}\n"
       "Q = {:.4g} +- {:.2g} rho_p d U   (model.md 7.3: {:.3g}; ratio {:.2f})\n"
-      "M = {:.4g} +- {:.2g} rho_p d     ((Theta - Theta_t)/0.63 = {:.3g}; ratio {:.2f})\n"
+      "M = {:.4g} +- {:.2g} rho_p d     (centres above z0, static top layer included)\n"
+      "M_moving = {:.4g} +- {:.2g} rho_p d (> 0.05 U; (Theta - Theta_t)/0.63 = {:.3g}; ratio "
+      "{:.2f})\n"
       "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
       "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
       "method of planes T1 max error {:.2f} % of tau)\n"
@@ -355,8 +361,8 @@ std::string FormatSummary(const TransportSummary& s) {
       "{:.1f} % of the peak flux\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
       s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",
-      s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_reference,
-      s.M / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
+      s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_moving, s.M_moving_se,
+      s.M_reference, s.M_moving / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
       s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,

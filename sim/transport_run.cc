@@ -302,11 +302,14 @@ void TransportRun::RecordSeries() {
   const auto& p = sys_->particles();
   const double z0 = CurrentBedHeight();
   last_bed_ = z0;
-  double q = 0, m = 0;
+  double q = 0, m = 0, mm = 0;
   for (size_t i = 0; i < p.size(); ++i) {
     if (p[i].fixed) continue;
     q += sys_->mass(i) * p[i].vx;
-    if (p[i].z > z0) m += sys_->mass(i);
+    if (p[i].z > z0) {
+      m += sys_->mass(i);
+      if (p[i].vx * p[i].vx + p[i].vz * p[i].vz > 0.05 * 0.05) mm += sys_->mass(i);
+    }
   }
   const double area = o_.length_x * kW;
   // Fluid stress at the bed by interpolation on the nodes.
@@ -323,6 +326,7 @@ void TransportRun::RecordSeries() {
   series_.time.push_back(sys_->time());
   series_.Q.push_back(q / area);
   series_.M.push_back(m / area);
+  series_.M_moving.push_back(mm / area);
   series_.kinetic_energy.push_back(sys_->KineticEnergy() / area);
   series_.tau_f_bed.push_back(tau_bed);
   series_.bed_height.push_back(z0);
@@ -490,12 +494,13 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   // errors over the whole averaging window.
   const double t_avg0 = (settle_steps_ + spin_steps_) * sys_->dt();
   const double t_half = 0.5 * (settle_steps_ * sys_->dt() + sys_->time());
-  std::vector<double> ta, qa, ma, th, qh, mh;
+  std::vector<double> ta, qa, ma, mma, th, qh, mh;
   for (size_t k = 0; k < series_.time.size(); ++k) {
     if (series_.time[k] >= t_avg0) {
       ta.push_back(series_.time[k]);
       qa.push_back(series_.Q[k]);
       ma.push_back(series_.M[k]);
+      mma.push_back(series_.M_moving[k]);
     }
     if (series_.time[k] >= t_half) {
       th.push_back(series_.time[k]);
@@ -508,6 +513,9 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   s.Q_se = qa_t.mean_se;
   s.M = ma_t.mean;
   s.M_se = ma_t.mean_se;
+  const TrendTest mm_t = TestTrend(ta, mma);
+  s.M_moving = mm_t.mean;
+  s.M_moving_se = mm_t.mean_se;
   s.Q_trend = TestTrend(th, qh);
   s.M_trend = TestTrend(th, mh);
   // Transport-layer height: mass-weighted mean height of the grains above the bed.
@@ -666,8 +674,8 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
   }
   w.Put(last_bed_);
   w.Put(series_.step);
-  for (const auto* v : {&series_.time, &series_.Q, &series_.M, &series_.kinetic_energy,
-                        &series_.tau_f_bed, &series_.bed_height}) {
+  for (const auto* v : {&series_.time, &series_.Q, &series_.M, &series_.M_moving,
+                        &series_.kinetic_energy, &series_.tau_f_bed, &series_.bed_height}) {
     w.Put(*v);
   }
   w.Put(static_cast<int64_t>(snapshots_.size()));
@@ -751,8 +759,8 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
   if (!ss) return tl::unexpected(ss.error());
   run->series_.step = std::move(*ss);
   for (auto* v :
-       {&run->series_.time, &run->series_.Q, &run->series_.M, &run->series_.kinetic_energy,
-        &run->series_.tau_f_bed, &run->series_.bed_height}) {
+       {&run->series_.time, &run->series_.Q, &run->series_.M, &run->series_.M_moving,
+        &run->series_.kinetic_energy, &run->series_.tau_f_bed, &run->series_.bed_height}) {
     auto x = r->GetDoubles("series");
     if (!x) return tl::unexpected(x.error());
     *v = std::move(*x);

@@ -88,9 +88,10 @@ struct TransportSummary {
   double z0 = 0, phi_b = 0;                 // bed surface (DEM coordinates) and bed solid fraction
   double Q = 0, Q_se = 0;                   // rho_p d U, block standard error
   double M = 0, M_se = 0;                   // rho_p d (mass above z0 per unit bed area)
+  double M_moving = 0, M_moving_se = 0;     // moving (> 0.05 U) grains above z0: transport load
   double M_reference = 0, Q_reference = 0;  // model.md 7.3
   double transport_height = 0;              // mass-weighted mean height of grains above the bed, d
-  TrendTest Q_trend, M_trend;
+  TrendTest Q_trend, M_trend, M_moving_trend;
   StressClosure closure;    // T3 over the planes >= 1 d above the bed surface
   double t1_max_error = 0;  // max |P_zx + ext_x| / tau over the planes above the exclusion
   bool steady = false;      // Q and M trend-free and the stress closure within 2 %
@@ -104,7 +105,9 @@ struct TransportSummary {
 class TransportRun {
  public:
   struct Series {
-    std::vector<double> time, Q, M, kinetic_energy, tau_f_bed, bed_height;
+    // M: mass with centres above z0; M_moving: of those, the grains faster than 0.05 U (the
+    // static top layer alone gives M ~ 0.08 rho_p d, comparable to saltation loads).
+    std::vector<double> time, Q, M, M_moving, kinetic_energy, tau_f_bed, bed_height;
     std::vector<int64_t> step;
   };
   // Particle samples for gamma with intervals (`splash gamma DIR/samples.h5`): every kinetic
