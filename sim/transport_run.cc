@@ -344,7 +344,14 @@ void TransportRun::SampleProfiles() {
     }
     const double above = p[i].z - last_bed_;
     if (above > 6 && above < 20) {
-      samples_.particle.push_back(static_cast<double>(i));
+      if (last_in_band_.size() != p.size()) {
+        last_in_band_.assign(p.size(), -2.0);
+        passage_.assign(p.size(), -1.0);
+      }
+      const double sample = static_cast<double>(profile_samples_);
+      if (last_in_band_[i] != sample - 1) passage_[i] = passages_++;
+      last_in_band_[i] = sample;
+      samples_.particle.push_back(passage_[i]);
       samples_.frame.push_back(static_cast<double>(profile_samples_));
       samples_.t.push_back(sys_->time());
       samples_.x.push_back(p[i].x);
@@ -688,6 +695,9 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
                         &samples_.vx, &samples_.vz, &samples_.mass}) {
     w.Put(*v);
   }
+  w.Put(last_in_band_);
+  w.Put(passage_);
+  w.Put(passages_);
   w.Put(planes_.Serialise());
   w.Put(energy_.Serialise());
   for (const auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) w.Put(*v);
@@ -787,6 +797,13 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
     if (!x) return tl::unexpected(x.error());
     *v = std::move(*x);
   }
+  auto lib = r->GetDoubles("samples.last_in_band");
+  auto pas = r->GetDoubles("samples.passage");
+  auto npas = r->GetDouble("samples.passages");
+  if (!lib || !pas || !npas) return fail("sample passages");
+  run->last_in_band_ = std::move(*lib);
+  run->passage_ = std::move(*pas);
+  run->passages_ = *npas;
   auto pl = r->GetDoubles("planes");
   if (!pl) return tl::unexpected(pl.error());
   if (!run->planes_.Deserialise(*pl)) return fail("plane accumulators");

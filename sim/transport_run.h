@@ -111,7 +111,9 @@ class TransportRun {
     std::vector<int64_t> step;
   };
   // Particle samples for gamma with intervals (`splash gamma DIR/samples.h5`): every kinetic
-  // sample of every grain 6-20 d above the instantaneous bed (the file keeps 8-18 d margins).
+  // sample of every grain 6-20 d above the instantaneous bed (margins around 8-18 d). `particle`
+  // is a passage id: a grain gets a new id each time it re-enters the band, so one hop is one
+  // "track" for the trajectory bootstrap.
   struct Samples {
     std::vector<double> particle, frame, t, x, z, vx, vz, mass;
   };
@@ -181,6 +183,8 @@ class TransportRun {
   Series series_;
   std::vector<Snapshot> snapshots_;
   Samples samples_;
+  std::vector<double> last_in_band_, passage_;  // per grain: last sample index in band, its id
+  double passages_ = 0;
   PlaneStress planes_;
   EnergyBalance energy_;
   std::vector<ContactEvent> contact_buffer_;
