@@ -22,6 +22,7 @@ uint64_t Fnv1a64(const unsigned char* data, size_t n) {
 }
 
 void CheckpointWriter::PutRaw(const void* data, size_t bytes) {
+  if (bytes == 0) return;
   const auto* p = static_cast<const unsigned char*>(data);
   buf_.insert(buf_.end(), p, p + bytes);
 }
@@ -81,6 +82,7 @@ core::Result<CheckpointReader> CheckpointReader::Open(const std::filesystem::pat
 }
 
 core::Status CheckpointReader::GetRaw(void* out, size_t bytes, const char* field) {
+  if (bytes == 0) return core::Ok();  // empty arrays have no storage (out may be null)
   if (bytes > buf_.size() - pos_) {
     return core::Fail(core::ErrorCode::kData, "{}: checkpoint ends before field '{}'", file_,
                       field);
