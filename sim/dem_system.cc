@@ -287,7 +287,6 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   const ContactOptions& co = o_.contact;
   const bool alpha = co.damping_alpha > 0;
   const bool observe = static_cast<bool>(observer_);
-  if (observe) pair_force_.resize(np);
   auto pair = [&](long k) -> double {
     const Particle& a = p_[pi_[k]];
     const Particle& b = p_[pj_[k]];
@@ -319,42 +318,29 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
     return cf.overlap;
   };
   double max_overlap = 0;
-  auto scatter = [&](long k) {
-    const PairOut& q = pair_out_[k];
-    const int i = pi_[k], j = pj_[k];
-    f_[i].x += q.fx;
-    f_[i].z += q.fz;
-    f_[j].x -= q.fx;
-    f_[j].z -= q.fz;
-    torque_[i] += q.tm;
-    torque_[j] += q.tn;
-  };
-  {
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_overlap)
-    for (long k = 0; k < np; ++k) max_overlap = std::max(max_overlap, pair(k));
+  for (long k = 0; k < np; ++k) max_overlap = std::max(max_overlap, pair(k));
     // Each particle sums its pairs in pair order (the order a serial scatter would use), so the
     // sums do not depend on the thread count. Pairs out of contact add exact zeros.
-    (void)scatter;
 #pragma omp parallel for schedule(static) num_threads(nt)
-    for (long i = 0; i < n; ++i) {
-      Vec2 f = f_[i];
-      double t = torque_[i];
-      for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
-        const int32_t code = csr_pair_[a];
-        const PairOut& q = pair_out_[code >> 1];
-        if (code & 1) {  // second member: the opposite force
-          f.x -= q.fx;
-          f.z -= q.fz;
-          t += q.tn;
-        } else {
-          f.x += q.fx;
-          f.z += q.fz;
-          t += q.tm;
-        }
+  for (long i = 0; i < n; ++i) {
+    Vec2 f = f_[i];
+    double t = torque_[i];
+    for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
+      const int32_t code = csr_pair_[a];
+      const PairOut& q = pair_out_[code >> 1];
+      if (code & 1) {  // second member: the opposite force
+        f.x -= q.fx;
+        f.z -= q.fz;
+        t += q.tn;
+      } else {
+        f.x += q.fx;
+        f.z += q.fz;
+        t += q.tm;
       }
-      f_[i] = f;
-      torque_[i] = t;
     }
+    f_[i] = f;
+    torque_[i] = t;
   }
   if (max_overlap > o_.max_overlap) {
     for (long k = 0; k < np; ++k) {
