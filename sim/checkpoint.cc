@@ -111,25 +111,22 @@ core::Result<std::string> CheckpointReader::GetString(const char* field) {
   SPLASH_RETURN_IF_ERROR(GetRaw(s.data(), s.size(), field));
   return s;
 }
-core::Result<std::vector<double>> CheckpointReader::GetDoubles(const char* field) {
+template <typename T>
+core::Result<std::vector<T>> CheckpointReader::GetArray(const char* field) {
   auto n = GetInt(field);
   if (!n) return tl::unexpected(n.error());
-  if (*n < 0 || static_cast<uint64_t>(*n) > (buf_.size() - pos_) / sizeof(double)) {
+  if (*n < 0 || static_cast<uint64_t>(*n) > (buf_.size() - pos_) / sizeof(T)) {
     return core::Fail(core::ErrorCode::kData, "{}: bad length of field '{}'", file_, field);
   }
-  std::vector<double> v(static_cast<size_t>(*n));
-  SPLASH_RETURN_IF_ERROR(GetRaw(v.data(), v.size() * sizeof(double), field));
+  std::vector<T> v(static_cast<size_t>(*n));
+  SPLASH_RETURN_IF_ERROR(GetRaw(v.data(), v.size() * sizeof(T), field));
   return v;
 }
+core::Result<std::vector<double>> CheckpointReader::GetDoubles(const char* field) {
+  return GetArray<double>(field);
+}
 core::Result<std::vector<int64_t>> CheckpointReader::GetInts(const char* field) {
-  auto n = GetInt(field);
-  if (!n) return tl::unexpected(n.error());
-  if (*n < 0 || static_cast<uint64_t>(*n) > (buf_.size() - pos_) / sizeof(int64_t)) {
-    return core::Fail(core::ErrorCode::kData, "{}: bad length of field '{}'", file_, field);
-  }
-  std::vector<int64_t> v(static_cast<size_t>(*n));
-  SPLASH_RETURN_IF_ERROR(GetRaw(v.data(), v.size() * sizeof(int64_t), field));
-  return v;
+  return GetArray<int64_t>(field);
 }
 
 }  // namespace splash::sim

@@ -45,6 +45,8 @@ class CheckpointReader {
   bool at_end() const { return pos_ == buf_.size(); }
 
  private:
+  template <typename T>
+  core::Result<std::vector<T>> GetArray(const char* field);
   std::string file_;
   std::vector<unsigned char> buf_;
   size_t pos_ = 0;

@@ -189,7 +189,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   run.acc_phi_.assign(run.column_.num_cells(), 0.0);
   run.acc_u_.assign(run.column_.num_cells() + 1, 0.0);
   // Planes from the exclusion zone (glued top + 1.2 d_max, model.md A9) to the profile top.
-  const double z_first = 0.5 + 1.2 * o.d_max;
+  const double z_first = run.exclusion_top();
   const int nplanes = static_cast<int>(std::floor((o.profile_height - z_first) / o.plane_dz)) + 1;
   run.planes_ = PlaneStress(z_first, o.plane_dz, std::max(nplanes, 0), o.length_x * kW);
   run.energy_ = EnergyBalance(o.profile_dz, nbins, o.length_x * kW);
