@@ -31,6 +31,11 @@ if(SPLASH_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+# Tests run side by side (ctest -j): OpenMP threads that spin while waiting at a barrier then
+# fight over the cores, and a threaded test can run 100x slower than alone (CI saw two such
+# tests pass 900 s). Passive waiting makes sharing the cores harmless.
+set(SPLASH_TEST_ENV "OMP_WAIT_POLICY=PASSIVE")
+
 # splash_add_module_test(<module> <sources...> [LIBS <libs...>]): one test binary per module,
 # label `unit`.
 function(splash_add_module_test module)
@@ -40,8 +45,8 @@ function(splash_add_module_test module)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${module}_test ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${module}_test PRIVATE splash_${module} GTest::gmock_main ${ARG_LIBS})
-  gtest_discover_tests(${module}_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60
-                       WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  gtest_discover_tests(${module}_test PROPERTIES LABELS unit ENVIRONMENT ${SPLASH_TEST_ENV}
+                       DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endfunction()
 
 # splash_add_validation_test(<module> <test name> <source>): a long statistical check, label
@@ -53,7 +58,8 @@ function(splash_add_validation_test module name source)
   add_executable(${module}_validation ${source})
   target_link_libraries(${module}_validation PRIVATE splash_${module} GTest::gtest_main)
   add_test(NAME ${name} COMMAND ${module}_validation)
-  set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 3600)
+  set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 3600
+                                         ENVIRONMENT ${SPLASH_TEST_ENV})
 endfunction()
 
 add_subdirectory(core)

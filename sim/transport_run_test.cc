@@ -23,6 +23,7 @@ TransportOptions SmallBedload() {
   o.averaging_time = 60;
   o.profile_height = 30;
   o.seed = 7;
+  o.threads = 1;  // results do not depend on it (tested below); one thread shares ctest -j best
   return o;
 }
 

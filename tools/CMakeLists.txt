@@ -10,5 +10,6 @@ set_target_properties(splash PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_
 if(SPLASH_BUILD_TESTS)
   add_executable(tools_test option_binder_test.cc)
   target_link_libraries(tools_test PRIVATE splash_tools_lib GTest::gmock_main)
-  gtest_discover_tests(tools_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(tools_test PROPERTIES LABELS unit ENVIRONMENT ${SPLASH_TEST_ENV}
+                       DISCOVERY_TIMEOUT 60)
 endif()
