@@ -22,7 +22,8 @@ splash_require(fmt libfmt-dev CONFIG)
 splash_require(tl-expected libexpected-dev CONFIG)
 splash_require(OpenMP "libgomp1 (g++)")
 splash_require(PkgConfig pkg-config)
-pkg_check_modules(PLPLOT QUIET IMPORTED_TARGET plplot-c++)
+# core/plot.cc uses the C API (libplplot).
+pkg_check_modules(PLPLOT QUIET IMPORTED_TARGET plplot)
 if(NOT PLPLOT_FOUND)
   message(FATAL_ERROR "splash: dependency 'plplot' not found. Install the Debian packages "
                       "'libplplot-dev plplot-driver-cairo' (or run tools/install-deps.sh).")
