@@ -1,5 +1,5 @@
 add_library(splash_compare STATIC
-  block_length.cc coverage_study.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
+  block_length.cc coverage_study.cc dem_cases.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
   profiles.cc ratio_bootstrap.cc synthetic_samples.cc)
 target_link_libraries(splash_compare PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX
   nlohmann_json::nlohmann_json)

@@ -100,6 +100,7 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"P_coll_whole_range", s.p_coll_all},
       {"E1_residual_over_peak", s.e1_residual},
       {"E2_residual_over_peak", s.e2_residual},
+      {"Txx_over_Tzz_0_2d_above_bed", s.anisotropy_near_bed},
       {"time", s.time},
       {"dt", s.dt}};
   for (const auto& [k, x] : v) SPLASH_RETURN_IF_ERROR(g->SetAttribute(k, x));
@@ -300,6 +301,7 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
             {"reference_model_md_7_3", s.M_reference},
             {"unit", "rho_p d"}};
   j["transport_layer_height"] = num(s.transport_height);
+  j["transport_sustained"] = s.sustained;
   j["steady_state"] = {{"steady", s.steady},
                        {"Q_trend_no_trend", s.Q_trend.no_trend},
                        {"Q_trend_relative_change", num(s.Q_trend.change)},
@@ -316,6 +318,7 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"P_coll_whole_range", num(s.p_coll_all)},
                          {"E1_residual_over_peak", num(s.e1_residual)},
                          {"E2_residual_over_peak", num(s.e2_residual)},
+                         {"Txx_over_Tzz_0_2d_above_bed", num(s.anisotropy_near_bed)},
                          {"status", "issue 7 in progress: no intervals, no [c] pairing yet"}};
   j["provenance"] = nlohmann::json::parse(provenance.ToJson());
   return core::WriteTextAtomically(path, j.dump(2) + "\n");

@@ -564,6 +564,16 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   const auto eb = energy_.Compute(g, exclusion_top());
   s.e1_residual = eb.e1_residual;
   s.e2_residual = eb.e2_residual;
+  {
+    // T_xx/T_zz near the bed: ratio of the mass-weighted sums over 0 < z - z0 < 2 d.
+    double sx = 0, sz = 0;
+    for (size_t b = 0; b < eb.z.size(); ++b) {
+      if (eb.z[b] <= s.z0 || eb.z[b] >= s.z0 + 2 || !std::isfinite(eb.T_xx[b])) continue;
+      sx += eb.rho[b] * eb.T_xx[b];
+      sz += eb.rho[b] * eb.T_zz[b];
+    }
+    s.anisotropy_near_bed = sz > 0 ? sx / sz : NAN;
+  }
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
   s.sustained = s.Q_reference > 0 ? s.Q > 0.05 * s.Q_reference : s.Q > 5 * s.Q_se;
   return s;

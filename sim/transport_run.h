@@ -100,6 +100,7 @@ struct TransportSummary {
   double gamma_window_mass = 0, gamma_window_number = 0;  // gamma(13d +- 5d), U^3/d
   double p_coll_above_minus4 = 0, p_coll_all = 0;         // P^coll over z - z0 >= -4 d, whole range
   double e1_residual = 0, e2_residual = 0;  // max residual / peak flux above the exclusion
+  double anisotropy_near_bed = NAN;  // T_xx/T_zz from the mass-weighted sums over 0-2 d above z0
 };
 
 class TransportRun {

@@ -160,4 +160,28 @@ expect_rc 0 "dem run: a killed run resumes" "$SPLASH" -q dem run --resume "$tmp/
 printf 'garbage' | dd of="$tmp/d2/checkpoint.bin" bs=1 seek=100 conv=notrunc 2>/dev/null
 expect_rc 1 "dem run: corrupted checkpoint is not loaded" "$SPLASH" -q dem run --resume "$tmp/d2"
 expect_text "$tmp/err" "corrupted checkpoint" "corrupted checkpoint is named"
+
+# dem sweep: two cases at once, a rerun skips them, the summary has one row per case.
+cat > "$tmp/sweep.toml" <<EOT
+base = "$src/data_samples/dem/quick_bedload.toml"
+[set]
+"time.spinup_time" = 10
+"time.averaging_time" = 20
+[grid]
+"flow.theta_ratio" = [1.5, 2]
+EOT
+expect_rc 0 "dem sweep --list" "$SPLASH" -q dem sweep "$tmp/sweep.toml" --output-dir "$tmp/sw" --list
+expect_text "$tmp/out" "theta_ratio1.5 *pending" "dem sweep --list shows the pending cases"
+expect_rc 0 "dem sweep: two cases" "$SPLASH" -q dem sweep "$tmp/sweep.toml" --output-dir "$tmp/sw" --jobs 2 --resamples 1999
+expect_text "$tmp/out" "theta_ratio2 " "dem sweep prints the summary table"
+[ "$(grep -vc '^#' "$tmp/sw/sweep_summary.csv")" -eq 3 ] || { echo "FAIL: sweep_summary.csv should hold a header and 2 rows"; cat "$tmp/sw/sweep_summary.csv"; fail=1; }
+[ -s "$tmp/sw/sweep_summary.h5" ] || { echo "FAIL: no sweep_summary.h5"; fail=1; }
+grep -q "flow.theta_ratio\|theta_ratio = 1.5" "$tmp/sw/theta_ratio1.5/config.toml" || { echo "FAIL: case config lacks its theta_ratio"; fail=1; }
+expect_rc 0 "dem sweep: rerun skips finished cases" "$SPLASH" dem sweep "$tmp/sweep.toml" --output-dir "$tmp/sw" --resamples 1999
+expect_text "$tmp/err" "finished already, skipped" "dem sweep rerun skips"
+expect_rc 2 "dem sweep: task index out of range" "$SPLASH" -q dem sweep "$tmp/sweep.toml" --output-dir "$tmp/sw" --task-index 5
+expect_text "$tmp/err" "out of range" "dem sweep names the bad task index"
+printf '[grid]\n"flow.s" = [1]\n' > "$tmp/badsweep.toml"
+expect_rc 2 "dem sweep: an impossible case is refused before running" "$SPLASH" -q dem sweep "$tmp/badsweep.toml" --output-dir "$tmp/sw2"
+expect_text "$tmp/err" "flow.s" "dem sweep names the bad key"
 exit $fail

@@ -1,20 +1,28 @@
 // `splash dem run`: a steady sediment-transport run of the 2D DEM + 1D mixing-length fluid
-// (sim/transport_run.h), with checkpoints, H5MD / ParaView / JSON output (sim/dem_output.h).
+// (sim/transport_run.h), with checkpoints, H5MD / ParaView / JSON output (sim/run_case.h).
+// `splash dem sweep`: many such runs from a sweep file (sim/sweep.h), several at once, resumable,
+// one case per Slurm array task with --task-index, and a summary table (compare/dem_cases.h).
 //
 //   splash dem run --config dem.toml --output-dir DIR [flags override the file]
 //   splash dem run --resume DIR        (continues a killed run from DIR/checkpoint.bin)
+//   splash dem sweep SWEEP.toml [--output-dir DIR] [--jobs N] [--task-index I] [--list]
 //
-// Exit codes: 0 ok, 1 runtime failure (physics guard, I/O), 2 bad parameters or usage.
+// Exit codes: 0 ok, 1 runtime failure (physics guard, I/O, a failed case), 2 bad parameters.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
-#include "core/atomic_file.h"
+#include "compare/dem_cases.h"
+#include "core/config_file.h"
 #include "core/provenance.h"
 #include "sim/dem_output.h"
+#include "sim/run_case.h"
+#include "sim/sweep.h"
 #include "sim/transport_run.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
@@ -23,6 +31,50 @@ namespace splash::tools {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Binds every TransportOptions field to its TOML key and, when `flags`, to its command-line flag.
+void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
+  auto f = [flags](const char* flag) { return flags ? std::string(flag) : std::string(); };
+  b.Add("flow.s", f("--s"), &o.s, "density ratio rho_p/rho_f");
+  b.Add("flow.Re", f("--Re"), &o.Re, "particle Reynolds number sqrt((s-1)gd) d/nu");
+  b.Add("flow.theta", f("--theta"), &o.theta, "Shields number (0: theta_ratio x Theta_t)");
+  b.Add("flow.theta_ratio", f("--theta-ratio"), &o.theta_ratio, "Theta/Theta_t");
+  b.Add("flow.theta_t", f("--theta-t"), &o.theta_t,
+        "threshold Theta_t (0: the paper's reference, 0.12 at s=2 and 0.004 at s=2000)");
+  b.Add("domain.length_x", f("--length-x"), &o.length_x, "periodic length, d (0: auto)");
+  b.Add("domain.bed_depth", f("--bed-depth"), &o.bed_depth, "mobile bed depth, d");
+  b.Add("domain.fluid_height", f("--fluid-height"), &o.fluid_height,
+        "fluid column height H, d (0: auto)");
+  b.Add("domain.d_min", "", &o.d_min, "smallest diameter, d");
+  b.Add("domain.d_max", "", &o.d_max, "largest diameter, d");
+  b.Add("contact.stiffness_multiplier", f("--stiffness"), &o.stiffness_multiplier,
+        "k_n multiplier (restitution kept)");
+  b.Add("contact.tangential", f("--tangential"), &o.tangential,
+        "coulomb (regularised) or cundall-strack");
+  b.Add("contact.mu", "", &o.mu, "friction coefficient");
+  b.Add("time.dt", f("--dt"), &o.dt, "time step, d/U (0: t_c,min/20)");
+  b.Add("time.settle_time", "", &o.settle_time, "settling without flow, d/U (0: auto)");
+  b.Add("time.spinup_time", f("--spinup"), &o.spinup_time, "spin-up, d/U (0: auto)");
+  b.Add("time.averaging_time", f("--averaging"), &o.averaging_time,
+        "averaging window, d/U (0: auto)");
+  b.Add("fluid.solver", f("--fluid-solver"), &o.fluid_solver,
+        "quasi-steady (implicit drag, default), quasi-steady-explicit, or transient "
+        "(model.md 3.5)");
+  b.Add("fluid.fluid_every", "", &o.fluid_every, "DEM steps per fluid update");
+  b.Add("fluid.drag_average_time", "", &o.drag_average_time,
+        "averaging time of the drag fed to the fluid, d/U");
+  b.Add("fluid.seed_kick", "", &o.seed_kick, "upward kick of top grains, U (-1: auto)");
+  b.Add("output.series_interval", "", &o.series_interval, "observables, d/U (0: auto)");
+  b.Add("output.snapshot_interval", "", &o.snapshot_interval, "particle snapshots, d/U (0: auto)");
+  b.Add("output.checkpoint_interval", f("--checkpoint-interval"), &o.checkpoint_interval,
+        "checkpoints, d/U (0: auto)");
+  b.Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
+  b.Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
+  b.Add("output.profile_height", "", &o.profile_height, "profile top, d (0: auto)");
+  b.Add("output.plane_dz", "", &o.plane_dz, "method-of-planes spacing, d");
+  b.Add("seed", f("--seed"), &o.seed, "random seed (placement, diameters)");
+  b.Add("threads", f("--threads"), &o.threads, "OpenMP threads (0: all)");
+}
 
 class DemCommand : public Command {
  public:
@@ -35,165 +87,241 @@ class DemCommand : public Command {
     run_->add_option("--resume", resume_, "continue the run in this directory");
     run_->add_option("--max-steps", max_steps_,
                      "stop (with a checkpoint) after this many steps in this invocation");
-    sim::TransportOptions& o = o_;
-    binder_->Add("flow.s", "--s", &o.s, "density ratio rho_p/rho_f");
-    binder_->Add("flow.Re", "--Re", &o.Re, "particle Reynolds number sqrt((s-1)gd) d/nu");
-    binder_->Add("flow.theta", "--theta", &o.theta, "Shields number (0: theta_ratio x Theta_t)");
-    binder_->Add("flow.theta_ratio", "--theta-ratio", &o.theta_ratio, "Theta/Theta_t");
-    binder_->Add("flow.theta_t", "--theta-t", &o.theta_t,
-                 "threshold Theta_t (0: the paper's reference, 0.12 at s=2 and 0.004 at s=2000)");
-    binder_->Add("domain.length_x", "--length-x", &o.length_x, "periodic length, d (0: auto)");
-    binder_->Add("domain.bed_depth", "--bed-depth", &o.bed_depth, "mobile bed depth, d");
-    binder_->Add("domain.fluid_height", "--fluid-height", &o.fluid_height,
-                 "fluid column height H, d (0: auto)");
-    binder_->Add("domain.d_min", "", &o.d_min, "smallest diameter, d");
-    binder_->Add("domain.d_max", "", &o.d_max, "largest diameter, d");
-    binder_->Add("contact.stiffness_multiplier", "--stiffness", &o.stiffness_multiplier,
-                 "k_n multiplier (restitution kept)");
-    binder_->Add("contact.tangential", "--tangential", &o.tangential,
-                 "coulomb (regularised) or cundall-strack");
-    binder_->Add("contact.mu", "", &o.mu, "friction coefficient");
-    binder_->Add("time.dt", "--dt", &o.dt, "time step, d/U (0: t_c,min/20)");
-    binder_->Add("time.settle_time", "", &o.settle_time, "settling without flow, d/U (0: auto)");
-    binder_->Add("time.spinup_time", "--spinup", &o.spinup_time, "spin-up, d/U (0: auto)");
-    binder_->Add("time.averaging_time", "--averaging", &o.averaging_time,
-                 "averaging window, d/U (0: auto)");
-    binder_->Add("fluid.solver", "--fluid-solver", &o.fluid_solver,
-                 "quasi-steady (implicit drag, default), quasi-steady-explicit, or transient "
-                 "(model.md 3.5)");
-    binder_->Add("fluid.fluid_every", "", &o.fluid_every, "DEM steps per fluid update");
-    binder_->Add("fluid.drag_average_time", "", &o.drag_average_time,
-                 "averaging time of the drag fed to the fluid, d/U");
-    binder_->Add("fluid.seed_kick", "", &o.seed_kick, "upward kick of top grains, U (-1: auto)");
-    binder_->Add("output.series_interval", "", &o.series_interval, "observables, d/U (0: auto)");
-    binder_->Add("output.snapshot_interval", "", &o.snapshot_interval,
-                 "particle snapshots, d/U (0: auto)");
-    binder_->Add("output.checkpoint_interval", "--checkpoint-interval", &o.checkpoint_interval,
-                 "checkpoints, d/U (0: auto)");
-    binder_->Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
-    binder_->Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
-    binder_->Add("output.profile_height", "", &o.profile_height, "profile top, d (0: auto)");
-    binder_->Add("output.plane_dz", "", &o.plane_dz, "method-of-planes spacing, d");
+    BindTransport(*binder_, o_, true);
     binder_->Add("output.paraview", "--paraview", &paraview_, "write .vtp/.pvd snapshots");
-    binder_->Add("seed", "--seed", &o.seed, "random seed (placement, diameters)");
-    binder_->Add("threads", "--threads", &o.threads, "OpenMP threads (0: all)");
+
+    sweep_ = sub->add_subcommand(
+        "sweep",
+        "run every case of a sweep file (grid and/or list of cases), several at once, resumable");
+    sweep_->add_option("sweep", sweep_file_, "sweep file (TOML; see data_samples/dem/sweep_*.toml)")
+        ->required();
+    sweep_->add_option("--output-dir", output_dir_,
+                       "folder of the case folders and the summary (default: the file's "
+                       "output_dir, else sweep_<file stem>)");
+    sweep_->add_option("--jobs", jobs_, "cases at once (0: the file's jobs, else one per core)");
+    sweep_->add_option("--task-index", task_index_,
+                       "run only case I (0-based; Slurm: $SLURM_ARRAY_TASK_ID)");
+    sweep_->add_flag("--list", list_, "print the cases and their folders, run nothing");
+    sweep_->add_flag("--summary-only", summary_only_,
+                     "run nothing; write the summary of the finished cases");
+    sweep_->add_option("--max-steps", max_steps_,
+                       "per case: stop (with a checkpoint) after this many steps");
+    sweep_->add_flag("--paraview", sweep_paraview_, "write ParaView snapshots for every case");
+    sweep_->add_option("--resamples", resamples_, "bootstrap resamples for the gamma intervals");
   }
 
   int Run(const GlobalFlags& global) override {
-    if (!run_->parsed()) return 2;
     global_ = global;
-    if (!resume_.empty()) return Resume();
+    if (sweep_->parsed()) return Sweep();
+    if (!run_->parsed()) return 2;
+    if (!resume_.empty()) {
+      sim::CaseOptions co;
+      co.dir = resume_;
+      co.command_line = global_.command_line;
+      co.max_steps = max_steps_;
+      co.paraview = ReadParaviewFlag(co.dir);
+      return Report(sim::ResumeCase(co), co.dir);
+    }
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
-    const fs::path dir(output_dir_);
-    if (fs::exists(dir / "checkpoint.bin")) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          fmt::format("{} already holds a run; use --resume {} or another "
-                                      "--output-dir",
-                                      dir.string(), dir.string())});
-    }
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) {
-      return ReportError({core::ErrorCode::kIo, fmt::format("{}: cannot create directory: {}",
-                                                            dir.string(), ec.message())});
-    }
     o_ = o_.Resolved();
-    config_toml_ = binder_->ResolvedToml();
-    if (auto st = core::WriteTextAtomically(dir / "config.toml", config_toml_); !st) {
-      return ReportError(st.error());
-    }
-    auto run = sim::TransportRun::Create(o_);
-    if (!run) return ReportError(run.error());
-    spdlog::info(
-        "dem: s = {}, Re = {}, Theta = {:.4g} ({:.3g} Theta_t), L_x = {} d, {} grains, "
-        "dt = {:.3g}, {} steps",
-        o_.s, o_.Re, o_.theta, o_.theta / o_.theta_t, o_.length_x, run->system().particles().size(),
-        run->system().dt(), run->total_steps());
-    return Drive(*run, dir);
+    sim::CaseOptions co;
+    co.dir = output_dir_;
+    co.config_toml = binder_->ResolvedToml();
+    co.command_line = global_.command_line;
+    co.max_steps = max_steps_;
+    co.paraview = paraview_;
+    return Report(sim::RunCase(o_, co), co.dir);
   }
 
  private:
-  int Resume() {
-    const fs::path dir(resume_);
-    auto run = sim::TransportRun::LoadCheckpoint(dir / "checkpoint.bin");
-    if (!run) return ReportError(run.error());
-    std::ifstream in(dir / "config.toml");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    config_toml_ = ss.str();
-    paraview_ = config_toml_.find("paraview = false") == std::string::npos;
-    spdlog::info("dem: resuming {} at step {} of {} ({})", dir.string(), run->step(),
-                 run->total_steps(), run->phase());
-    return Drive(*run, dir);
+  static bool ReadParaviewFlag(const fs::path& dir) {
+    auto cf = core::ConfigFile::Load(dir / "config.toml");
+    bool pv = true;
+    if (cf) (void)cf->Get("output.paraview", &pv);
+    return pv;
   }
 
-  int Drive(sim::TransportRun& run, const fs::path& dir) {
-    core::Provenance prov = core::Provenance::Current(global_.command_line, config_toml_);
-    prov.seeds["placement"] = run.options().seed;
-    const long chunk =
-        std::max(1L, std::lround(run.options().checkpoint_interval / run.system().dt()));
-    const auto t0 = std::chrono::steady_clock::now();
-    const long step0 = run.step();
-    auto progress = [&](const sim::TransportRun& r) {
-      const double el =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double rate = (r.step() - step0) / std::max(el, 1e-9);
-      const double eta = (r.total_steps() - r.step()) / std::max(rate, 1e-9);
-      const auto& s = r.series();
-      spdlog::info("dem: {:5.1f} % ({}) t = {:.4g}  Q = {:.4g}  M = {:.4g}  ETA {:.0f} s",
-                   100.0 * r.step() / r.total_steps(), r.phase(), r.system().time(),
-                   s.Q.empty() ? 0.0 : s.Q.back(), s.M.empty() ? 0.0 : s.M.back(), eta);
-    };
-    long budget = max_steps_ > 0 ? max_steps_ : run.total_steps();
-    while (!run.done() && budget > 0) {
-      const long n = std::min(chunk - run.step() % chunk, budget);
-      auto st = run.Advance(n, progress);
-      if (!st) {
-        spdlog::error("dem: stopped; the last checkpoint in {} stays readable", dir.string());
-        return ReportError(st.error());
-      }
-      budget -= n;
-      if (auto c = run.WriteCheckpoint(dir / "checkpoint.bin"); !c) return ReportError(c.error());
-      if (auto w = sim::WriteH5md(dir / "dem.h5", run, std::nullopt, prov); !w) {
-        return ReportError(w.error());
-      }
-    }
-    if (!run.done()) {
-      fmt::print("stopped at step {} of {}; continue with: splash dem run --resume {}\n",
-                 run.step(), run.total_steps(), dir.string());
+  int Report(const core::Result<sim::CaseOutcome>& out, const fs::path& dir) {
+    if (!out) return ReportError(out.error());
+    if (!out->finished) {
+      fmt::print("stopped at step {} of {}; continue with: splash dem run --resume {}\n", out->step,
+                 out->total_steps, dir.string());
       return 0;
-    }
-    auto summary = run.Summarise();
-    if (!summary) return ReportError(summary.error());
-    if (auto w = sim::WriteH5md(dir / "dem.h5", run, *summary, prov); !w) {
-      return ReportError(w.error());
-    }
-    if (paraview_) {
-      if (auto w = sim::WriteParaView(dir, run); !w) return ReportError(w.error());
-    }
-    if (auto w = sim::WriteSummaryJson(dir / "summary.json", *summary, prov); !w) {
-      return ReportError(w.error());
-    }
-    if (auto w = sim::WriteDemSamples(dir / "samples.h5", run, summary->z0, prov); !w) {
-      return ReportError(w.error());
     }
     fmt::print(
         "{}wrote {}/dem.h5, summary.json, samples.h5 ({} samples 6-20 d above the bed; "
         "intervals: splash gamma {}/samples.h5){}\n",
-        sim::FormatSummary(*summary), dir.string(), run.samples().z.size(), dir.string(),
-        paraview_ ? ", dem.pvd" : "");
+        sim::FormatSummary(*out->summary), dir.string(), out->samples, dir.string(),
+        fs::exists(dir / "dem.pvd") ? ", dem.pvd" : "");
     return 0;
   }
 
+  // Options of one sweep case: base file, then the case overlay; one thread per case.
+  core::Result<std::pair<sim::TransportOptions, std::string>> CaseOptionsFor(
+      const sim::SweepSpec& spec, const sim::SweepCase& c) {
+    CLI::App dummy;
+    OptionBinder b(&dummy);
+    sim::TransportOptions o;
+    o.threads = 1;
+    bool pv = sweep_paraview_;
+    BindTransport(b, o, false);
+    b.Add("output.paraview", "", &pv, "");
+    if (!spec.base.empty()) SPLASH_RETURN_IF_ERROR(b.ApplyConfig(spec.base.string()));
+    SPLASH_RETURN_IF_ERROR(
+        b.ApplyConfigText(c.overlay, fmt::format("{} (case {})", spec.source.string(), c.name)));
+    SPLASH_RETURN_IF_ERROR(o.Validate());
+    o = o.Resolved();
+    return std::make_pair(o, b.ResolvedToml());
+  }
+
+  int Sweep() {
+    auto spec = sim::LoadSweep(sweep_file_);
+    if (!spec) return ReportError(spec.error());
+    const fs::path out = !output_dir_.empty() ? fs::path(output_dir_)
+                         : !spec->output_dir.empty()
+                             ? spec->output_dir
+                             : fs::path("sweep_" + fs::path(sweep_file_).stem().string());
+    const int n = static_cast<int>(spec->cases.size());
+    if (list_) {
+      for (const auto& c : spec->cases) {
+        std::string keys;
+        for (const auto& [k, v] : c.keys) keys += " " + k + "=" + v;
+        const fs::path dir = out / c.name;
+        const char* state = fs::exists(sim::SummaryPath(dir))      ? "finished"
+                            : fs::exists(sim::CheckpointPath(dir)) ? "started"
+                                                                   : "pending";
+        fmt::print("{:3d}  {:<40s} {:<9s}{}\n", c.index, dir.string(), state, keys);
+      }
+      return 0;
+    }
+    if (task_index_ >= n) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--task-index {} is out of range: {} has {} cases (0-{})",
+                                      task_index_, sweep_file_, n, n - 1)});
+    }
+    // Check every case's options before running any.
+    std::vector<std::pair<sim::TransportOptions, std::string>> opts;
+    for (const auto& c : spec->cases) {
+      auto o = CaseOptionsFor(*spec, c);
+      if (!o) return ReportError(o.error());
+      opts.push_back(std::move(*o));
+    }
+    std::vector<int> todo;
+    for (int i = 0; i < n; ++i) {
+      if (task_index_ >= 0 && i != task_index_) continue;
+      if (fs::exists(sim::SummaryPath(out / spec->cases[i].name))) {
+        spdlog::info("sweep: {} finished already, skipped", spec->cases[i].name);
+        continue;
+      }
+      todo.push_back(i);
+    }
+    int failed = 0;
+    if (!summary_only_ && !todo.empty()) {
+      int jobs = jobs_ > 0        ? jobs_
+                 : spec->jobs > 0 ? spec->jobs
+                                  : static_cast<int>(std::thread::hardware_concurrency());
+      jobs = std::max(1, std::min(jobs, static_cast<int>(todo.size())));
+      spdlog::info("sweep: {} case(s) to run in {}, {} at once", todo.size(), out.string(), jobs);
+      std::atomic<size_t> next{0};
+      std::atomic<int> nfail{0};
+      std::mutex log_mu;
+      auto worker = [&] {
+        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
+          const sim::SweepCase& c = spec->cases[todo[k]];
+          sim::CaseOptions co;
+          co.dir = out / c.name;
+          co.config_toml = opts[todo[k]].second;
+          co.command_line = global_.command_line;
+          co.max_steps = max_steps_;
+          co.paraview = sweep_paraview_;
+          co.log_name = c.name;
+          auto r = fs::exists(sim::CheckpointPath(co.dir)) ? sim::ResumeCase(co)
+                                                           : sim::RunCase(opts[todo[k]].first, co);
+          if (!r) {
+            std::lock_guard<std::mutex> lock(log_mu);
+            spdlog::error("sweep: case {} failed: {}", c.name, r.error().message);
+            ++nfail;
+          }
+        }
+      };
+      std::vector<std::thread> pool;
+      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+      for (auto& t : pool) t.join();
+      failed = nfail.load();
+    }
+    // Summary of every finished case.
+    compare::GammaOptions g;
+    g.resamples = resamples_;
+    g.threads = 0;
+    std::vector<compare::DemCaseRow> rows;
+    std::vector<std::string> pending;
+    for (const auto& c : spec->cases) {
+      const fs::path dir = out / c.name;
+      if (!fs::exists(sim::SummaryPath(dir))) {
+        pending.push_back(c.name);
+        continue;
+      }
+      auto row = compare::ReadDemCase(dir, g);
+      if (!row) {
+        spdlog::error("sweep: {}", row.error().message);
+        ++failed;
+        continue;
+      }
+      rows.push_back(std::move(*row));
+    }
+    if (!rows.empty()) {
+      std::error_code ec;
+      fs::create_directories(out, ec);
+      core::Provenance prov =
+          core::Provenance::Current(global_.command_line, ReadText(spec->source));
+      if (auto st = compare::WriteDemCaseTables(rows, out / "sweep_summary.csv",
+                                                out / "sweep_summary.h5", prov);
+          !st) {
+        return ReportError(st.error());
+      }
+      fmt::print("{:<34s} {:>6s} {:>5s} {:>8s} {:>9s} {:>9s} {:>7s} {:>24s} {:>6s} {:>7s}\n",
+                 "case", "s", "Th/Tt", "Q", "M", "P^coll", "Txx/Tzz", "gamma(13d) mass [95%]",
+                 "steady", "closure");
+      for (const auto& r : rows) {
+        fmt::print(
+            "{:<34s} {:>6g} {:>5.2f} {:>8.3g} {:>9.3g} {:>9.3f} {:>7.2f} {:>9.3g} [{:.3g}, {:.3g}] "
+            "{:>6s} {:>7s}\n",
+            r.name, r.s, r.theta_ratio, r.Q, r.M, r.p_coll_above_minus4, r.anisotropy_near_bed,
+            r.gamma_mass, r.gamma_mass_lo, r.gamma_mass_hi, r.steady ? "yes" : "NO",
+            r.closure_ok ? "ok" : "FAILED");
+      }
+      fmt::print("wrote {}/sweep_summary.csv and sweep_summary.h5 ({} finished case(s))\n",
+                 out.string(), rows.size());
+    }
+    if (!pending.empty()) {
+      fmt::print("{} case(s) not finished: {}; rerun the same command to continue\n",
+                 pending.size(), fmt::join(pending, ", "));
+    }
+    if (failed > 0) {
+      return ReportError({core::ErrorCode::kRuntime,
+                          fmt::format("{} case(s) failed (see the log above)", failed)});
+    }
+    return 0;
+  }
+
+  static std::string ReadText(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
   CLI::App* run_ = nullptr;
+  CLI::App* sweep_ = nullptr;
   std::unique_ptr<OptionBinder> binder_;
-  std::string config_, output_dir_, resume_, config_toml_;
+  std::string config_, output_dir_, resume_, sweep_file_;
   long max_steps_ = 0;
-  bool paraview_ = true;
+  bool paraview_ = true, sweep_paraview_ = false, list_ = false, summary_only_ = false;
+  int jobs_ = 0, task_index_ = -1, resamples_ = 9999;
   GlobalFlags global_;
   sim::TransportOptions o_;
 };

@@ -30,6 +30,17 @@ core::Status OptionBinder::ApplyConfig(const std::string& config_path) {
   return cf->CheckNoUnknownKeys();
 }
 
+core::Status OptionBinder::ApplyConfigText(const std::string& text,
+                                           const std::string& source_name) {
+  auto cf = core::ConfigFile::Parse(text, source_name);
+  if (!cf) return tl::unexpected(cf.error());
+  for (Binding& b : bindings_) {
+    core::Status st = std::visit([&](auto* p) { return cf->Get(b.key, p); }, b.target);
+    if (!st) return st;
+  }
+  return cf->CheckNoUnknownKeys();
+}
+
 std::string OptionBinder::ResolvedToml() const {
   std::map<std::string, std::vector<std::string>> sections;  // "" = top level
   for (const Binding& b : bindings_) {

@@ -44,6 +44,8 @@ class OptionBinder {
   // Loads `config_path` (empty: no file) into every bound target whose flag was not given, and
   // fails on unknown keys or wrong types (kConfig, file:line).
   core::Status ApplyConfig(const std::string& config_path);
+  // The same for TOML text (`source_name` names it in errors); no flag counts as given.
+  core::Status ApplyConfigText(const std::string& text, const std::string& source_name);
 
   // Every bound key with its final value, as a TOML document (sections from dotted keys).
   std::string ResolvedToml() const;

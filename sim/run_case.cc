@@ -1,0 +1,106 @@
+#include "sim/run_case.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "sim/dem_output.h"
+
+namespace splash::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
+                                const std::string& config_toml) {
+  const fs::path& dir = co.dir;
+  const std::string name = co.log_name.empty() ? "dem" : co.log_name;
+  core::Provenance prov = core::Provenance::Current(co.command_line, config_toml);
+  prov.seeds["placement"] = run.options().seed;
+  const long chunk =
+      std::max(1L, std::lround(run.options().checkpoint_interval / run.system().dt()));
+  const auto t0 = std::chrono::steady_clock::now();
+  const long step0 = run.step();
+  auto progress = [&](const TransportRun& r) {
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double rate = (r.step() - step0) / std::max(el, 1e-9);
+    const double eta = (r.total_steps() - r.step()) / std::max(rate, 1e-9);
+    const auto& s = r.series();
+    spdlog::info("{}: {:5.1f} % ({}) t = {:.4g}  Q = {:.4g}  M = {:.4g}  ETA {:.0f} s", name,
+                 100.0 * r.step() / r.total_steps(), r.phase(), r.system().time(),
+                 s.Q.empty() ? 0.0 : s.Q.back(), s.M.empty() ? 0.0 : s.M.back(), eta);
+  };
+  long budget = co.max_steps > 0 ? co.max_steps : run.total_steps();
+  while (!run.done() && budget > 0) {
+    const long n = std::min(chunk - run.step() % chunk, budget);
+    auto st = run.Advance(n, progress);
+    if (!st) {
+      spdlog::error("{}: stopped; the last checkpoint in {} stays readable", name, dir.string());
+      return tl::unexpected(st.error());
+    }
+    budget -= n;
+    SPLASH_RETURN_IF_ERROR(run.WriteCheckpoint(CheckpointPath(dir)));
+    SPLASH_RETURN_IF_ERROR(WriteH5md(dir / "dem.h5", run, std::nullopt, prov));
+  }
+  CaseOutcome out;
+  out.step = run.step();
+  out.total_steps = run.total_steps();
+  if (!run.done()) return out;
+  auto summary = run.Summarise();
+  if (!summary) return tl::unexpected(summary.error());
+  SPLASH_RETURN_IF_ERROR(WriteH5md(dir / "dem.h5", run, *summary, prov));
+  if (co.paraview) SPLASH_RETURN_IF_ERROR(WriteParaView(dir, run));
+  SPLASH_RETURN_IF_ERROR(WriteDemSamples(dir / "samples.h5", run, summary->z0, prov));
+  // Last: summary.json marks the case finished.
+  SPLASH_RETURN_IF_ERROR(WriteSummaryJson(SummaryPath(dir), *summary, prov));
+  out.finished = true;
+  out.summary = *summary;
+  out.samples = run.samples().z.size();
+  return out;
+}
+
+}  // namespace
+
+core::Result<CaseOutcome> RunCase(const TransportOptions& resolved, const CaseOptions& options) {
+  const fs::path& dir = options.dir;
+  if (fs::exists(CheckpointPath(dir))) {
+    return core::Fail(core::ErrorCode::kInvalidArgument,
+                      "{} already holds a run; use --resume {} or another --output-dir",
+                      dir.string(), dir.string());
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    return core::Fail(core::ErrorCode::kIo, "{}: cannot create directory: {}", dir.string(),
+                      ec.message());
+  }
+  SPLASH_RETURN_IF_ERROR(core::WriteTextAtomically(dir / "config.toml", options.config_toml));
+  auto run = TransportRun::Create(resolved);
+  if (!run) return tl::unexpected(run.error());
+  const TransportOptions& o = run->options();
+  spdlog::info(
+      "{}: s = {}, Re = {}, Theta = {:.4g} ({:.3g} Theta_t), L_x = {} d, {} grains, dt = {:.3g}, "
+      "{} steps",
+      options.log_name.empty() ? "dem" : options.log_name, o.s, o.Re, o.Theta(),
+      o.Theta() / o.ThetaT(), o.length_x, run->system().particles().size(), run->system().dt(),
+      run->total_steps());
+  return Drive(*run, options, options.config_toml);
+}
+
+core::Result<CaseOutcome> ResumeCase(const CaseOptions& options) {
+  const fs::path& dir = options.dir;
+  auto run = TransportRun::LoadCheckpoint(CheckpointPath(dir));
+  if (!run) return tl::unexpected(run.error());
+  std::ifstream in(dir / "config.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  spdlog::info("{}: resuming {} at step {} of {} ({})",
+               options.log_name.empty() ? "dem" : options.log_name, dir.string(), run->step(),
+               run->total_steps(), run->phase());
+  return Drive(*run, options, ss.str());
+}
+
+}  // namespace splash::sim
