@@ -1,7 +1,7 @@
 add_library(splash_compare STATIC
   block_length.cc coverage_study.cc dem_cases.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
   profiles.cc ratio_bootstrap.cc synthetic_samples.cc)
-target_link_libraries(splash_compare PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX
+target_link_libraries(splash_compare PUBLIC splash_core PRIVATE splash_sim GSL::gsl OpenMP::OpenMP_CXX
   nlohmann_json::nlohmann_json)
 target_include_directories(splash_compare SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 

@@ -4,12 +4,15 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "compare/gamma_estimator.h"
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
+#include "core/plot.h"
 #include "core/samples.h"
+#include "sim/dem_figures.h"
 
 namespace splash::compare {
 namespace {
@@ -64,6 +67,11 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
   const auto& eb = j["energy_balance"];
   r.steady = ss.value("steady", false);
   r.t1_error = Num(ss, "method_of_planes_T1_max_error");
+  r.t2_error = Num(ss, "method_of_planes_T2_max_error");
+  r.e1_excess = Num(eb, "E1_residual_beyond_2se");
+  r.e2_excess = Num(eb, "E2_residual_beyond_2se");
+  r.gamma_mass_run_se = Num(eb, "gamma_13d_mass_weighted_se");
+  r.p_coll_above_minus4_se = Num(eb, "P_coll_above_minus_4d_se");
   r.stress_closure_error = Num(ss, "stress_closure_max_relative_error");
   r.p_coll_above_minus4 = Num(eb, "P_coll_above_minus_4d");
   r.p_coll_all = Num(eb, "P_coll_whole_range");
@@ -73,8 +81,9 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
   r.gamma_mass_run = Num(eb, "gamma_13d_mass_weighted");
   r.gamma_number_run = Num(eb, "gamma_13d_number_weighted");
   r.sustained = j.value("transport_sustained", r.Q > 0);
-  r.closure_ok = r.t1_error <= tol.t1 && r.stress_closure_error <= tol.stress &&
-                 r.e1_residual <= tol.e1 && r.e2_residual <= tol.e2;
+  r.closure_ok = r.t1_error <= tol.t1 && r.t2_error <= tol.t1 &&
+                 r.stress_closure_error <= tol.stress && r.e1_excess <= tol.e1 &&
+                 r.e2_excess <= tol.e2;
 
   r.gamma_mass = r.gamma_mass_lo = r.gamma_mass_hi = NAN;
   r.gamma_number = r.gamma_number_lo = r.gamma_number_hi = NAN;
@@ -134,6 +143,8 @@ core::Table DemCaseTable(const std::vector<DemCaseRow>& rows) {
   add("M", "rho_p d", [](const DemCaseRow& r) { return r.M; });
   add("M_se", "rho_p d", [](const DemCaseRow& r) { return r.M_se; });
   add("P_coll_above_minus_4d", "1", [](const DemCaseRow& r) { return r.p_coll_above_minus4; });
+  add("P_coll_above_minus_4d_se", "1",
+      [](const DemCaseRow& r) { return r.p_coll_above_minus4_se; });
   add("P_coll_whole_range", "1", [](const DemCaseRow& r) { return r.p_coll_all; });
   add("Txx_over_Tzz_near_bed", "1", [](const DemCaseRow& r) { return r.anisotropy_near_bed; });
   add("gamma_mass", "U^3/d", [](const DemCaseRow& r) { return r.gamma_mass; });
@@ -150,10 +161,15 @@ core::Table DemCaseTable(const std::vector<DemCaseRow>& rows) {
       "gamma_samples", "1", [](const DemCaseRow& r) { return r.gamma_samples; }, true);
   add(
       "gamma_blocks", "1", [](const DemCaseRow& r) { return r.gamma_blocks; }, true);
+  add("gamma_mass_run", "U^3/d", [](const DemCaseRow& r) { return r.gamma_mass_run; });
+  add("gamma_mass_run_se", "U^3/d", [](const DemCaseRow& r) { return r.gamma_mass_run_se; });
   add("T1_max_error", "1", [](const DemCaseRow& r) { return r.t1_error; });
+  add("T2_max_error", "1", [](const DemCaseRow& r) { return r.t2_error; });
   add("stress_closure_max_error", "1", [](const DemCaseRow& r) { return r.stress_closure_error; });
   add("E1_residual", "1", [](const DemCaseRow& r) { return r.e1_residual; });
   add("E2_residual", "1", [](const DemCaseRow& r) { return r.e2_residual; });
+  add("E1_residual_beyond_2se", "1", [](const DemCaseRow& r) { return r.e1_excess; });
+  add("E2_residual_beyond_2se", "1", [](const DemCaseRow& r) { return r.e2_excess; });
   add(
       "steady", "1", [](const DemCaseRow& r) { return r.steady ? 1 : 0; }, true);
   add(
@@ -212,6 +228,114 @@ core::Status WriteDemCaseTables(const std::vector<DemCaseRow>& rows, const fs::p
     SPLASH_RETURN_IF_ERROR(core::WriteProvenance(f->root(), provenance));
     return f->Close();
   });
+}
+
+core::Status WriteDemCaseFigures(const std::vector<DemCaseRow>& rows, const fs::path& dir) {
+  if (rows.empty()) return core::Fail(ErrorCode::kInvalidArgument, "no case to plot");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    return core::Fail(ErrorCode::kIo, "{}: cannot create folder: {}", dir.string(), ec.message());
+  std::map<double, std::vector<const DemCaseRow*>> by_s;
+  for (const DemCaseRow& r : rows) by_s[r.s].push_back(&r);
+  // Profile figures per regime.
+  for (auto& [s, group] : by_s) {
+    std::sort(group.begin(), group.end(), [](const DemCaseRow* a, const DemCaseRow* b) {
+      return a->theta_ratio < b->theta_ratio;
+    });
+    std::vector<sim::ProfileCurve> curves;
+    for (const DemCaseRow* r : group) {
+      auto c = sim::ReadProfileCurve(fs::path(r->dir) / "dem.h5",
+                                     fmt::format("#gH/#gH#dt#u = {:.3g}", r->theta_ratio));
+      if (!c) return tl::unexpected(c.error());
+      curves.push_back(std::move(*c));
+    }
+    sim::ProfileFigureOptions fo;
+    fo.title = fmt::format("{}, s = {:g}", s >= 100 ? "saltation" : "bedload", s);
+    fo.prefix = fmt::format("s{:g}_", s);
+    SPLASH_RETURN_IF_ERROR(sim::WriteProfileFigures(dir, curves, fo));
+  }
+  // Against Theta/Theta_t.
+  auto series = [&](const std::vector<const DemCaseRow*>& g, const std::string& label, auto value,
+                    auto lo, auto hi, int colour) {
+    core::PlotSeries ps;
+    ps.label = label;
+    ps.colour = colour;
+    ps.style = core::PlotSeries::Style::kLinePoints;
+    for (const DemCaseRow* r : g) {
+      ps.x.push_back(r->theta_ratio);
+      ps.y.push_back(value(*r));
+      ps.y_lo.push_back(lo(*r));
+      ps.y_hi.push_back(hi(*r));
+      ps.hollow.push_back(!(r->steady && r->closure_ok));
+    }
+    return ps;
+  };
+  core::PlotPanel pc, gm;
+  pc.title = "collisional fraction of the dissipation";
+  pc.x_label = "#gH/#gH#dt#u";
+  pc.y_label = "P#ucoll#d";
+  gm.title = "#gg(13d #+- 5d)";
+  gm.x_label = "#gH/#gH#dt#u";
+  gm.y_label = "#gg / (g~ U)";
+  gm.y_zero_lines = {0};
+  int colour = 0;
+  for (auto& [s, group] : by_s) {
+    const std::string regime = s >= 100 ? "saltation" : "bedload";
+    pc.series.push_back(series(
+        group, fmt::format("{} s = {:g}, z - z#d0#u ≥ -4 d", regime, s),
+        [](const DemCaseRow& r) { return r.p_coll_above_minus4; },
+        [](const DemCaseRow& r) { return r.p_coll_above_minus4 - 2 * r.p_coll_above_minus4_se; },
+        [](const DemCaseRow& r) { return r.p_coll_above_minus4 + 2 * r.p_coll_above_minus4_se; },
+        colour));
+    auto whole = series(
+        group, fmt::format("{} s = {:g}, whole bed", regime, s),
+        [](const DemCaseRow& r) { return r.p_coll_all; }, [](const DemCaseRow&) { return NAN; },
+        [](const DemCaseRow&) { return NAN; }, colour);
+    whole.line_style = 2;
+    pc.series.push_back(std::move(whole));
+    // gamma in g~ U: the dimensionless value of the estimator.
+    auto scale = [](const DemCaseRow& r, double v) {
+      return r.gamma_mass != 0 && std::isfinite(r.gamma_mass)
+                 ? v * r.gamma_dimensionless_mass / r.gamma_mass
+                 : NAN;
+    };
+    bool any_gamma = false;
+    for (const DemCaseRow* r : group) any_gamma = any_gamma || std::isfinite(r->gamma_mass);
+    if (any_gamma) {
+      gm.series.push_back(series(
+          group, fmt::format("{} s = {:g}, mass-weighted", regime, s),
+          [](const DemCaseRow& r) { return r.gamma_dimensionless_mass; },
+          [&](const DemCaseRow& r) { return scale(r, r.gamma_mass_lo); },
+          [&](const DemCaseRow& r) { return scale(r, r.gamma_mass_hi); }, colour));
+      auto num = series(
+          group, fmt::format("{} s = {:g}, number-weighted", regime, s),
+          [](const DemCaseRow& r) { return r.gamma_dimensionless_number; },
+          [](const DemCaseRow& r) {
+            return r.gamma_number != 0
+                       ? r.gamma_number_lo * r.gamma_dimensionless_number / r.gamma_number
+                       : NAN;
+          },
+          [](const DemCaseRow& r) {
+            return r.gamma_number != 0
+                       ? r.gamma_number_hi * r.gamma_dimensionless_number / r.gamma_number
+                       : NAN;
+          },
+          colour);
+      num.line_style = 2;
+      gm.series.push_back(std::move(num));
+    }
+    ++colour;
+  }
+  core::FigureOptions fo;
+  fo.title = "DEM cases against #gH/#gH#dt#u (hollow: not steady or closure failed)";
+  SPLASH_RETURN_IF_ERROR(core::WriteFigure(dir / "p_coll_vs_theta", fo, std::span(&pc, 1)));
+  bool any = false;
+  for (const auto& ps : gm.series) {
+    for (double v : ps.y) any = any || std::isfinite(v);
+  }
+  if (any) SPLASH_RETURN_IF_ERROR(core::WriteFigure(dir / "gamma_vs_theta", fo, std::span(&gm, 1)));
+  return core::Ok();
 }
 
 }  // namespace splash::compare

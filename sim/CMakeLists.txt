@@ -1,7 +1,7 @@
 # splash_sim: the 2D DEM + 1D mixing-length fluid (docs/model.md). So far: units, drag law,
 # contact law and the quasi-steady fluid column, each pinned by analytic tests.
 add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc dem_system.cc drag.cc
-  dem_output.cc energy_balance.cc fluid_column.cc fluid_coupling.cc plane_stress.cc run_case.cc
+  dem_figures.cc dem_output.cc energy_balance.cc fluid_column.cc fluid_coupling.cc plane_stress.cc run_case.cc
   steady_state.cc sweep.cc transport_run.cc)
 target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)

@@ -9,6 +9,7 @@
 #include "core/hdf5_file.h"
 #include "core/samples.h"
 #include "core/version.h"
+#include "sim/dem_figures.h"
 
 namespace splash::sim {
 namespace {
@@ -100,6 +101,13 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"P_coll_whole_range", s.p_coll_all},
       {"E1_residual_over_peak", s.e1_residual},
       {"E2_residual_over_peak", s.e2_residual},
+      {"E1_residual_beyond_2se", s.e1_excess},
+      {"E2_residual_beyond_2se", s.e2_excess},
+      {"method_of_planes_T2_max_error", s.t2_max_error},
+      {"gamma_13d_mass_weighted_se", s.gamma_window_mass_se},
+      {"gamma_13d_number_weighted_se", s.gamma_window_number_se},
+      {"P_coll_above_minus_4d_se", s.p_coll_above_minus4_se},
+      {"P_coll_whole_range_se", s.p_coll_all_se},
       {"Txx_over_Tzz_0_2d_above_bed", s.anisotropy_near_bed},
       {"time", s.time},
       {"dt", s.dt}};
@@ -107,6 +115,10 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
   SPLASH_RETURN_IF_ERROR(g->SetAttribute("steady", static_cast<int64_t>(s.steady)));
   SPLASH_RETURN_IF_ERROR(g->SetAttribute("transport_sustained", static_cast<int64_t>(s.sustained)));
   SPLASH_RETURN_IF_ERROR(g->SetAttribute("particles", static_cast<int64_t>(s.particles)));
+  SPLASH_RETURN_IF_ERROR(g->SetAttribute("energy_closed", static_cast<int64_t>(s.energy_closed)));
+  SPLASH_RETURN_IF_ERROR(
+      g->SetAttribute("health", s.health.empty() ? std::string("all checks passed")
+                                                 : fmt::format("{}", fmt::join(s.health, "; "))));
   return g->SetAttribute(
       "units", "Q: rho_p d U; M: rho_p d; heights: d in DEM coordinates (glued row at 0)");
 }
@@ -191,37 +203,35 @@ core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& ru
       auto eg = obs->CreateGroup("energy_balance");
       if (!eg) return tl::unexpected(eg.error());
       const auto e = run.energy().Compute(1.0 / o.s, run.exclusion_top());
-      const std::pair<const char*, std::pair<const std::vector<double>*, const char*>> cols[] = {
-          {"z", {&e.z, "d"}},
-          {"rho", {&e.rho, "rho_p"}},
-          {"velocity_x", {&e.vx, "U"}},
-          {"T_xx", {&e.T_xx, "U^2"}},
-          {"T_zz", {&e.T_zz, "U^2"}},
-          {"T", {&e.T, "U^2"}},
-          {"P_t_zx", {&e.P_t_zx, "rho_p U^2"}},
-          {"P_t_zz", {&e.P_t_zz, "rho_p U^2"}},
-          {"P_c_zx", {&e.P_c_zx, "rho_p U^2"}},
-          {"P_c_zz", {&e.P_c_zz, "rho_p U^2"}},
-          {"P_c_xx", {&e.P_c_xx, "rho_p U^2"}},
-          {"q_t_zxx", {&e.q_t_zxx, "rho_p U^3"}},
-          {"q_t_zzz", {&e.q_t_zzz, "rho_p U^3"}},
-          {"q_c_zxx", {&e.q_c_zxx, "rho_p U^3"}},
-          {"q_c_zzz", {&e.q_c_zzz, "rho_p U^3"}},
-          {"gamma_drag_xx", {&e.gamma_drag_xx, "rho_p U^3/d"}},
-          {"gamma_drag_zz", {&e.gamma_drag_zz, "rho_p U^3/d"}},
-          {"gamma_coll_xx", {&e.gamma_coll_xx, "rho_p U^3/d"}},
-          {"gamma_coll_zz", {&e.gamma_coll_zz, "rho_p U^3/d"}},
-          {"w_shear", {&e.w_shear, "rho_p U^3/d"}},
-          {"gamma_z", {&e.gamma_z, "U^3/d"}},
-          {"e1_source_integral", {&e.e1_rhs, "rho_p U^3"}},
-          {"e2_source_integral", {&e.e2_rhs, "rho_p U^3"}},
-          {"P_above", {&e.p_above, "rho_p U^3"}},
-          {"M_above", {&e.m_above, "rho_p d"}},
-          {"gamma_e3", {&e.gamma_e3, "U^3/d"}},
-          {"shear_ratio_R", {&e.shear_ratio, "1"}},
-          {"T_xx_over_T_zz", {&e.anisotropy, "1"}}};
-      for (const auto& [name, col] : cols) {
-        SPLASH_RETURN_IF_ERROR(eg->WriteColumn(name, *col.first, col.second));
+      std::vector<EnergyBalance::Profiles> blocks;
+      for (const EnergyBalance& b : run.EnergyBlocks()) {
+        blocks.push_back(b.Compute(1.0 / o.s, run.exclusion_top()));
+      }
+      const EnergyBalance::Profiles se = BlockStandardErrors(blocks);
+      SPLASH_RETURN_IF_ERROR(eg->WriteColumn("z", e.z, "d"));
+      for (const ProfileColumn& c : ProfileColumns()) {
+        SPLASH_RETURN_IF_ERROR(eg->WriteColumn(c.name, e.*c.member, c.unit));
+        if (!blocks.empty()) {
+          SPLASH_RETURN_IF_ERROR(
+              eg->WriteColumn(std::string(c.name) + "_se", se.*c.member, c.unit));
+        }
+      }
+      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("error_blocks", static_cast<int64_t>(blocks.size())));
+      SPLASH_RETURN_IF_ERROR(eg->SetAttribute(
+          "se", "<name>_se: standard error from the spread of the block profiles (sd/sqrt(n))"));
+      if (summary) {
+        // The same in the plot units of model.md 6.6, heights above the bed surface z0.
+        auto pg = obs->CreateGroup("energy_balance_plot_units");
+        if (!pg) return tl::unexpected(pg.error());
+        const ProfileCurve c = RunProfileCurve(run, *summary, "");
+        SPLASH_RETURN_IF_ERROR(pg->WriteColumn("z_above_bed", c.columns.at("z_above_bed"), "d"));
+        for (const ProfileColumn& col : ProfileColumns()) {
+          SPLASH_RETURN_IF_ERROR(pg->WriteColumn(col.name, c.columns.at(col.name), col.plot_unit));
+          const std::string se_name = std::string(col.name) + "_se";
+          SPLASH_RETURN_IF_ERROR(pg->WriteColumn(se_name, c.columns.at(se_name), col.plot_unit));
+        }
+        SPLASH_RETURN_IF_ERROR(pg->SetAttribute(
+            "units", "g~ = (s-1) g / s; U = sqrt((s-1) g d); value = code value * s^k"));
       }
       SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e1_residual_over_peak", e.e1_residual));
       SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e2_residual_over_peak", e.e2_residual));
@@ -318,8 +328,18 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"P_coll_whole_range", num(s.p_coll_all)},
                          {"E1_residual_over_peak", num(s.e1_residual)},
                          {"E2_residual_over_peak", num(s.e2_residual)},
+                         {"E1_residual_beyond_2se", num(s.e1_excess)},
+                         {"E2_residual_beyond_2se", num(s.e2_excess)},
+                         {"closed_within_5_percent", s.energy_closed},
+                         {"gamma_13d_mass_weighted_se", num(s.gamma_window_mass_se)},
+                         {"gamma_13d_number_weighted_se", num(s.gamma_window_number_se)},
+                         {"P_coll_above_minus_4d_se", num(s.p_coll_above_minus4_se)},
+                         {"P_coll_whole_range_se", num(s.p_coll_all_se)},
+                         {"error_blocks", s.energy_blocks},
                          {"Txx_over_Tzz_0_2d_above_bed", num(s.anisotropy_near_bed)},
-                         {"status", "issue 7 in progress: no intervals, no [c] pairing yet"}};
+                         {"status", "issue 7 in progress: no [c] pairing yet"}};
+  j["health"] = s.health;
+  j["steady_state"]["method_of_planes_T2_max_error"] = s.t2_max_error;
   j["provenance"] = nlohmann::json::parse(provenance.ToJson());
   return core::WriteTextAtomically(path, j.dump(2) + "\n");
 }
@@ -359,9 +379,11 @@ std::string FormatSummary(const TransportSummary& s) {
       "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
       "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
       "method of planes T1 max error {:.2f} % of tau)\n"
-      "energy balance (issue 7, no intervals yet): gamma(13d +- 5d) = {:.3g} (mass) / {:.3g} "
-      "(number) U^3/d; P^coll = {:.3f} (z - z0 >= -4 d), {:.3f} (all); closures E1 {:.1f} %, E2 "
-      "{:.1f} % of the peak flux\n",
+      "energy balance: gamma(13d +- 5d) = {:.3g} +- {:.2g} (mass) / {:.3g} +- {:.2g} (number) "
+      "U^3/d; P^coll = {:.3f} +- {:.3f} (z - z0 >= -4 d), {:.3f} +- {:.3f} (all); closures E1 "
+      "{:.1f} %, E2 {:.1f} % of the peak flux ({:.1f} %, {:.1f} % beyond 2 se; {} error blocks); "
+      "T2 {:.2f} %\n"
+      "health: {}\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
       s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",
       s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_moving, s.M_moving_se,
@@ -369,8 +391,12 @@ std::string FormatSummary(const TransportSummary& s) {
       s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,
-      s.gamma_window_mass, s.gamma_window_number, s.p_coll_above_minus4, s.p_coll_all,
-      100 * s.e1_residual, 100 * s.e2_residual);
+      s.gamma_window_mass, s.gamma_window_mass_se, s.gamma_window_number, s.gamma_window_number_se,
+      s.p_coll_above_minus4, s.p_coll_above_minus4_se, s.p_coll_all, s.p_coll_all_se,
+      100 * s.e1_residual, 100 * s.e2_residual, 100 * s.e1_excess, 100 * s.e2_excess,
+      s.energy_blocks, 100 * s.t2_max_error,
+      s.health.empty() ? std::string("all checks passed")
+                       : fmt::format("FLAGGED: {}", fmt::join(s.health, "; ")));
 }
 
 }  // namespace splash::sim

@@ -1,5 +1,7 @@
 #include "sim/energy_balance.h"
 
+#include "core/check.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -152,6 +154,11 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
     pr.shear_ratio.push_back(pr.T[b] > 0 ? dvdz / std::sqrt(pr.T[b]) : NAN);
     pr.anisotropy.push_back(pr.T_zz[b] > 0 ? pr.T_xx[b] / pr.T_zz[b] : NAN);
+    pr.gamma_coll_ii.push_back(pr.gamma_coll_xx[b] + pr.gamma_coll_zz[b]);
+    pr.gamma_drag_ii.push_back(pr.gamma_drag_xx[b] + pr.gamma_drag_zz[b]);
+    pr.q_c_zii.push_back(pr.q_c_zxx[b] + pr.q_c_zzz[b]);
+    pr.q_zii.push_back(pr.q_t_zxx[b] + pr.q_t_zzz[b] + pr.q_c_zii.back());
+    pr.vx_over_sqrt_T.push_back(pr.T[b] > 0 ? pr.vx[b] / std::sqrt(pr.T[b]) : NAN);
   }
   double peak1 = 0, peak2 = 0, r1 = 0, r2 = 0;
   for (int b = 0; b < bins_; ++b) {
@@ -213,6 +220,86 @@ bool EnergyBalance::Deserialise(const std::vector<double>& v) {
   std::copy(v.begin() + 5, v.begin() + 5 + kin_.size(), kin_.begin());
   std::copy(v.begin() + 5 + kin_.size(), v.end(), con_.begin());
   return true;
+}
+
+std::span<const ProfileColumn> ProfileColumns() {
+  using P = EnergyBalance::Profiles;
+  static const ProfileColumn cols[] = {
+      {"rho", "rho_p", "rho_p", 0, &P::rho},
+      {"velocity_x", "U", "U", 0, &P::vx},
+      {"T_xx", "U^2", "U^2", 0, &P::T_xx},
+      {"T_zz", "U^2", "U^2", 0, &P::T_zz},
+      {"T", "U^2", "U^2", 0, &P::T},
+      {"P_t_zx", "rho_p U^2", "rho_p g~ d", 1, &P::P_t_zx},
+      {"P_t_zz", "rho_p U^2", "rho_p g~ d", 1, &P::P_t_zz},
+      {"P_c_zx", "rho_p U^2", "rho_p g~ d", 1, &P::P_c_zx},
+      {"P_c_zz", "rho_p U^2", "rho_p g~ d", 1, &P::P_c_zz},
+      {"P_c_xx", "rho_p U^2", "rho_p g~ d", 1, &P::P_c_xx},
+      {"q_t_zxx", "rho_p U^3", "rho_p g~ d U", 1, &P::q_t_zxx},
+      {"q_t_zzz", "rho_p U^3", "rho_p g~ d U", 1, &P::q_t_zzz},
+      {"q_c_zxx", "rho_p U^3", "rho_p g~ d U", 1, &P::q_c_zxx},
+      {"q_c_zzz", "rho_p U^3", "rho_p g~ d U", 1, &P::q_c_zzz},
+      {"gamma_drag_xx", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_drag_xx},
+      {"gamma_drag_zz", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_drag_zz},
+      {"gamma_coll_xx", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_coll_xx},
+      {"gamma_coll_zz", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_coll_zz},
+      {"w_shear", "rho_p U^3/d", "rho_p g~ U", 1, &P::w_shear},
+      {"gamma_z", "U^3/d", "g~ U", 1, &P::gamma_z},
+      {"e1_source_integral", "rho_p U^3", "rho_p g~ d U", 1, &P::e1_rhs},
+      {"e2_source_integral", "rho_p U^3", "rho_p g~ d U", 1, &P::e2_rhs},
+      {"P_above", "rho_p U^3", "rho_p g~ d U", 1, &P::p_above},
+      {"M_above", "rho_p d", "rho_p d", 0, &P::m_above},
+      {"gamma_e3", "U^3/d", "g~ U", 1, &P::gamma_e3},
+      {"shear_ratio_R", "1", "1", 0, &P::shear_ratio},
+      {"T_xx_over_T_zz", "1", "1", 0, &P::anisotropy},
+      {"gamma_coll_ii", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_coll_ii},
+      {"gamma_drag_ii", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_drag_ii},
+      {"q_zii", "rho_p U^3", "rho_p g~ d U", 1, &P::q_zii},
+      {"q_c_zii", "rho_p U^3", "rho_p g~ d U", 1, &P::q_c_zii},
+      {"velocity_x_over_sqrt_T", "1", "1", 0, &P::vx_over_sqrt_T},
+  };
+  return cols;
+}
+
+EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Profiles>& blocks) {
+  EnergyBalance::Profiles se;
+  if (blocks.empty()) return se;
+  se.z = blocks.front().z;
+  for (const ProfileColumn& c : ProfileColumns()) {
+    std::vector<double>& out = se.*c.member;
+    const size_t n = (blocks.front().*c.member).size();
+    out.assign(n, NAN);
+    for (size_t b = 0; b < n; ++b) {
+      double sum = 0;
+      int k = 0;
+      for (const auto& bl : blocks) {
+        const std::vector<double>& v = bl.*c.member;
+        if (b >= v.size() || !std::isfinite(v[b])) continue;
+        sum += v[b];
+        ++k;
+      }
+      if (k < 2) continue;
+      const double mean = sum / k;
+      double ss = 0;
+      for (const auto& bl : blocks) {
+        const std::vector<double>& v = bl.*c.member;
+        if (b < v.size() && std::isfinite(v[b])) ss += (v[b] - mean) * (v[b] - mean);
+      }
+      const double var = ss / (k - 1);
+      out[b] = std::sqrt(var / k);
+    }
+  }
+  return se;
+}
+
+EnergyBalance EnergyBalance::Minus(const EnergyBalance& earlier) const {
+  SPLASH_CHECK(earlier.bins_ == bins_ && earlier.dz_ == dz_ && earlier.area_ == area_);
+  EnergyBalance d = *this;
+  d.kinetic_samples_ -= earlier.kinetic_samples_;
+  d.contact_steps_ -= earlier.contact_steps_;
+  for (size_t i = 0; i < kin_.size(); ++i) d.kin_[i] -= earlier.kin_[i];
+  for (size_t i = 0; i < con_.size(); ++i) d.con_[i] -= earlier.con_[i];
+  return d;
 }
 
 }  // namespace splash::sim

@@ -17,6 +17,7 @@
 // Code units (model.md 1.4). Not thread-safe per object.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "sim/dem_system.h"
@@ -46,6 +47,9 @@ class EnergyBalance {
     // gamma_e3 = P(>z)/M(>z) (the paper's approximation of gamma(z), same units); the shear ratio
     // R = (d<v_x>/dz)/sqrt(T) (d = 1) and the anisotropy T_xx/T_zz.
     std::vector<double> p_above, m_above, gamma_e3, shear_ratio, anisotropy;
+    // Sums and ratios plotted by the reference paper: Gamma^coll_ii, Gamma^drag_ii, q_zii (total
+    // and contact part) and <v_x>/sqrt(T).
+    std::vector<double> gamma_coll_ii, gamma_drag_ii, q_zii, q_c_zii, vx_over_sqrt_T;
     double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
   };
   // `z_from`: lower limit of the closure check (above the exclusion zone), DEM coordinates.
@@ -61,6 +65,9 @@ class EnergyBalance {
   long contact_steps() const { return contact_steps_; }
   std::vector<double> Serialise() const;
   bool Deserialise(const std::vector<double>& v);
+  // The accumulation since `earlier`, an earlier state of this same object (same bins): block
+  // averages come from differences of the cumulative sums, at no cost per step.
+  EnergyBalance Minus(const EnergyBalance& earlier) const;
 
  private:
   enum K {
@@ -88,5 +95,22 @@ class EnergyBalance {
   std::vector<double> kin_;  // bins x kKinetic
   std::vector<double> con_;  // bins x kContact
 };
+
+// Every profile column of EnergyBalance::Profiles with its name (as written to dem.h5), its unit
+// in code units, and its power of s in the plot units of model.md 6.6 (Gamma in rho_p g~ U, P in
+// rho_p g~ d, q in rho_p g~ d U, gamma in g~ U, with g~ = U^2/(s d): value_plot = value_code *
+// s^plot_power).
+struct ProfileColumn {
+  const char* name;
+  const char* unit;
+  const char* plot_unit;
+  int plot_power;
+  std::vector<double> EnergyBalance::Profiles::*member;
+};
+std::span<const ProfileColumn> ProfileColumns();
+
+// Standard error per bin of every column over block profiles: sample sd / sqrt(n) over the
+// blocks with a finite value (NaN with fewer than 2). The z column holds the bin centres.
+EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Profiles>& blocks);
 
 }  // namespace splash::sim

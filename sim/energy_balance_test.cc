@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <string>
 
 namespace splash::sim {
 namespace {
@@ -77,6 +79,63 @@ TEST(EnergyBalanceTest, SerialisesExactly) {
   ASSERT_TRUE(back.Deserialise(e.Serialise()));
   EXPECT_EQ(back.Serialise(), e.Serialise());
   EXPECT_FALSE(back.Deserialise({1.0, 2.0}));
+}
+
+TEST(EnergyBalanceTest, DifferencesOfCumulativeSumsAreTheBlockAccumulations) {
+  // (A then B).Minus(A) has the same profiles as B accumulated alone.
+  std::vector<Particle> p = {{1.0, 1.1, 0.2, -1.0, 0, 1.0, false},
+                             {1.1, 0.6, 0.0, 1.0, 0, 1.0, false}};
+  auto sa = DemSystem::Create(
+      {{1.0, 1.1, 1.0, 0.5, 0, 1.0, false}, {6.0, 1.2, 3.0, -0.5, 0, 1.0, false}}, Gas());
+  auto sb = DemSystem::Create(
+      {{1.0, 0.9, -1.0, 0.25, 0, 1.0, false}, {6.0, 1.7, 2.0, 1.5, 0, 1.0, false}}, Gas());
+  ASSERT_TRUE(sa && sb);
+  EnergyBalance total(0.25, 8, 10.0), only_b(0.25, 8, 10.0);
+  total.AddKineticSample(*sa);
+  total.AddContact(0, 1, {-0.1, 0.5}, {0.3, 2.0}, p);
+  total.EndContactStep();
+  const EnergyBalance mark = total;
+  for (EnergyBalance* e : {&total, &only_b}) {
+    e->AddKineticSample(*sb);
+    e->AddKineticSample(*sa);
+    e->AddContact(1, 0, {0.1, -0.5}, {-1.0, 0.5}, p);
+    e->EndContactStep();
+  }
+  const EnergyBalance diff = total.Minus(mark);
+  EXPECT_EQ(diff.kinetic_samples(), 2);
+  EXPECT_EQ(diff.contact_steps(), 1);
+  const auto a = diff.Compute(0.5, 0.0), b = only_b.Compute(0.5, 0.0);
+  for (const ProfileColumn& c : ProfileColumns()) {
+    const auto& va = a.*c.member;
+    const auto& vb = b.*c.member;
+    ASSERT_EQ(va.size(), vb.size()) << c.name;
+    for (size_t k = 0; k < va.size(); ++k) {
+      if (std::isnan(vb[k])) {
+        EXPECT_TRUE(std::isnan(va[k])) << c.name << " bin " << k;
+      } else {
+        EXPECT_NEAR(va[k], vb[k], 1e-12 * (1 + std::fabs(vb[k]))) << c.name << " bin " << k;
+      }
+    }
+  }
+}
+
+TEST(EnergyBalanceTest, BlockStandardErrorIsTheSpreadOverRootN) {
+  std::vector<EnergyBalance::Profiles> blocks(3);
+  const double rho[3][2] = {{1, 4}, {2, NAN}, {3, 5}};
+  for (int b = 0; b < 3; ++b) {
+    blocks[b].z = {0.125, 0.375};
+    for (const ProfileColumn& c : ProfileColumns()) (blocks[b].*c.member).assign(2, 0.0);
+    blocks[b].rho = {rho[b][0], rho[b][1]};
+  }
+  const auto se = BlockStandardErrors(blocks);
+  EXPECT_DOUBLE_EQ(se.rho[0], 1.0 / std::sqrt(3.0));             // sd 1 over 3 blocks
+  EXPECT_DOUBLE_EQ(se.rho[1], std::sqrt(0.5) / std::sqrt(2.0));  // NaN block left out
+  EXPECT_EQ(se.T[0], 0.0);
+  EXPECT_EQ(se.z, blocks[0].z);
+  // A name appears once per column.
+  std::set<std::string> names;
+  for (const ProfileColumn& c : ProfileColumns())
+    EXPECT_TRUE(names.insert(c.name).second) << c.name;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "sim/dem_figures.h"
 #include "sim/dem_output.h"
 
 namespace splash::sim {
@@ -51,8 +52,20 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
   if (!run.done()) return out;
   auto summary = run.Summarise();
   if (!summary) return tl::unexpected(summary.error());
+  for (const std::string& h : summary->health) spdlog::warn("{}: flagged: {}", name, h);
   SPLASH_RETURN_IF_ERROR(WriteH5md(dir / "dem.h5", run, *summary, prov));
   if (co.paraview) SPLASH_RETURN_IF_ERROR(WriteParaView(dir, run));
+  if (co.figures && run.energy().kinetic_samples() > 0) {
+    const TransportOptions& o = run.options();
+    ProfileFigureOptions fo;
+    fo.title =
+        fmt::format("{}, s = {:g}, Re = {:g}, #gH/#gH#dt#u = {:.3g}",
+                    o.saltation() ? "saltation" : "bedload", o.s, o.Re, o.Theta() / o.ThetaT());
+    const ProfileCurve curve = RunProfileCurve(run, *summary, "");
+    std::error_code ec;
+    std::filesystem::create_directories(dir / "figures", ec);
+    SPLASH_RETURN_IF_ERROR(WriteProfileFigures(dir / "figures", std::span(&curve, 1), fo));
+  }
   SPLASH_RETURN_IF_ERROR(WriteDemSamples(dir / "samples.h5", run, summary->z0, prov));
   // Last: summary.json marks the case finished.
   SPLASH_RETURN_IF_ERROR(WriteSummaryJson(SummaryPath(dir), *summary, prov));

@@ -3,7 +3,8 @@
 //
 // Folder layout (docs/formats/dem.md): config.toml (the resolved options), checkpoint.bin (after
 // every checkpoint interval), dem.h5 (H5MD, rewritten at each checkpoint), and at the end
-// summary.json, samples.h5 and, with `paraview`, dem.pvd + snapshots/. Every file is written
+// summary.json, samples.h5, figures/ (the profile figures, sim/dem_figures.h) and, with
+// `paraview`, dem.pvd + snapshots/. Every file is written
 // atomically. A case is finished when summary.json exists.
 //
 // Failure: the TransportRun's error (physics guard naming step and grains, I/O naming the
@@ -28,6 +29,7 @@ struct CaseOptions {
   std::string command_line;  // for provenance
   long max_steps = 0;        // > 0: stop after this many steps in this call (with a checkpoint)
   bool paraview = true;      // write dem.pvd + snapshots at the end
+  bool figures = true;       // write figures/fig1-4 (sim/dem_figures.h) at the end
   std::string log_name;      // prefix of progress log lines ("dem" by default)
 };
 

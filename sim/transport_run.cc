@@ -1,5 +1,7 @@
 #include "sim/transport_run.h"
 
+#include "core/check.h"
+
 #include <gsl/gsl_rng.h>
 
 #include <algorithm>
@@ -450,11 +452,31 @@ core::Status TransportRun::Advance(long max_steps,
     }
     if (flowing && (step_ - flow_on) % series_every_ == 0) RecordSeries();
     if (averaging && (step_ - avg_on) % o_.sample_every == 0) SampleProfiles();
+    if (averaging) {
+      const long block = std::max(1L, avg_steps_ / kErrorBlocks);
+      const long k = static_cast<long>(energy_marks_.size());
+      const bool last = k == kErrorBlocks - 1;
+      if ((!last && step_ - avg_on == (k + 1) * block) || (last && step_ == total_steps_)) {
+        energy_marks_.push_back(energy_.Serialise());
+      }
+    }
     if (flowing && (step_ - flow_on) % snapshot_every_ == 0) TakeSnapshot();
     if (on_progress && step_ % progress_every == 0) on_progress(*this);
   }
   sys_->set_contact_observer(nullptr);
   return core::Ok();
+}
+
+std::vector<EnergyBalance> TransportRun::EnergyBlocks() const {
+  std::vector<EnergyBalance> blocks;
+  EnergyBalance prev = energy_.Minus(energy_);  // empty, same bins
+  for (const auto& m : energy_marks_) {
+    EnergyBalance cur;
+    SPLASH_CHECK(cur.Deserialise(m));
+    blocks.push_back(cur.Minus(prev));
+    prev = std::move(cur);
+  }
+  return blocks;
 }
 
 TransportRun::Profiles TransportRun::AveragedProfiles() const {
@@ -547,8 +569,15 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   const auto tf = planes_.tau_f();
   std::vector<double> z3, tf3, tp3;
   const double tau = flow_.tau();
+  const auto pzz = planes_.P(1);
+  const auto extz = planes_.external(1);
+  double pzz_peak = 0;
+  for (double v : pzz) pzz_peak = std::max(pzz_peak, std::fabs(v));
   for (size_t k = 0; k < zp.size(); ++k) {
     s.t1_max_error = std::max(s.t1_max_error, std::fabs(pzx[k] + ext[k]) / tau);
+    if (pzz_peak > 0) {
+      s.t2_max_error = std::max(s.t2_max_error, std::fabs(pzz[k] + extz[k]) / pzz_peak);
+    }
     if (zp[k] >= s.z0 + 1) {
       z3.push_back(zp[k]);
       tf3.push_back(tf[k]);
@@ -574,8 +603,86 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     }
     s.anisotropy_near_bed = sz > 0 ? sx / sz : NAN;
   }
+  {
+    const auto blocks = EnergyBlocks();
+    s.energy_blocks = static_cast<int>(blocks.size());
+    auto se = [](const std::vector<double>& v) -> double {
+      double m = 0;
+      int k = 0;
+      for (double x : v) {
+        if (std::isfinite(x)) {
+          m += x;
+          ++k;
+        }
+      }
+      if (k < 2) return NAN;
+      m /= k;
+      double ss = 0;
+      for (double x : v) {
+        if (std::isfinite(x)) ss += (x - m) * (x - m);
+      }
+      return std::sqrt(ss / (k - 1) / k);
+    };
+    std::vector<double> gm, gn, pc4, pca;
+    std::vector<EnergyBalance::Profiles> bp;
+    for (const EnergyBalance& b : blocks) {
+      gm.push_back(b.WindowGamma(s.z0 + 8, s.z0 + 18, g, true));
+      gn.push_back(b.WindowGamma(s.z0 + 8, s.z0 + 18, g, false));
+      pc4.push_back(b.CollisionalFraction(std::max(s.z0 - 4, exclusion_top()), g));
+      pca.push_back(b.CollisionalFraction(exclusion_top(), g));
+      bp.push_back(b.Compute(g, exclusion_top()));
+    }
+    s.gamma_window_mass_se = se(gm);
+    s.gamma_window_number_se = se(gn);
+    s.p_coll_above_minus4_se = se(pc4);
+    s.p_coll_all_se = se(pca);
+    // Closures beyond 2 block SEs of the residual at each height.
+    auto excess = [&](bool zzz) {
+      double peak = 0, worst = 0;
+      for (size_t b = 0; b < eb.z.size(); ++b) {
+        if (eb.z[b] < exclusion_top()) continue;
+        const double q = zzz ? eb.q_t_zzz[b] + eb.q_c_zzz[b] : eb.q_t_zxx[b] + eb.q_c_zxx[b];
+        const double rhs = zzz ? eb.e1_rhs[b] : eb.e2_rhs[b];
+        peak = std::max(peak, std::fabs(q));
+        std::vector<double> d;
+        for (const auto& p : bp) {
+          d.push_back(zzz ? p.q_t_zzz[b] + p.q_c_zzz[b] - p.e1_rhs[b]
+                          : p.q_t_zxx[b] + p.q_c_zxx[b] - p.e2_rhs[b]);
+        }
+        const double sd = se(d);
+        worst = std::max(worst, std::fabs(q - rhs) - 2 * (std::isfinite(sd) ? sd : 0.0));
+      }
+      return peak > 0 ? worst / peak : NAN;
+    };
+    s.e1_excess = excess(true);
+    s.e2_excess = excess(false);
+    s.energy_closed = s.e1_excess <= 0.05 && s.e2_excess <= 0.05;
+  }
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
   s.sustained = s.Q_reference > 0 ? s.Q > 0.05 * s.Q_reference : s.Q > 5 * s.Q_se;
+  if (!s.sustained) s.health.push_back("transport not sustained");
+  if (!s.Q_trend.no_trend) s.health.push_back("Q has a trend (not steady)");
+  if (!s.M_trend.no_trend) s.health.push_back("M has a trend (not steady)");
+  if (!s.closure.closed) {
+    s.health.push_back(fmt::format("T3 stress closure off by {:.1f} % (> 2 %)",
+                                   100 * s.closure.max_relative_error));
+  }
+  if (!(s.t1_max_error <= 0.02)) {
+    s.health.push_back(
+        fmt::format("T1 method of planes off by {:.1f} % (> 2 %)", 100 * s.t1_max_error));
+  }
+  if (!(s.t2_max_error <= 0.02)) {
+    s.health.push_back(
+        fmt::format("T2 method of planes (zz) off by {:.1f} % (> 2 %)", 100 * s.t2_max_error));
+  }
+  if (!(s.e1_excess <= 0.05)) {
+    s.health.push_back(fmt::format("E1 residual {:.1f} % beyond 2 se (> 5 % of the peak q_zzz)",
+                                   100 * s.e1_excess));
+  }
+  if (!(s.e2_excess <= 0.05)) {
+    s.health.push_back(fmt::format("E2 residual {:.1f} % beyond 2 se (> 5 % of the peak q_zxx)",
+                                   100 * s.e2_excess));
+  }
   return s;
 }
 
@@ -710,6 +817,8 @@ core::Status TransportRun::WriteCheckpoint(const std::filesystem::path& path) co
   w.Put(passages_);
   w.Put(planes_.Serialise());
   w.Put(energy_.Serialise());
+  w.Put(static_cast<int64_t>(energy_marks_.size()));
+  for (const auto& m : energy_marks_) w.Put(m);
   for (const auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) w.Put(*v);
   w.Put(column_.u());
   w.Put(column_.mixing_length());
@@ -820,6 +929,15 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
   auto en = r->GetDoubles("energy balance");
   if (!en) return tl::unexpected(en.error());
   if (!run->energy_.Deserialise(*en)) return fail("energy-balance accumulators");
+  auto nmarks = r->GetInt("energy blocks");
+  if (!nmarks || *nmarks < 0 || *nmarks > kErrorBlocks) return fail("energy blocks");
+  for (int64_t k = 0; k < *nmarks; ++k) {
+    auto m = r->GetDoubles("energy block");
+    if (!m) return tl::unexpected(m.error());
+    EnergyBalance probe;
+    if (!probe.Deserialise(*m)) return fail("energy block");
+    run->energy_marks_.push_back(std::move(*m));
+  }
   for (auto* v : {&run->acc_mass_, &run->acc_mvx_, &run->acc_phi_, &run->acc_u_}) {
     auto x = r->GetDoubles("profiles");
     if (!x) return tl::unexpected(x.error());

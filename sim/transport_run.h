@@ -94,6 +94,7 @@ struct TransportSummary {
   TrendTest Q_trend, M_trend, M_moving_trend;
   StressClosure closure;    // T3 over the planes >= 1 d above the bed surface
   double t1_max_error = 0;  // max |P_zx + ext_x| / tau over the planes above the exclusion
+  double t2_max_error = 0;  // max |P_zz + ext_z| / max |P_zz| over the same planes
   bool steady = false;      // Q and M trend-free and the stress closure within 2 %
   bool sustained = false;   // transport alive: Q > 5 % of the model.md 7.3 rate (or > 5 se)
   // Fluctuation-energy balance (sim/energy_balance.h; issue 7 in progress).
@@ -101,6 +102,14 @@ struct TransportSummary {
   double p_coll_above_minus4 = 0, p_coll_all = 0;         // P^coll over z - z0 >= -4 d, whole range
   double e1_residual = 0, e2_residual = 0;  // max residual / peak flux above the exclusion
   double anisotropy_near_bed = NAN;  // T_xx/T_zz from the mass-weighted sums over 0-2 d above z0
+  // Block standard errors (TransportRun::kErrorBlocks blocks of the averaging window) and the
+  // closures beyond their statistical error: max over heights of (|q - rhs| - 2 se) / peak, >= 0.
+  int energy_blocks = 0;
+  double gamma_window_mass_se = NAN, gamma_window_number_se = NAN;
+  double p_coll_above_minus4_se = NAN, p_coll_all_se = NAN;
+  double e1_excess = NAN, e2_excess = NAN;
+  bool energy_closed = false;       // e1_excess and e2_excess within 5 % of the peak flux (issue 7)
+  std::vector<std::string> health;  // every failed check, in words (empty: all passed)
 };
 
 class TransportRun {
@@ -150,6 +159,11 @@ class TransportRun {
   long sample_every() const { return o_.sample_every; }
   const PlaneStress& planes() const { return planes_; }
   const EnergyBalance& energy() const { return energy_; }
+  // The averaging window cut into kErrorBlocks consecutive blocks (the last absorbs the
+  // remainder), each block's own accumulation: block means and their spread give the error bars
+  // (SE = sd over blocks / sqrt(blocks)). Only the blocks completed so far.
+  static constexpr int kErrorBlocks = 10;
+  std::vector<EnergyBalance> EnergyBlocks() const;
   // Lowest analysed height: glued top + 1.2 d_max (model.md A9), DEM coordinates.
   double exclusion_top() const { return 0.5 + 1.2 * o_.d_max; }
   double z_glue_top() const { return 0.5; }
@@ -188,6 +202,7 @@ class TransportRun {
   double passages_ = 0;
   PlaneStress planes_;
   EnergyBalance energy_;
+  std::vector<std::vector<double>> energy_marks_;  // energy_ serialised at each block end
   std::vector<ContactEvent> contact_buffer_;
   // Profile accumulators (centre binning) and fluid-grid accumulators.
   std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;

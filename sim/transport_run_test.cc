@@ -1,4 +1,5 @@
 #include "sim/transport_run.h"
+#include "sim/dem_figures.h"
 
 #include <gtest/gtest.h>
 
@@ -54,6 +55,10 @@ void ExpectSameState(const TransportRun& a, const TransportRun& b) {
   EXPECT_EQ(a.series().M, b.series().M);
   EXPECT_EQ(a.planes().P(0), b.planes().P(0));
   EXPECT_EQ(a.fluid().u(), b.fluid().u());
+  EXPECT_EQ(a.energy().Serialise(), b.energy().Serialise());
+  const auto ba = a.EnergyBlocks(), bb = b.EnergyBlocks();
+  ASSERT_EQ(ba.size(), bb.size());
+  for (size_t k = 0; k < ba.size(); ++k) EXPECT_EQ(ba[k].Serialise(), bb[k].Serialise()) << k;
   ASSERT_EQ(a.snapshots().size(), b.snapshots().size());
 }
 
@@ -72,6 +77,32 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   EXPECT_LT(s->t1_max_error, 0.03);
   EXPECT_TRUE(s->closure.closed) << s->closure.max_relative_error;
   EXPECT_NEAR(s->phi_b, 0.57, 0.05);  // random 2D packing of spheres with W = d (model.md 5.2)
+  // Error blocks: kErrorBlocks blocks whose kinetic samples add up to the whole window, and
+  // finite error bars on the collisional fraction.
+  const auto blocks = run->EnergyBlocks();
+  ASSERT_EQ(blocks.size(), static_cast<size_t>(TransportRun::kErrorBlocks));
+  long samples = 0;
+  for (const auto& b : blocks) samples += b.kinetic_samples();
+  EXPECT_EQ(samples, run->energy().kinetic_samples());
+  EXPECT_EQ(s->energy_blocks, TransportRun::kErrorBlocks);
+  EXPECT_GT(s->p_coll_above_minus4_se, 0);
+  EXPECT_LT(s->p_coll_above_minus4_se, 0.2 * s->p_coll_above_minus4);
+  // The figures of the run.
+  const auto fig_dir = std::filesystem::temp_directory_path() / "splash_run_figures";
+  std::filesystem::remove_all(fig_dir);
+  std::filesystem::create_directories(fig_dir);
+  const ProfileCurve curve = RunProfileCurve(*run, *s, "");
+  ASSERT_TRUE(WriteProfileFigures(fig_dir, std::span(&curve, 1), {}));
+  for (const char* f : {"fig1_dissipation", "fig2_heat_flux", "fig3_velocity", "fig4_anisotropy"}) {
+    EXPECT_GT(std::filesystem::file_size(fig_dir / (std::string(f) + ".png")), 1000u) << f;
+    EXPECT_TRUE(std::filesystem::exists(fig_dir / (std::string(f) + ".svg"))) << f;
+  }
+  // Plot units: Gamma in rho_p g~ U = s x the code value.
+  const auto eb_code = run->energy().Compute(1.0 / s->s, run->exclusion_top());
+  for (size_t k = 0; k < eb_code.z.size(); k += 7) {
+    EXPECT_DOUBLE_EQ(curve.columns.at("gamma_coll_ii")[k], s->s * eb_code.gamma_coll_ii[k]);
+    EXPECT_DOUBLE_EQ(curve.columns.at("z_above_bed")[k], eb_code.z[k] - s->z0);
+  }
   // Above the transport layer the fluid carries all the stress.
   const auto zp = run->planes().heights();
   const auto tf = run->planes().tau_f();

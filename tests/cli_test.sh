@@ -176,6 +176,10 @@ expect_rc 0 "dem sweep: two cases" "$SPLASH" -q dem sweep "$tmp/sweep.toml" --ou
 expect_text "$tmp/out" "theta_ratio2 " "dem sweep prints the summary table"
 [ "$(grep -vc '^#' "$tmp/sw/sweep_summary.csv")" -eq 3 ] || { echo "FAIL: sweep_summary.csv should hold a header and 2 rows"; cat "$tmp/sw/sweep_summary.csv"; fail=1; }
 [ -s "$tmp/sw/sweep_summary.h5" ] || { echo "FAIL: no sweep_summary.h5"; fail=1; }
+for f in p_coll_vs_theta.png s2_fig1_dissipation.png s2_fig4_anisotropy.svg; do
+  [ -s "$tmp/sw/figures/$f" ] || { echo "FAIL: dem sweep did not draw figures/$f"; fail=1; }
+done
+[ -s "$tmp/d1/figures/fig2_heat_flux.png" ] || { echo "FAIL: dem run did not draw its figures"; fail=1; }
 grep -q "flow.theta_ratio\|theta_ratio = 1.5" "$tmp/sw/theta_ratio1.5/config.toml" || { echo "FAIL: case config lacks its theta_ratio"; fail=1; }
 expect_rc 0 "dem sweep: rerun skips finished cases" "$SPLASH" dem sweep "$tmp/sweep.toml" --output-dir "$tmp/sw" --resamples 1999
 expect_text "$tmp/err" "finished already, skipped" "dem sweep rerun skips"

@@ -294,8 +294,12 @@ class DemCommand : public Command {
             r.gamma_mass, r.gamma_mass_lo, r.gamma_mass_hi, r.steady ? "yes" : "NO",
             r.closure_ok ? "ok" : "FAILED");
       }
-      fmt::print("wrote {}/sweep_summary.csv and sweep_summary.h5 ({} finished case(s))\n",
-                 out.string(), rows.size());
+      if (auto st = compare::WriteDemCaseFigures(rows, out / "figures"); !st) {
+        return ReportError(st.error());
+      }
+      fmt::print(
+          "wrote {}/sweep_summary.csv, sweep_summary.h5 and figures/ ({} finished case(s))\n",
+          out.string(), rows.size());
     }
     if (!pending.empty()) {
       fmt::print("{} case(s) not finished: {}; rerun the same command to continue\n",
