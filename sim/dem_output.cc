@@ -103,6 +103,8 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"E2_residual_over_peak", s.e2_residual},
       {"E1_residual_beyond_2se", s.e1_excess},
       {"E2_residual_beyond_2se", s.e2_excess},
+      {"E2c_residual_over_peak", s.e2c_residual},
+      {"E2c_residual_beyond_2se", s.e2c_excess},
       {"method_of_planes_T2_max_error", s.t2_max_error},
       {"gamma_13d_mass_weighted_se", s.gamma_window_mass_se},
       {"gamma_13d_number_weighted_se", s.gamma_window_number_se},
@@ -330,6 +332,8 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"E2_residual_over_peak", num(s.e2_residual)},
                          {"E1_residual_beyond_2se", num(s.e1_excess)},
                          {"E2_residual_beyond_2se", num(s.e2_excess)},
+                         {"E2c_residual_over_peak", num(s.e2c_residual)},
+                         {"E2c_residual_beyond_2se", num(s.e2c_excess)},
                          {"closed_within_5_percent", s.energy_closed},
                          {"gamma_13d_mass_weighted_se", num(s.gamma_window_mass_se)},
                          {"gamma_13d_number_weighted_se", num(s.gamma_window_number_se)},
@@ -337,7 +341,9 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"P_coll_whole_range_se", num(s.p_coll_all_se)},
                          {"error_blocks", s.energy_blocks},
                          {"Txx_over_Tzz_0_2d_above_bed", num(s.anisotropy_near_bed)},
-                         {"status", "issue 7 in progress: no [c] pairing yet"}};
+                         {"pairing",
+                          "default: Gamma^coll[v] with the total-stress W^shear and "
+                          "the field-point q^c; E2c: Gamma^coll[c], W^shear,t, centre q^c"}};
   j["health"] = s.health;
   j["steady_state"]["method_of_planes_T2_max_error"] = s.t2_max_error;
   j["provenance"] = nlohmann::json::parse(provenance.ToJson());
@@ -381,8 +387,8 @@ std::string FormatSummary(const TransportSummary& s) {
       "method of planes T1 max error {:.2f} % of tau)\n"
       "energy balance: gamma(13d +- 5d) = {:.3g} +- {:.2g} (mass) / {:.3g} +- {:.2g} (number) "
       "U^3/d; P^coll = {:.3f} +- {:.3f} (z - z0 >= -4 d), {:.3f} +- {:.3f} (all); closures E1 "
-      "{:.1f} %, E2 {:.1f} % of the peak flux ({:.1f} %, {:.1f} % beyond 2 se; {} error blocks); "
-      "T2 {:.2f} %\n"
+      "{:.1f} %, E2 {:.1f} %, E2[c] {:.1f} % of the peak flux ({:.1f} %, {:.1f} %, {:.1f} % beyond "
+      "2 se; {} error blocks); T2 {:.2f} %\n"
       "health: {}\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
       s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",
@@ -393,8 +399,8 @@ std::string FormatSummary(const TransportSummary& s) {
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,
       s.gamma_window_mass, s.gamma_window_mass_se, s.gamma_window_number, s.gamma_window_number_se,
       s.p_coll_above_minus4, s.p_coll_above_minus4_se, s.p_coll_all, s.p_coll_all_se,
-      100 * s.e1_residual, 100 * s.e2_residual, 100 * s.e1_excess, 100 * s.e2_excess,
-      s.energy_blocks, 100 * s.t2_max_error,
+      100 * s.e1_residual, 100 * s.e2_residual, 100 * s.e2c_residual, 100 * s.e1_excess,
+      100 * s.e2_excess, 100 * s.e2c_excess, s.energy_blocks, 100 * s.t2_max_error,
       s.health.empty() ? std::string("all checks passed")
                        : fmt::format("FLAGGED: {}", fmt::join(s.health, "; ")));
 }

@@ -11,8 +11,11 @@ EnergyBalance::EnergyBalance(double dz, int bins, double area)
     : dz_(dz),
       area_(area),
       bins_(bins),
+      band_(static_cast<int>(std::ceil(1.5 / dz)) + 1),
       kin_(static_cast<size_t>(bins) * kKinetic, 0.0),
-      con_(static_cast<size_t>(bins) * kContact, 0.0) {}
+      con_(static_cast<size_t>(bins) * kContact, 0.0),
+      fx_band_(static_cast<size_t>(bins) * (2 * band_ + 1), 0.0),
+      hq_band_(static_cast<size_t>(bins) * (2 * band_ + 1), 0.0) {}
 
 void EnergyBalance::AddKineticSample(const DemSystem& sys) {
   const auto& p = sys.particles();
@@ -49,6 +52,10 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
   // Delta-line weights of the branch segment over the bins.
   const double lo = std::min(a.z, b.z), hi = std::max(a.z, b.z);
   const double vxm = 0.5 * (a.vx + b.vx), vzm = 0.5 * (a.vz + b.vz);
+  const int km = static_cast<int>(std::floor(a.z / dz_)),
+            kn = static_cast<int>(std::floor(b.z / dz_));
+  const int width = 2 * band_ + 1;
+  auto in_band = [&](int k, int other) { return std::abs(other - k) <= band_; };
   auto add_line = [&](int k, double w) {
     if (k < 0 || k >= bins_) return;
     double* c = &con_[static_cast<size_t>(k) * kContact];
@@ -57,7 +64,15 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
     c[kPczz] += w * f.z * r.z;
     c[kRawZxx] += w * f.x * r.z * vxm;
     c[kRawZzz] += w * f.z * r.z * vzm;
+    for (int end : {km, kn}) {
+      if (end >= 0 && end < bins_ && in_band(k, end)) {
+        hq_band_[static_cast<size_t>(k) * width + (end - k + band_)] += 0.5 * w * f.x * r.z;
+      }
+    }
   };
+  if (km >= 0 && km < bins_ && kn >= 0 && kn < bins_ && in_band(km, kn)) {
+    fx_band_[static_cast<size_t>(km) * width + (kn - km + band_)] += f.x;
+  }
   if (hi - lo < 1e-12) {
     add_line(static_cast<int>(std::floor(0.5 * (lo + hi) / dz_)), 1.0);
   } else {
@@ -125,6 +140,38 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
     pr.w_shear.push_back(-(pr.P_t_zx[b] + pr.P_c_zx[b]) * dvdz);
   }
+  // The [c] pairing (model.md 6.5), with <v_x> of each bin.
+  {
+    const int width = 2 * band_ + 1;
+    const double nc = std::max<long>(contact_steps_, 1), vol = area_ * dz_;
+    for (int k = 0; k < bins_; ++k) {
+      double extra = 0, hq = 0;
+      for (int j = -band_; j <= band_; ++j) {
+        const int o = k + j;
+        if (o < 0 || o >= bins_) continue;
+        // Contacts with m in k, n in o, and with m in o, n in k: +-F_x (<v>_m - <v>_n) / 2.
+        extra +=
+            0.5 * fx_band_[static_cast<size_t>(k) * width + (j + band_)] * (pr.vx[k] - pr.vx[o]);
+        extra +=
+            0.5 * fx_band_[static_cast<size_t>(o) * width + (-j + band_)] * (pr.vx[o] - pr.vx[k]);
+        hq += hq_band_[static_cast<size_t>(k) * width + (j + band_)] * pr.vx[o];
+      }
+      pr.gamma_coll_xx_c.push_back(pr.gamma_coll_xx[k] + extra / (nc * vol));
+      const double raw = con_[static_cast<size_t>(k) * kContact + kRawZxx];
+      pr.q_c_zxx_centre.push_back((raw - hq) / (nc * vol));
+      const int lo = std::max(0, k - 1), hi = std::min(bins_ - 1, k + 1);
+      const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
+      pr.w_shear_kinetic.push_back(-pr.P_t_zx[k] * dvdz);
+      pr.w_shear_contact.push_back(-pr.P_c_zx[k] * dvdz);
+    }
+    pr.e2c_rhs.assign(bins_, 0.0);
+    double sc = 0;
+    for (int b = bins_ - 1; b >= 0; --b) {
+      const double src = pr.gamma_drag_xx[b] + pr.gamma_coll_xx_c[b] - pr.w_shear_kinetic[b];
+      pr.e2c_rhs[b] = sc + 0.5 * src * dz_;
+      sc += src * dz_;
+    }
+  }
   // Integrated closures from the top (fluxes vanish above the transport layer). The flux at a
   // bin centre is compared with the integral of the sources above that centre.
   pr.e1_rhs.assign(bins_, 0.0);
@@ -160,17 +207,21 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     pr.q_zii.push_back(pr.q_t_zxx[b] + pr.q_t_zzz[b] + pr.q_c_zii.back());
     pr.vx_over_sqrt_T.push_back(pr.T[b] > 0 ? pr.vx[b] / std::sqrt(pr.T[b]) : NAN);
   }
-  double peak1 = 0, peak2 = 0, r1 = 0, r2 = 0;
+  double peak1 = 0, peak2 = 0, peak2c = 0, r1 = 0, r2 = 0, r2c = 0;
   for (int b = 0; b < bins_; ++b) {
     if (pr.z[b] < z_from) continue;
     const double q1 = pr.q_t_zzz[b] + pr.q_c_zzz[b], q2 = pr.q_t_zxx[b] + pr.q_c_zxx[b];
+    const double q2c = pr.q_t_zxx[b] + pr.q_c_zxx_centre[b];
     peak1 = std::max(peak1, std::fabs(q1));
     peak2 = std::max(peak2, std::fabs(q2));
+    peak2c = std::max(peak2c, std::fabs(q2c));
     r1 = std::max(r1, std::fabs(q1 - pr.e1_rhs[b]));
     r2 = std::max(r2, std::fabs(q2 - pr.e2_rhs[b]));
+    r2c = std::max(r2c, std::fabs(q2c - pr.e2c_rhs[b]));
   }
   pr.e1_residual = peak1 > 0 ? r1 / peak1 : NAN;
   pr.e2_residual = peak2 > 0 ? r2 / peak2 : NAN;
+  pr.e2c_residual = peak2c > 0 ? r2c / peak2c : NAN;
   return pr;
 }
 
@@ -204,21 +255,26 @@ std::vector<double> EnergyBalance::Serialise() const {
                            static_cast<double>(contact_steps_)};
   v.insert(v.end(), kin_.begin(), kin_.end());
   v.insert(v.end(), con_.begin(), con_.end());
+  v.insert(v.end(), fx_band_.begin(), fx_band_.end());
+  v.insert(v.end(), hq_band_.begin(), hq_band_.end());
   return v;
 }
 
 bool EnergyBalance::Deserialise(const std::vector<double>& v) {
   if (v.size() < 5) return false;
   const int bins = static_cast<int>(v[2]);
-  if (bins < 0 || v.size() != 5 + static_cast<size_t>(bins) *
-                                      (static_cast<int>(kKinetic) + static_cast<int>(kContact))) {
-    return false;
+  if (bins < 0 || !(v[0] > 0)) return false;
+  EnergyBalance e(v[0], bins, v[1]);
+  const size_t need = 5 + e.kin_.size() + e.con_.size() + e.fx_band_.size() + e.hq_band_.size();
+  if (v.size() != need) return false;
+  e.kinetic_samples_ = static_cast<long>(v[3]);
+  e.contact_steps_ = static_cast<long>(v[4]);
+  auto it = v.begin() + 5;
+  for (std::vector<double>* a : {&e.kin_, &e.con_, &e.fx_band_, &e.hq_band_}) {
+    std::copy(it, it + static_cast<std::ptrdiff_t>(a->size()), a->begin());
+    it += static_cast<std::ptrdiff_t>(a->size());
   }
-  *this = EnergyBalance(v[0], bins, v[1]);
-  kinetic_samples_ = static_cast<long>(v[3]);
-  contact_steps_ = static_cast<long>(v[4]);
-  std::copy(v.begin() + 5, v.begin() + 5 + kin_.size(), kin_.begin());
-  std::copy(v.begin() + 5 + kin_.size(), v.end(), con_.begin());
+  *this = std::move(e);
   return true;
 }
 
@@ -257,6 +313,11 @@ std::span<const ProfileColumn> ProfileColumns() {
       {"q_zii", "rho_p U^3", "rho_p g~ d U", 1, &P::q_zii},
       {"q_c_zii", "rho_p U^3", "rho_p g~ d U", 1, &P::q_c_zii},
       {"velocity_x_over_sqrt_T", "1", "1", 0, &P::vx_over_sqrt_T},
+      {"gamma_coll_xx_c", "rho_p U^3/d", "rho_p g~ U", 1, &P::gamma_coll_xx_c},
+      {"q_c_zxx_centre", "rho_p U^3", "rho_p g~ d U", 1, &P::q_c_zxx_centre},
+      {"w_shear_kinetic", "rho_p U^3/d", "rho_p g~ U", 1, &P::w_shear_kinetic},
+      {"w_shear_contact", "rho_p U^3/d", "rho_p g~ U", 1, &P::w_shear_contact},
+      {"e2c_source_integral", "rho_p U^3", "rho_p g~ d U", 1, &P::e2c_rhs},
   };
   return cols;
 }
@@ -299,6 +360,8 @@ EnergyBalance EnergyBalance::Minus(const EnergyBalance& earlier) const {
   d.contact_steps_ -= earlier.contact_steps_;
   for (size_t i = 0; i < kin_.size(); ++i) d.kin_[i] -= earlier.kin_[i];
   for (size_t i = 0; i < con_.size(); ++i) d.con_[i] -= earlier.con_[i];
+  for (size_t i = 0; i < fx_band_.size(); ++i) d.fx_band_[i] -= earlier.fx_band_[i];
+  for (size_t i = 0; i < hq_band_.size(); ++i) d.hq_band_[i] -= earlier.hq_band_[i];
   return d;
 }
 

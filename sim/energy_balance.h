@@ -50,6 +50,13 @@ class EnergyBalance {
     // Sums and ratios plotted by the reference paper: Gamma^coll_ii, Gamma^drag_ii, q_zii (total
     // and contact part) and <v_x>/sqrt(T).
     std::vector<double> gamma_coll_ii, gamma_drag_ii, q_zii, q_c_zii, vx_over_sqrt_T;
+    // The second exact pairing of model.md 6.5 (diagnostic): Gamma^coll_xx[c] with the
+    // fluctuation velocities c = v - <v_x>(bin) x^, the particle-centre contact heat flux
+    // q^c_zxx (1/2 (c^m + c^n) along the branch line), the kinetic and contact shear work, and
+    // E2[c]: q^t_zxx + q^c_zxx(centre) = int_z (Gamma^drag_xx + Gamma^coll_xx[c] - W^shear,t).
+    std::vector<double> gamma_coll_xx_c, q_c_zxx_centre, w_shear_kinetic, w_shear_contact;
+    std::vector<double> e2c_rhs;
+    double e2c_residual = 0;
     double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
   };
   // `z_from`: lower limit of the closure check (above the exclusion zone), DEM coordinates.
@@ -91,9 +98,14 @@ class EnergyBalance {
   enum C { kPcxx, kPczx, kPczz, kRawZxx, kRawZzz, kGxx, kGzz, kContact };
   double dz_ = 0.25, area_ = 1;
   int bins_ = 0;
+  int band_ = 0;  // half-width in bins of the pair-bin bands (a contact spans < 1.5 d)
   long kinetic_samples_ = 0, contact_steps_ = 0;
   std::vector<double> kin_;  // bins x kKinetic
   std::vector<double> con_;  // bins x kContact
+  // Banded pair-bin sums for the [c] pairing: fx_band_[a][b - a + band_] = sum F_x over
+  // contacts with m in bin a and n in bin b; hq_band_[k][a - k + band_] = sum over line bins k
+  // of 1/2 w_k F_x r_z for each end a (m and n) of the branch.
+  std::vector<double> fx_band_, hq_band_;
 };
 
 // Every profile column of EnergyBalance::Profiles with its name (as written to dem.h5), its unit

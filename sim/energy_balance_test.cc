@@ -119,6 +119,45 @@ TEST(EnergyBalanceTest, DifferencesOfCumulativeSumsAreTheBlockAccumulations) {
   }
 }
 
+TEST(EnergyBalanceTest, FluctuationPairingSubtractsTheBinMeanVelocities) {
+  // Grains at z = 1.1 (bin 4) and 0.6 (bin 2) moving at their bins' mean velocities (0.2 and
+  // 0): c = 0 for both, so Gamma^coll_xx[c] and the particle-centre q^c_zxx vanish, while
+  // Gamma^coll_xx[v] = -F_x (0.2 - 0) / 2 per grain and the field-point q^c does not.
+  auto kin = DemSystem::Create(
+      {{1.0, 1.1, 0.2, 0.0, 0, 1.0, false}, {6.0, 0.6, 0.0, 0.0, 0, 1.0, false}}, Gas());
+  ASSERT_TRUE(kin);
+  std::vector<Particle> p = {{1.0, 1.1, 0.2, 0.0, 0, 1.0, false},
+                             {1.0, 0.6, 0.0, 0.0, 0, 1.0, false}};
+  EnergyBalance e(0.25, 8, 10.0);
+  e.AddKineticSample(*kin);
+  const Vec2 f{0.3, 2.0}, r{0.0, 0.5};
+  e.AddContact(0, 1, r, f, p);
+  e.EndContactStep();
+  const auto pr = e.Compute(0.5, 0.0);
+  const double vol = 10.0 * 0.25;
+  EXPECT_DOUBLE_EQ(pr.vx[4], 0.2);
+  EXPECT_DOUBLE_EQ(pr.vx[2], 0.0);
+  EXPECT_DOUBLE_EQ(pr.gamma_coll_xx[4], -0.5 * 0.3 * 0.2 / vol);
+  EXPECT_DOUBLE_EQ(pr.gamma_coll_xx[2], -0.5 * 0.3 * 0.2 / vol);
+  for (int b = 0; b < 8; ++b) {
+    EXPECT_NEAR(pr.gamma_coll_xx_c[b], 0.0, 1e-15) << b;
+    EXPECT_NEAR(pr.q_c_zxx_centre[b], 0.0, 1e-15) << b;
+  }
+  // Field-point q^c in bin 4 (weight 0.1/0.5 of the branch): raw uses (v^m + v^n)/2 = 0.1.
+  EXPECT_NEAR(pr.q_c_zxx[4], 0.2 * f.x * r.z * 0.1 / vol - pr.P_c_zx[4] * 0.2, 1e-15);
+  EXPECT_GT(std::fabs(pr.q_c_zxx[4]), 1e-4);
+  // The two shear works split the total one.
+  for (int b = 0; b < 8; ++b) {
+    EXPECT_NEAR(pr.w_shear_kinetic[b] + pr.w_shear_contact[b], pr.w_shear[b], 1e-15) << b;
+  }
+  // The band sums survive serialisation and differences.
+  EnergyBalance back;
+  ASSERT_TRUE(back.Deserialise(e.Serialise()));
+  EXPECT_EQ(back.Compute(0.5, 0.0).gamma_coll_xx_c, pr.gamma_coll_xx_c);
+  const auto zero = e.Minus(e).Compute(0.5, 0.0);
+  for (int b = 0; b < 8; ++b) EXPECT_EQ(zero.gamma_coll_xx_c[b], 0.0);
+}
+
 TEST(EnergyBalanceTest, BlockStandardErrorIsTheSpreadOverRootN) {
   std::vector<EnergyBalance::Profiles> blocks(3);
   const double rho[3][2] = {{1, 4}, {2, NAN}, {3, 5}};

@@ -593,6 +593,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   const auto eb = energy_.Compute(g, exclusion_top());
   s.e1_residual = eb.e1_residual;
   s.e2_residual = eb.e2_residual;
+  s.e2c_residual = eb.e2c_residual;
   {
     // T_xx/T_zz near the bed: ratio of the mass-weighted sums over 0 < z - z0 < 2 d.
     double sx = 0, sz = 0;
@@ -637,26 +638,34 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     s.p_coll_above_minus4_se = se(pc4);
     s.p_coll_all_se = se(pca);
     // Closures beyond 2 block SEs of the residual at each height.
-    auto excess = [&](bool zzz) {
+    // which: 1 = E1 (zzz), 2 = E2 (xx, paper's pairing), 3 = E2[c] (xx, the c pairing).
+    auto residual = [](const EnergyBalance::Profiles& p, size_t b, int which) {
+      if (which == 1) return p.q_t_zzz[b] + p.q_c_zzz[b] - p.e1_rhs[b];
+      if (which == 2) return p.q_t_zxx[b] + p.q_c_zxx[b] - p.e2_rhs[b];
+      return p.q_t_zxx[b] + p.q_c_zxx_centre[b] - p.e2c_rhs[b];
+    };
+    auto flux = [](const EnergyBalance::Profiles& p, size_t b, int which) {
+      if (which == 1) return p.q_t_zzz[b] + p.q_c_zzz[b];
+      if (which == 2) return p.q_t_zxx[b] + p.q_c_zxx[b];
+      return p.q_t_zxx[b] + p.q_c_zxx_centre[b];
+    };
+    auto excess = [&](int which) {
       double peak = 0, worst = 0;
       for (size_t b = 0; b < eb.z.size(); ++b) {
         if (eb.z[b] < exclusion_top()) continue;
-        const double q = zzz ? eb.q_t_zzz[b] + eb.q_c_zzz[b] : eb.q_t_zxx[b] + eb.q_c_zxx[b];
-        const double rhs = zzz ? eb.e1_rhs[b] : eb.e2_rhs[b];
-        peak = std::max(peak, std::fabs(q));
+        peak = std::max(peak, std::fabs(flux(eb, b, which)));
         std::vector<double> d;
-        for (const auto& p : bp) {
-          d.push_back(zzz ? p.q_t_zzz[b] + p.q_c_zzz[b] - p.e1_rhs[b]
-                          : p.q_t_zxx[b] + p.q_c_zxx[b] - p.e2_rhs[b]);
-        }
+        for (const auto& p : bp) d.push_back(residual(p, b, which));
         const double sd = se(d);
-        worst = std::max(worst, std::fabs(q - rhs) - 2 * (std::isfinite(sd) ? sd : 0.0));
+        worst =
+            std::max(worst, std::fabs(residual(eb, b, which)) - 2 * (std::isfinite(sd) ? sd : 0.0));
       }
       return peak > 0 ? worst / peak : NAN;
     };
-    s.e1_excess = excess(true);
-    s.e2_excess = excess(false);
-    s.energy_closed = s.e1_excess <= 0.05 && s.e2_excess <= 0.05;
+    s.e1_excess = excess(1);
+    s.e2_excess = excess(2);
+    s.e2c_excess = excess(3);
+    s.energy_closed = s.e1_excess <= 0.05 && s.e2_excess <= 0.05 && s.e2c_excess <= 0.05;
   }
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
   s.sustained = s.Q_reference > 0 ? s.Q > 0.05 * s.Q_reference : s.Q > 5 * s.Q_se;
@@ -682,6 +691,11 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   if (!(s.e2_excess <= 0.05)) {
     s.health.push_back(fmt::format("E2 residual {:.1f} % beyond 2 se (> 5 % of the peak q_zxx)",
                                    100 * s.e2_excess));
+  }
+  if (!(s.e2c_excess <= 0.05)) {
+    s.health.push_back(
+        fmt::format("E2[c] residual {:.1f} % beyond 2 se (> 5 % of the peak q_zxx, c pairing)",
+                    100 * s.e2c_excess));
   }
   return s;
 }

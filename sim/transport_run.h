@@ -108,6 +108,8 @@ struct TransportSummary {
   double gamma_window_mass_se = NAN, gamma_window_number_se = NAN;
   double p_coll_above_minus4_se = NAN, p_coll_all_se = NAN;
   double e1_excess = NAN, e2_excess = NAN;
+  // E2 with the second exact pairing of model.md 6.5 (Gamma^coll[c], W^shear,t, centre q^c).
+  double e2c_residual = NAN, e2c_excess = NAN;
   bool energy_closed = false;       // e1_excess and e2_excess within 5 % of the peak flux (issue 7)
   std::vector<std::string> health;  // every failed check, in words (empty: all passed)
 };

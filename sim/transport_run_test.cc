@@ -85,6 +85,13 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   for (const auto& b : blocks) samples += b.kinetic_samples();
   EXPECT_EQ(samples, run->energy().kinetic_samples());
   EXPECT_EQ(s->energy_blocks, TransportRun::kErrorBlocks);
+  // Energy closures on this short run, relaxed tolerances (the full 5 % in the validation runs):
+  // both exact pairings of model.md 6.5 close, each with its own contact heat flux.
+  EXPECT_LT(s->e1_residual, 0.15);
+  EXPECT_LT(s->e2_residual, 0.15);
+  EXPECT_LT(s->e2c_residual, 0.15);
+  EXPECT_LE(s->e2_excess, 0.05);
+  EXPECT_LE(s->e2c_excess, 0.05);
   EXPECT_GT(s->p_coll_above_minus4_se, 0);
   EXPECT_LT(s->p_coll_above_minus4_se, 0.2 * s->p_coll_above_minus4);
   // The figures of the run.
