@@ -64,6 +64,8 @@ std::vector<CoverageRow> RunCoverageStudy(const CoverageOptions& options) {
   const int nthreads = options.threads > 0 ? options.threads : omp_get_max_threads();
   for (size_t ci = 0; ci < cells.size(); ++ci) {
     const CoverageCell& cell = cells[ci];
+    if (cell.scenario.find(options.scenario_filter) == std::string::npos) continue;
+    if (cell.data.tracks < options.min_tracks) continue;
     const double truth = SyntheticTrueGamma(cell.data);
     // Cells below 5 000 samples are cheap: run 2.5x the replications there (tighter figures).
     const int reps =
@@ -80,6 +82,7 @@ std::vector<CoverageRow> RunCoverageStudy(const CoverageOptions& options) {
       g.resamples = options.resamples;
       g.seed = MixSeed(options.seed + 1, ci, static_cast<uint64_t>(r));
       g.threads = 1;
+      g.block_se_lags = options.block_se_lags;
       auto res = EstimateGamma(*samples, g);
       if (!res) continue;
       results[r] = std::move(*res);

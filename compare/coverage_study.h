@@ -24,7 +24,10 @@ struct CoverageOptions {
   int replications = 400;           // per cell (2.5x this in cells below 5 000 samples)
   int resamples = 9999;
   uint64_t seed = 7;
-  int threads = 0;  // over replications
+  int threads = 0;              // over replications
+  int block_se_lags = 2;        // GammaOptions::block_se_lags of the estimates
+  std::string scenario_filter;  // only cells whose scenario contains it ("": all)
+  int min_tracks = 0;           // only cells with at least this many tracks
 };
 
 struct CoverageRow {

@@ -277,6 +277,26 @@ core::Result<GammaResult> EstimateGamma(const core::SamplesFile& samples,
   res.se_trajectory = ac * DeltaSe(tracks);
   res.se_frame = ac * DeltaSe(frames_nonempty);
   res.se_time_block = ac * DeltaSe(blocks);
+  {
+    // Adjacent blocks in time (empty ones included, as zeros) share slow forcing; the
+    // resampling treats them as independent. r1 of the influence totals e_b = Y_b - R X_b.
+    const int lags = options.block_se_lags;
+    std::vector<double> e(blocks_all.size());
+    for (size_t b = 0; b < blocks_all.size(); ++b) e[b] = blocks_all[b].y - r_hat * blocks_all[b].x;
+    double s0 = 0, sk = 0, s1 = 0;
+    for (size_t b = 0; b < e.size(); ++b) {
+      s0 += e[b] * e[b];
+      for (int k = 1; k <= lags; ++k) {
+        if (b + k < e.size()) sk += e[b] * e[b + k];
+      }
+      if (b + 1 < e.size()) s1 += e[b] * e[b + 1];
+    }
+    res.block_lag1 = s0 > 0 ? s1 / s0 : NAN;
+    if (lags > 0 && s0 > 0) {
+      res.block_se_factor = std::sqrt(std::max(1.0, 1 + 2 * sk / s0));
+    }
+    res.se_time_block *= res.block_se_factor;
+  }
   const double v2 =
       res.se_trajectory * res.se_trajectory + res.se_frame * res.se_frame - res.se_iid * res.se_iid;
   res.se_two_way = v2 > 0 ? std::sqrt(v2) : std::max(res.se_trajectory, res.se_frame);

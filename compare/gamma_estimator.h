@@ -51,6 +51,7 @@ struct GammaResult {
   Interval iid_normal;      // gamma +- z se_iid: what the textbook assumption would give
 
   // Delta-method standard errors of gamma.
+  // se_time_block includes block_se_factor (it scales the default interval).
   double se_iid = NAN, se_trajectory = NAN, se_frame = NAN, se_two_way = NAN, se_time_block = NAN;
 
   // Sample accounting.
@@ -62,6 +63,8 @@ struct GammaResult {
   size_t n_frames = 0;           // frames spanned by the in-window samples
   int block_length = 0;          // L used, frames
   double block_length_pw = NAN;  // Politis-White value before the longest-track floor
+  double block_lag1 = NAN;       // lag-1 autocorrelation of the block influence totals
+  double block_se_factor = 1;    // factor applied to the block SE (options.block_se)
   int longest_track = 0;         // longest in-window track duration, frames
   double sigma_vz_rms = NAN;     // rms velocity uncertainty in the window (if given)
   bool noise_corrected = false;

@@ -234,5 +234,60 @@ TEST(GammaEstimatorTest, PoolingOffsetsTracksAndFrames) {
   EXPECT_FALSE(PoolSamples({a, b}));
 }
 
+TEST(GammaEstimatorTest, BlockSeAddsTheBlockAutocorrelationsByHand) {
+  // One single-sample track per frame, blocks of one frame: the block influence totals are
+  // e_b = vz^3 - R vz^2 in frame order. A slow oscillation gives positive r1 + r2.
+  std::vector<double> vz;
+  for (int f = 0; f < 20; ++f) vz.push_back(1.5 + std::sin(2 * M_PI * f / 10));
+  std::vector<Row> rows;
+  for (size_t f = 0; f < vz.size(); ++f)
+    rows.push_back({static_cast<int>(f), static_cast<int>(f), 10, vz[f]});
+  double sy = 0, sx = 0;
+  for (double v : vz) {
+    sy += v * v * v;
+    sx += v * v;
+  }
+  const double R = sy / sx;
+  std::vector<double> e;
+  for (double v : vz) e.push_back(v * v * v - R * v * v);
+  double s0 = 0, s1 = 0, s2 = 0;
+  for (size_t b = 0; b < e.size(); ++b) {
+    s0 += e[b] * e[b];
+    if (b + 1 < e.size()) s1 += e[b] * e[b + 1];
+    if (b + 2 < e.size()) s2 += e[b] * e[b + 2];
+  }
+  GammaOptions o = Fast();
+  o.block_length = 1;
+  o.block_se_lags = 0;
+  auto plain = EstimateGamma(MakeSamples(rows), o);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(plain->block_se_factor, 1.0);
+  EXPECT_NEAR(plain->block_lag1, s1 / s0, 1e-12);
+  ASSERT_GT(s1 + s2, 0);
+  o.block_se_lags = 2;
+  auto corrected = EstimateGamma(MakeSamples(rows), o);
+  ASSERT_TRUE(corrected);
+  const double factor = std::sqrt(1 + 2 * (s1 + s2) / s0);
+  EXPECT_NEAR(corrected->block_se_factor, factor, 1e-12);
+  EXPECT_NEAR(corrected->se_time_block, factor * plain->se_time_block, 1e-12);
+  // The interval scales with the SE (same resamples, same pivots).
+  EXPECT_NEAR(corrected->time_block_t.hi - corrected->time_block_t.lo,
+              factor * (plain->time_block_t.hi - plain->time_block_t.lo), 1e-9);
+  o.block_se_lags = 1;
+  auto one = EstimateGamma(MakeSamples(rows), o);
+  ASSERT_TRUE(one);
+  EXPECT_NEAR(one->block_se_factor, std::sqrt(std::max(1.0, 1 + 2 * s1 / s0)), 1e-12);
+  // Alternating signs: negative autocorrelation never narrows the interval.
+  std::vector<Row> alt;
+  for (int f = 0; f < 16; ++f) alt.push_back({f, f, 10, (f % 2 ? -1.0 : 1.0) * (1 + 0.1 * f)});
+  o.block_se_lags = 2;
+  auto a = EstimateGamma(MakeSamples(alt), o);
+  ASSERT_TRUE(a);
+  EXPECT_LT(a->block_lag1, 0);
+  EXPECT_EQ(a->block_se_factor, 1.0);
+  o.block_se_lags = 11;
+  EXPECT_FALSE(EstimateGamma(MakeSamples(alt), o));
+}
+
 }  // namespace
 }  // namespace splash::compare

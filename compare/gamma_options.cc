@@ -17,6 +17,11 @@ core::Status GammaOptions::Validate() const {
   if (threads < 0) {
     return core::Fail(ErrorCode::kInvalidArgument, "threads must be >= 0, got {}", threads);
   }
+  if (block_se_lags < 0 || block_se_lags > 10) {
+    return core::Fail(core::ErrorCode::kInvalidArgument,
+                      "bootstrap.block_se_lags must be in 0-10 (0: no correction), got {}",
+                      block_se_lags);
+  }
   if (block_length < 0) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "bootstrap.block_length must be >= 0 (0: automatic), got {}", block_length);

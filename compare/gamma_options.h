@@ -19,7 +19,12 @@ struct GammaOptions {
   uint64_t seed = 20150122;                  // documented default seed
   int threads = 0;                           // OpenMP threads; 0: all cores
   int block_length = 0;  // frames per time block; 0: Politis-White rule (and >= longest track)
-  bool bca = false;      // also report BCa (cluster-level jackknife)
+  // Scale of the time-block bootstrap-t interval: the block delta SE times
+  // sqrt(max(1, 1 + 2 sum_{k=1..lags} r_k)), r_k the lag-k autocorrelation of the block
+  // influence totals in time order. Blocks that share a slow forcing (gusts) are not
+  // independent, which the resampling assumes; 0: the plain block SE (docs/statistics.md).
+  int block_se_lags = 2;
+  bool bca = false;               // also report BCa (cluster-level jackknife)
   bool noise_correction = false;  // subtract w*sigma_vz^2 from the denominator (needs sigma_vz)
   bool drop_nan = false;          // reject and count NaN rows instead of failing
   int min_blocks_warn = 30;

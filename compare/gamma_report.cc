@@ -47,6 +47,10 @@ nlohmann::json EntryJson(const GammaEntry& e) {
   j["block_length"] = r.block_length;
   j["block_length_politis_white"] = r.block_length_pw;
   j["longest_track"] = r.longest_track;
+  j["block_se_lags"] = o.block_se_lags;
+  j["block_lag1_correlation"] =
+      std::isfinite(r.block_lag1) ? nlohmann::json(r.block_lag1) : nullptr;
+  j["block_se_factor"] = r.block_se_factor;
   j["resamples"] = o.resamples;
   j["seeds"] = r.seeds;
   j["sigma_vz_rms"] = std::isfinite(r.sigma_vz_rms) ? nlohmann::json(r.sigma_vz_rms) : nullptr;

@@ -50,6 +50,8 @@ class GammaCommand : public Command {
     binder_->Add("bootstrap.seed", "--seed", &opts_.seed, "random seed");
     binder_->Add("bootstrap.block_length", "--block-length", &opts_.block_length,
                  "frames per time block (0: Politis-White rule)");
+    binder_->Add("bootstrap.block_se_lags", "--block-se-lags", &opts_.block_se_lags,
+                 "lags of block autocorrelation added to the time-block SE (0: none)");
     binder_->Add("bootstrap.bca", "--bca", &opts_.bca, "also report BCa");
     binder_->Add("bootstrap.threads", "--threads", &opts_.threads, "threads (0: all cores)");
     binder_->Add("profile.enabled", "", &profiles_enabled_, "compute profiles");

@@ -22,6 +22,12 @@ class GammaCoverageCommand : public Command {
     binder_->Add("resamples", "--resamples", &o_.resamples, "bootstrap resamples B");
     binder_->Add("seed", "--seed", &o_.seed, "random seed");
     binder_->Add("threads", "--threads", &o_.threads, "threads (0: all cores)");
+    binder_->Add("block_se_lags", "--block-se-lags", &o_.block_se_lags,
+                 "lags added to the time-block SE (0: none; default 2)");
+    binder_->Add("scenario", "--scenario", &o_.scenario_filter,
+                 "run only cells whose scenario contains this text (\"\": all)");
+    binder_->Add("min_tracks", "--min-tracks", &o_.min_tracks,
+                 "run only cells with >= this many tracks");
   }
 
   int Run(const GlobalFlags& global) override {
