@@ -275,7 +275,7 @@ core::Status WriteDemCaseFigures(const std::vector<DemCaseRow>& rows, const fs::
   pc.title = "collisional fraction of the dissipation";
   pc.x_label = "#gH/#gH#dt#u";
   pc.y_label = "P#ucoll#d";
-  gm.title = "#gg(13d #+- 5d)";
+  gm.title = "#gg(13d ± 5d)";
   gm.x_label = "#gH/#gH#dt#u";
   gm.y_label = "#gg / (g~ U)";
   gm.y_zero_lines = {0};

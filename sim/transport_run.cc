@@ -198,6 +198,42 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   return run;
 }
 
+core::Status TransportRun::ContinueAt(double theta, double spinup_time, double averaging_time) {
+  if (!done()) {
+    return core::Fail(core::ErrorCode::kInvalidArgument,
+                      "ContinueAt: the run is at step {} of {}; finish it first", step_,
+                      total_steps_);
+  }
+  if (!(theta > 0) || !(spinup_time >= 0) || !(averaging_time > 0)) {
+    return core::Fail(core::ErrorCode::kInvalidArgument,
+                      "ContinueAt: need theta > 0, spinup >= 0, averaging > 0 (got {}, {}, {})",
+                      theta, spinup_time, averaging_time);
+  }
+  o_.theta = theta;
+  o_.theta_ratio = theta / o_.ThetaT();
+  flow_ = FlowParameters{o_.s, o_.Re, theta};
+  SPLASH_RETURN_IF_ERROR(flow_.Validate());
+  const double dt = sys_->dt();
+  spin_steps_ = (step_ - settle_steps_) + std::lround(spinup_time / dt);
+  avg_steps_ = std::max(1L, std::lround(averaging_time / dt));
+  total_steps_ = settle_steps_ + spin_steps_ + avg_steps_;
+  o_.spinup_time = (spin_steps_)*dt;
+  o_.averaging_time = avg_steps_ * dt;
+  series_ = Series{};
+  snapshots_.clear();
+  samples_ = Samples{};
+  last_in_band_.clear();
+  passage_.clear();
+  passages_ = 0;
+  planes_ = PlaneStress(exclusion_top(), o_.plane_dz, static_cast<int>(planes_.heights().size()),
+                        o_.length_x * kW);
+  energy_ = energy_.Minus(energy_);
+  energy_marks_.clear();
+  for (auto* v : {&acc_mass_, &acc_mvx_, &acc_phi_, &acc_u_}) std::fill(v->begin(), v->end(), 0.0);
+  profile_samples_ = fluid_samples_ = 0;
+  return core::Ok();
+}
+
 const char* TransportRun::phase() const {
   if (step_ < settle_steps_) return "settle";
   if (step_ < settle_steps_ + spin_steps_) return "spin-up";

@@ -149,6 +149,12 @@ class TransportRun {
   long total_steps() const { return total_steps_; }
   const char* phase() const;
 
+  // Continues a finished run at another Shields number (a threshold ladder): the grains, their
+  // contact springs and the fluid carry over, every average restarts; spin-up `spinup_time`
+  // then averaging `averaging_time` (d/U) at the new Theta. kInvalidArgument when the run has
+  // not finished or the values are not positive.
+  core::Status ContinueAt(double theta, double spinup_time, double averaging_time);
+
   // Averages and tests; needs at least a few series samples in the averaging window.
   core::Result<TransportSummary> Summarise() const;
 

@@ -188,4 +188,13 @@ expect_text "$tmp/err" "out of range" "dem sweep names the bad task index"
 printf '[grid]\n"flow.s" = [1]\n' > "$tmp/badsweep.toml"
 expect_rc 2 "dem sweep: an impossible case is refused before running" "$SPLASH" -q dem sweep "$tmp/badsweep.toml" --output-dir "$tmp/sw2"
 expect_text "$tmp/err" "flow.s" "dem sweep names the bad key"
+
+# dem threshold: a descending ladder on the quick bedload box ends in a dead rung, and the
+# extrapolated Theta_t lies between 0.05 and the first rung (0.24).
+expect_rc 0 "dem threshold: quick bedload ladder" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr" --spinup 20 --averaging 30 --rung-spinup 10 --ratios 2,1.5,1.2,0.9,0.6,0.3
+expect_text "$tmp/out" "DEAD" "dem threshold reports the rung that died out"
+python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); sys.exit(0 if 0.05 < j['theta_t'] < 0.24 and j['highest_dead_theta'] > 0 else 1)" || { echo "FAIL: threshold.json: Theta_t outside (0.05, 0.24) or no dead rung"; cat "$tmp/thr/threshold.json"; fail=1; }
+[ -s "$tmp/thr/threshold.png" ] && [ -s "$tmp/thr/threshold_rungs.csv" ] || { echo "FAIL: dem threshold wrote no figure or rungs table"; fail=1; }
+expect_rc 2 "dem threshold: ladder must descend" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr2" --ratios 1,2,3
+expect_text "$tmp/err" "descend" "dem threshold names the bad ladder"
 exit $fail

@@ -14,15 +14,20 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "compare/dem_cases.h"
+#include "core/atomic_file.h"
 #include "core/config_file.h"
+#include "core/plot.h"
 #include "core/provenance.h"
+#include "core/table.h"
 #include "sim/dem_output.h"
 #include "sim/run_case.h"
 #include "sim/sweep.h"
+#include "sim/threshold.h"
 #include "sim/transport_run.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
@@ -108,11 +113,39 @@ class DemCommand : public Command {
                        "per case: stop (with a checkpoint) after this many steps");
     sweep_->add_flag("--paraview", sweep_paraview_, "write ParaView snapshots for every case");
     sweep_->add_option("--resamples", resamples_, "bootstrap resamples for the gamma intervals");
+
+    thr_ = sub->add_subcommand(
+        "threshold",
+        "find Theta_t: a descending Theta ladder from a transporting state, extrapolated to zero "
+        "transport and confirmed by a rung that dies out");
+    thr_binder_ = std::make_unique<OptionBinder>(thr_);
+    thr_->add_option("--config", thr_config_, "base TOML configuration (as for dem run)");
+    thr_->add_option("--output-dir", output_dir_, "folder for threshold.json, rungs CSV, figure")
+        ->required();
+    BindTransport(*thr_binder_, thr_base_, true);
+    thr_->add_option("--ladder", thr_o_.thetas,
+                     "Shields numbers of the ladder, descending (comma-separated)")
+        ->delimiter(',');
+    thr_->add_option("--ratios", thr_o_.ratios,
+                     "ladder as multiples of --theta-guess (or of the paper's Theta_t)")
+        ->delimiter(',')
+        ->capture_default_str();
+    thr_->add_option("--theta-guess", thr_o_.theta_guess, "scale of --ratios (0: paper's Theta_t)");
+    thr_->add_option("--rung-spinup", thr_o_.spinup_time,
+                     "spin-up of each continued rung, d/U (0: half the base spin-up)");
+    thr_->add_option("--rung-averaging", thr_o_.averaging_time,
+                     "averaging of each rung, d/U (0: the base averaging time)");
+    thr_->add_option("--fit", thr_o_.fit, "load fitted against Theta: M_moving or Q")
+        ->capture_default_str();
+    thr_->add_option("--dead-fraction", thr_o_.dead_fraction,
+                     "a rung is dead when Q(last quarter) < this x Q of the first rung")
+        ->capture_default_str();
   }
 
   int Run(const GlobalFlags& global) override {
     global_ = global;
     if (sweep_->parsed()) return Sweep();
+    if (thr_->parsed()) return Threshold();
     if (!run_->parsed()) return 2;
     if (!resume_.empty()) {
       sim::CaseOptions co;
@@ -312,6 +345,111 @@ class DemCommand : public Command {
     return 0;
   }
 
+  int Threshold() {
+    if (auto st = thr_binder_->ApplyConfig(thr_config_); !st) return ReportError(st.error());
+    thr_o_.base = thr_base_;
+    if (thr_o_.base.threads == 0) thr_o_.base.threads = 1;
+    if (auto st = thr_o_.Validate(); !st) return ReportError(st.error());
+    const fs::path dir(output_dir_);
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) {
+      return ReportError({core::ErrorCode::kIo, fmt::format("{}: cannot create directory: {}",
+                                                            dir.string(), ec.message())});
+    }
+    fmt::print("{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>6s}\n", "Theta", "Th/Tt_ref", "Q",
+               "M_moving", "Q(last 1/4)", "alive");
+    std::vector<sim::ThresholdRung> rungs;
+    auto res = sim::FindThreshold(thr_o_, [&](const sim::ThresholdRung& r) {
+      rungs.push_back(r);
+      fmt::print("{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>6s}\n", r.theta,
+                 r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.alive ? "yes" : "DEAD");
+      std::fflush(stdout);
+    });
+    core::Provenance prov =
+        core::Provenance::Current(global_.command_line, thr_binder_->ResolvedToml());
+    prov.seeds["placement"] = thr_o_.base.seed;
+    core::Table t;
+    auto add = [&](const char* name, const char* unit, auto get) {
+      auto& c = t.AddColumn(name, unit);
+      for (const auto& r : rungs) c.values.push_back(get(r));
+    };
+    add("theta", "1", [](const auto& r) { return r.theta; });
+    add("Q", "rho_p d U", [](const auto& r) { return r.Q; });
+    add("Q_se", "rho_p d U", [](const auto& r) { return r.Q_se; });
+    add("M_moving", "rho_p d", [](const auto& r) { return r.M_moving; });
+    add("M_moving_se", "rho_p d", [](const auto& r) { return r.M_moving_se; });
+    add("Q_last_quarter", "rho_p d U", [](const auto& r) { return r.Q_last_quarter; });
+    add("alive", "1", [](const auto& r) { return r.alive ? 1.0 : 0.0; });
+    if (auto st = core::WriteCsv(t, dir / "threshold_rungs.csv", prov.ToCsvComments()); !st) {
+      return ReportError(st.error());
+    }
+    if (!res) return ReportError(res.error());
+    nlohmann::json j;
+    j["theta_t"] = res->theta_t;
+    j["theta_t_se"] = res->theta_t_se;
+    j["theta_t_reference_paper"] = sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re);
+    j["fit"] = {{"load", res->fit},
+                {"intercept", res->intercept},
+                {"slope", res->slope},
+                {"rungs", res->fitted_rungs}};
+    j["lowest_sustained_theta"] = res->lowest_alive;
+    j["highest_dead_theta"] = res->highest_dead;
+    j["confirmed_by_a_dead_rung"] = res->confirmed;
+    j["s"] = thr_o_.base.s;
+    j["Re"] = thr_o_.base.Re;
+    j["provenance"] = nlohmann::json::parse(prov.ToJson());
+    if (auto st = core::WriteTextAtomically(dir / "threshold.json", j.dump(2) + "\n"); !st) {
+      return ReportError(st.error());
+    }
+    // Figure: the load against Theta with the fit and the extrapolated threshold.
+    core::PlotPanel p;
+    p.title = fmt::format("s = {:g}, Re = {:g}: #gH#dt#u = {:.4g} ± {:.2g}", thr_o_.base.s,
+                          thr_o_.base.Re, res->theta_t, 2 * res->theta_t_se);
+    p.x_label = "#gH";
+    p.y_label = res->fit == "Q" ? "Q (#gr#dp#u d U)" : "M#dmoving#u (#gr#dp#u d)";
+    p.y_zero_lines = {0};
+    p.x_zero_lines = {res->theta_t};
+    core::PlotSeries pts;
+    pts.label = "rungs (hollow: died out)";
+    pts.style = core::PlotSeries::Style::kPoints;
+    for (const auto& r : rungs) {
+      const double v = res->fit == "Q" ? r.Q : r.M_moving;
+      const double e = res->fit == "Q" ? r.Q_se : r.M_moving_se;
+      pts.x.push_back(r.theta);
+      pts.y.push_back(v);
+      pts.y_lo.push_back(v - 2 * e);
+      pts.y_hi.push_back(v + 2 * e);
+      pts.hollow.push_back(!r.alive);
+    }
+    core::PlotSeries line;
+    line.label = "weighted linear fit";
+    line.style = core::PlotSeries::Style::kLine;
+    line.line_style = 2;
+    for (double x : {res->theta_t, res->lowest_alive > 0 ? rungs.front().theta : res->theta_t}) {
+      line.x.push_back(x);
+      line.y.push_back(res->intercept + res->slope * x);
+    }
+    p.series = {pts, line};
+    p.legend_position = core::LegendPosition::kTopLeft;
+    core::FigureOptions fo;
+    if (auto st = core::WriteFigure(dir / "threshold", fo, std::span(&p, 1)); !st) {
+      return ReportError(st.error());
+    }
+    fmt::print(
+        "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over {} sustained rungs); "
+        "lowest sustained rung {:.4g}, {} (paper: {:g})\nwrote {}/threshold.json, "
+        "threshold_rungs.csv, threshold.png\n",
+        res->theta_t, 2 * res->theta_t_se, res->fit, res->fitted_rungs, res->lowest_alive,
+        res->highest_dead > 0
+            ? fmt::format("first dead rung {:.4g}{}", res->highest_dead,
+                          res->confirmed ? " (consistent with it within 2 se)"
+                                         : " (far ABOVE the extrapolation: check)")
+            : std::string("NO rung died out: not confirmed, extend the ladder down"),
+        sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re), dir.string());
+    return 0;
+  }
+
   static std::string ReadText(const fs::path& p) {
     std::ifstream in(p);
     std::stringstream ss;
@@ -321,6 +459,11 @@ class DemCommand : public Command {
 
   CLI::App* run_ = nullptr;
   CLI::App* sweep_ = nullptr;
+  CLI::App* thr_ = nullptr;
+  std::unique_ptr<OptionBinder> thr_binder_;
+  std::string thr_config_;
+  sim::TransportOptions thr_base_;
+  sim::ThresholdOptions thr_o_;
   std::unique_ptr<OptionBinder> binder_;
   std::string config_, output_dir_, resume_, sweep_file_;
   long max_steps_ = 0;

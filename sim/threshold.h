@@ -1,0 +1,63 @@
+// The cessation threshold Theta_t: "the minimal Shields number at which transport once initiated
+// can be sustained" (the reference paper, model.md 5.4). A descending ladder of Shields numbers
+// is run from a transporting state: the first rung starts from a settled bed (flow on, seed kick),
+// every further rung continues from the grains of the previous one (TransportRun::ContinueAt),
+// until a rung dies out. The transport load (M_moving, or Q) of the sustained rungs is fitted
+// linearly in Theta (weighted by 1/se^2) and extrapolated to zero: Theta_t = -a/b with its
+// delta-method standard error; the dead rung just below confirms it.
+//
+// A rung is dead when its Q over the last quarter of the averaging window is below
+// `dead_fraction` of the first rung's Q (transport decays to zero below the threshold; a
+// sustained rung keeps a steady Q). Code units (model.md 1.4). Not thread-safe per call.
+// Failures: the run's own (physics guards), kInvalidArgument for a ladder that is not strictly
+// descending or has fewer than 3 rungs, kRuntime when fewer than 2 rungs sustain transport (no
+// extrapolation possible; the rungs are still returned through `on_rung`).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "sim/transport_run.h"
+
+namespace splash::sim {
+
+struct ThresholdOptions {
+  TransportOptions base;  // s, Re, domain, contacts, ...; flow.theta is set per rung
+  // Shields numbers of the ladder (strictly descending). Empty: the multiples `ratios` of
+  // `theta_guess` (or of the paper's reference Theta_t for (s, Re) when theta_guess is 0).
+  std::vector<double> thetas;
+  std::vector<double> ratios = {2.0, 1.6, 1.3, 1.1, 0.95, 0.8, 0.65, 0.5};
+  double theta_guess = 0;
+  double spinup_time = 0;        // per continued rung, d/U (0: the base's resolved spin-up / 2)
+  double averaging_time = 0;     // per rung, d/U (0: the base's resolved averaging time)
+  std::string fit = "M_moving";  // "M_moving" or "Q"
+  double dead_fraction = 0.02;
+  bool stop_at_first_dead = true;
+
+  core::Status Validate() const;
+};
+
+struct ThresholdRung {
+  double theta = 0, theta_ratio = 0;
+  double Q = 0, Q_se = 0, M_moving = 0, M_moving_se = 0;
+  double Q_last_quarter = 0;
+  bool alive = false;
+  TransportSummary summary;
+};
+
+struct ThresholdResult {
+  std::vector<ThresholdRung> rungs;
+  double theta_t = 0, theta_t_se = 0;  // extrapolated
+  double slope = 0, intercept = 0;     // load = intercept + slope * Theta
+  int fitted_rungs = 0;
+  double lowest_alive = 0, highest_dead = 0;  // the bracket from the ladder (0: none)
+  bool confirmed = false;                     // a dead rung below the extrapolated value exists
+  std::string fit;
+};
+
+core::Result<ThresholdResult> FindThreshold(
+    const ThresholdOptions& options, const std::function<void(const ThresholdRung&)>& on_rung);
+
+}  // namespace splash::sim
