@@ -60,16 +60,17 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
   r.particles = static_cast<long>(Num(j, "particles"));
   r.time = Num(j, "time");
   r.Q = Num(j, "Q");
-  r.Q_se = j["Q"].value("se", NAN);
+  r.Q_se = Num(j["Q"], "se");
   r.M = Num(j, "M");
-  r.M_se = j["M"].value("se", NAN);
+  r.M_se = Num(j["M"], "se");
   const auto& ss = j["steady_state"];
   const auto& eb = j["energy_balance"];
   r.steady = ss.value("steady", false);
   r.t1_error = Num(ss, "method_of_planes_T1_max_error");
   r.t2_error = Num(ss, "method_of_planes_T2_max_error");
-  r.e1_excess = Num(eb, "E1_residual_beyond_2se");
-  r.e2_excess = Num(eb, "E2_residual_beyond_2se");
+  r.e1_excess = Num(eb, "E1_residual_beyond_3se");
+  r.e2_excess = Num(eb, "E2_residual_beyond_3se");
+  r.e2c_excess = Num(eb, "E2c_residual_beyond_3se");
   r.gamma_mass_run_se = Num(eb, "gamma_13d_mass_weighted_se");
   r.p_coll_above_minus4_se = Num(eb, "P_coll_above_minus_4d_se");
   r.stress_closure_error = Num(ss, "stress_closure_max_relative_error");
@@ -83,7 +84,7 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
   r.sustained = j.value("transport_sustained", r.Q > 0);
   r.closure_ok = r.t1_error <= tol.t1 && r.t2_error <= tol.t1 &&
                  r.stress_closure_error <= tol.stress && r.e1_excess <= tol.e1 &&
-                 r.e2_excess <= tol.e2;
+                 r.e2_excess <= tol.e2 && r.e2c_excess <= tol.e2;
 
   r.gamma_mass = r.gamma_mass_lo = r.gamma_mass_hi = NAN;
   r.gamma_number = r.gamma_number_lo = r.gamma_number_hi = NAN;
@@ -103,7 +104,14 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
                             est.error().message);
       continue;
     }
-    const Interval& iv = est->time_block_t;
+    // The time-block interval; with 3 or fewer time blocks (short runs: one saltation hop can
+    // last hundreds of d/U) the trajectory interval, said so in the note.
+    const bool fallback = !est->time_block_t.available && est->trajectory_t.available;
+    const Interval& iv = fallback ? est->trajectory_t : est->time_block_t;
+    if (fallback) {
+      r.note += fmt::format("{}{}: trajectory bootstrap-t interval (only {} time blocks)",
+                            r.note.empty() ? "" : "; ", wn, est->n_blocks);
+    }
     if (w == Weighting::kMass) {
       r.gamma_mass = est->gamma;
       r.gamma_mass_lo = iv.available ? iv.lo : NAN;
@@ -168,8 +176,9 @@ core::Table DemCaseTable(const std::vector<DemCaseRow>& rows) {
   add("stress_closure_max_error", "1", [](const DemCaseRow& r) { return r.stress_closure_error; });
   add("E1_residual", "1", [](const DemCaseRow& r) { return r.e1_residual; });
   add("E2_residual", "1", [](const DemCaseRow& r) { return r.e2_residual; });
-  add("E1_residual_beyond_2se", "1", [](const DemCaseRow& r) { return r.e1_excess; });
-  add("E2_residual_beyond_2se", "1", [](const DemCaseRow& r) { return r.e2_excess; });
+  add("E1_residual_beyond_3se", "1", [](const DemCaseRow& r) { return r.e1_excess; });
+  add("E2_residual_beyond_3se", "1", [](const DemCaseRow& r) { return r.e2_excess; });
+  add("E2c_residual_beyond_3se", "1", [](const DemCaseRow& r) { return r.e2c_excess; });
   add(
       "steady", "1", [](const DemCaseRow& r) { return r.steady ? 1 : 0; }, true);
   add(

@@ -6,9 +6,9 @@
 // Units: the DEM's code units (U = sqrt((s-1) g d), d, rho_p; gamma in U^3/d); the dimensionless
 // gamma / (g~ U) of the estimator sits beside it. Health flags: `steady` (no trend, stress
 // closure), `sustained`, `closure_ok` (T1, T2 and T3 within 2 %, E1 and E2 within 5 % of their
-// peaks beyond 2 block standard errors: model.md 6.8 and issue 7). A case that is not finished is
-// an error naming the folder; a case whose gamma cannot be estimated keeps its row with NaN
-// intervals and the reason in `note`.
+// peaks beyond 3 block standard errors (model.md 6.8): model.md 6.8 and issue 7). A case that is
+// not finished is an error naming the folder; a case whose gamma cannot be estimated keeps its row
+// with NaN intervals and the reason in `note`.
 #pragma once
 
 #include <filesystem>
@@ -31,7 +31,7 @@ struct DemCaseRow {
   double p_coll_above_minus4 = 0, p_coll_all = 0;
   double anisotropy_near_bed = 0;
   double t1_error = 0, t2_error = 0, stress_closure_error = 0, e1_residual = 0, e2_residual = 0;
-  double e1_excess = 0, e2_excess = 0;  // residuals beyond 2 block SEs
+  double e1_excess = 0, e2_excess = 0, e2c_excess = 0;  // residuals beyond 3 block SEs
   double gamma_mass_run_se = 0, p_coll_above_minus4_se = 0;
   bool steady = false, sustained = false, closure_ok = false;
   // gamma(13d +- 5d), U^3/d: pooled from the run's accumulators (summary.json) and, with

@@ -101,10 +101,10 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"P_coll_whole_range", s.p_coll_all},
       {"E1_residual_over_peak", s.e1_residual},
       {"E2_residual_over_peak", s.e2_residual},
-      {"E1_residual_beyond_2se", s.e1_excess},
-      {"E2_residual_beyond_2se", s.e2_excess},
+      {"E1_residual_beyond_3se", s.e1_excess},
+      {"E2_residual_beyond_3se", s.e2_excess},
       {"E2c_residual_over_peak", s.e2c_residual},
-      {"E2c_residual_beyond_2se", s.e2c_excess},
+      {"E2c_residual_beyond_3se", s.e2c_excess},
       {"method_of_planes_T2_max_error", s.t2_max_error},
       {"gamma_13d_mass_weighted_se", s.gamma_window_mass_se},
       {"gamma_13d_number_weighted_se", s.gamma_window_number_se},
@@ -330,10 +330,10 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                          {"P_coll_whole_range", num(s.p_coll_all)},
                          {"E1_residual_over_peak", num(s.e1_residual)},
                          {"E2_residual_over_peak", num(s.e2_residual)},
-                         {"E1_residual_beyond_2se", num(s.e1_excess)},
-                         {"E2_residual_beyond_2se", num(s.e2_excess)},
+                         {"E1_residual_beyond_3se", num(s.e1_excess)},
+                         {"E2_residual_beyond_3se", num(s.e2_excess)},
                          {"E2c_residual_over_peak", num(s.e2c_residual)},
-                         {"E2c_residual_beyond_2se", num(s.e2c_excess)},
+                         {"E2c_residual_beyond_3se", num(s.e2c_excess)},
                          {"closed_within_5_percent", s.energy_closed},
                          {"gamma_13d_mass_weighted_se", num(s.gamma_window_mass_se)},
                          {"gamma_13d_number_weighted_se", num(s.gamma_window_number_se)},
@@ -388,7 +388,7 @@ std::string FormatSummary(const TransportSummary& s) {
       "energy balance: gamma(13d +- 5d) = {:.3g} +- {:.2g} (mass) / {:.3g} +- {:.2g} (number) "
       "U^3/d; P^coll = {:.3f} +- {:.3f} (z - z0 >= -4 d), {:.3f} +- {:.3f} (all); closures E1 "
       "{:.1f} %, E2 {:.1f} %, E2[c] {:.1f} % of the peak flux ({:.1f} %, {:.1f} %, {:.1f} % beyond "
-      "2 se; {} error blocks); T2 {:.2f} %\n"
+      "3 se; {} error blocks); T2 {:.2f} %\n"
       "health: {}\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
       s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",

@@ -166,10 +166,18 @@ core::Result<SweepSpec> LoadSweep(const std::filesystem::path& path) {
     sc.index = static_cast<int>(i);
     sc.keys = combos[i];
     sc.overlay = set_text;
+    std::string given;
+    sc.keys.clear();
     for (const auto& [k, v] : combos[i]) {
+      if (k == "name") {  // a [[case]]'s own folder name, not a run option
+        given = NamePart("", v);
+        continue;
+      }
+      sc.keys.emplace_back(k, v);
       sc.overlay += fmt::format("{} = {}\n", k, v);
       sc.name += fmt::format("{}{}", sc.name.empty() ? "" : "_", NamePart(k, v));
     }
+    if (!given.empty()) sc.name = given;
     if (sc.name.empty()) sc.name = fmt::format("case{}", i);
     if (!names.insert(sc.name).second) {
       return core::Fail(ErrorCode::kConfig, "{}: two cases share the folder name '{}'",

@@ -11,6 +11,7 @@
 //   "flow.theta_ratio" = [1.5, 2, 3, 4]
 //   seed = [1, 2]
 //   [[case]]                       # explicit cases, after the grid's
+//   name = "bedload_6"             # optional folder name (default: from the keys)
 //   "flow.s" = 2
 //   "flow.theta_ratio" = 6
 //

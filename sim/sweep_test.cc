@@ -20,12 +20,15 @@ TEST(SweepTest, GridExpandsInOrderWithSetKeysAndExplicitCases) {
                        "base = \"bedload.toml\"\njobs = 3\n"
                        "[set]\n\"time.averaging_time\" = 50\n"
                        "[grid]\n\"flow.s\" = [2, 2000]\n\"flow.theta_ratio\" = [1.5, 2, 3]\n"
-                       "[[case]]\n\"flow.s\" = 2\n\"contact.tangential\" = \"cundall-strack\"\n");
+                       "[[case]]\n\"flow.s\" = 2\n\"contact.tangential\" = \"cundall-strack\"\n"
+                       "[[case]]\nname = \"my case\"\nseed = 3\n");
   auto s = LoadSweep(p);
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->jobs, 3);
   EXPECT_EQ(s->base, p.parent_path() / "bedload.toml");
-  ASSERT_EQ(s->cases.size(), 7u);
+  ASSERT_EQ(s->cases.size(), 8u);
+  EXPECT_EQ(s->cases[7].name, "my-case");
+  EXPECT_EQ(s->cases[7].overlay, "time.averaging_time = 50\nseed = 3\n");
   EXPECT_EQ(s->cases[0].name, "s2_theta_ratio1.5");
   EXPECT_EQ(s->cases[1].name, "s2_theta_ratio2");
   EXPECT_EQ(s->cases[3].name, "s2000_theta_ratio1.5");
@@ -34,7 +37,7 @@ TEST(SweepTest, GridExpandsInOrderWithSetKeysAndExplicitCases) {
   EXPECT_EQ(s->cases[4].overlay, "time.averaging_time = 50\nflow.s = 2000\nflow.theta_ratio = 2\n");
   EXPECT_EQ(s->cases[6].overlay,
             "time.averaging_time = 50\nflow.s = 2\ncontact.tangential = \"cundall-strack\"\n");
-  for (int i = 0; i < 7; ++i) EXPECT_EQ(s->cases[i].index, i);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(s->cases[i].index, i);
 }
 
 TEST(SweepTest, BadSpecsNameTheFileAndKey) {

@@ -25,7 +25,7 @@ core::Status ThresholdOptions::Validate() const {
   if (thetas.empty() && !(theta_guess > 0) && ReferenceThetaT(base.s, base.Re) <= 0) {
     return bad(
         fmt::format("threshold: no reference Theta_t for s = {}, Re = {}; give "
-                    "--theta-guess or explicit --thetas",
+                    "--theta-guess or an explicit --ladder",
                     base.s, base.Re));
   }
   {

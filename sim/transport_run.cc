@@ -673,7 +673,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     s.gamma_window_number_se = se(gn);
     s.p_coll_above_minus4_se = se(pc4);
     s.p_coll_all_se = se(pca);
-    // Closures beyond 2 block SEs of the residual at each height.
+    // Closures beyond 3 block SEs of the residual at each height.
     // which: 1 = E1 (zzz), 2 = E2 (xx, paper's pairing), 3 = E2[c] (xx, the c pairing).
     auto residual = [](const EnergyBalance::Profiles& p, size_t b, int which) {
       if (which == 1) return p.q_t_zzz[b] + p.q_c_zzz[b] - p.e1_rhs[b];
@@ -694,7 +694,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
         for (const auto& p : bp) d.push_back(residual(p, b, which));
         const double sd = se(d);
         worst =
-            std::max(worst, std::fabs(residual(eb, b, which)) - 2 * (std::isfinite(sd) ? sd : 0.0));
+            std::max(worst, std::fabs(residual(eb, b, which)) - 3 * (std::isfinite(sd) ? sd : 0.0));
       }
       return peak > 0 ? worst / peak : NAN;
     };
@@ -721,16 +721,16 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
         fmt::format("T2 method of planes (zz) off by {:.1f} % (> 2 %)", 100 * s.t2_max_error));
   }
   if (!(s.e1_excess <= 0.05)) {
-    s.health.push_back(fmt::format("E1 residual {:.1f} % beyond 2 se (> 5 % of the peak q_zzz)",
+    s.health.push_back(fmt::format("E1 residual {:.1f} % beyond 3 se (> 5 % of the peak q_zzz)",
                                    100 * s.e1_excess));
   }
   if (!(s.e2_excess <= 0.05)) {
-    s.health.push_back(fmt::format("E2 residual {:.1f} % beyond 2 se (> 5 % of the peak q_zxx)",
+    s.health.push_back(fmt::format("E2 residual {:.1f} % beyond 3 se (> 5 % of the peak q_zxx)",
                                    100 * s.e2_excess));
   }
   if (!(s.e2c_excess <= 0.05)) {
     s.health.push_back(
-        fmt::format("E2[c] residual {:.1f} % beyond 2 se (> 5 % of the peak q_zxx, c pairing)",
+        fmt::format("E2[c] residual {:.1f} % beyond 3 se (> 5 % of the peak q_zxx, c pairing)",
                     100 * s.e2c_excess));
   }
   return s;

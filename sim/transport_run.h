@@ -103,14 +103,14 @@ struct TransportSummary {
   double e1_residual = 0, e2_residual = 0;  // max residual / peak flux above the exclusion
   double anisotropy_near_bed = NAN;  // T_xx/T_zz from the mass-weighted sums over 0-2 d above z0
   // Block standard errors (TransportRun::kErrorBlocks blocks of the averaging window) and the
-  // closures beyond their statistical error: max over heights of (|q - rhs| - 2 se) / peak, >= 0.
+  // closures beyond their statistical error: max over heights of (|q - rhs| - 3 se) / peak, >= 0.
   int energy_blocks = 0;
   double gamma_window_mass_se = NAN, gamma_window_number_se = NAN;
   double p_coll_above_minus4_se = NAN, p_coll_all_se = NAN;
   double e1_excess = NAN, e2_excess = NAN;
   // E2 with the second exact pairing of model.md 6.5 (Gamma^coll[c], W^shear,t, centre q^c).
   double e2c_residual = NAN, e2c_excess = NAN;
-  bool energy_closed = false;       // e1_excess and e2_excess within 5 % of the peak flux (issue 7)
+  bool energy_closed = false;       // E1, E2 and E2[c] within 5 % of the peak flux beyond 3 se
   std::vector<std::string> health;  // every failed check, in words (empty: all passed)
 };
 

@@ -1,7 +1,7 @@
 add_library(splash_tools_lib STATIC option_binder.cc)
 target_link_libraries(splash_tools_lib PUBLIC splash_core CLI11::CLI11)
 
-add_executable(splash main.cc cmd_dem.cc cmd_gamma.cc cmd_gamma_coverage.cc cmd_info.cc cmd_synth.cc cmd_synth_samples.cc cmd_track.cc)
+add_executable(splash main.cc cmd_compare.cc cmd_dem.cc cmd_gamma.cc cmd_gamma_coverage.cc cmd_info.cc cmd_synth.cc cmd_synth_samples.cc cmd_track.cc)
 target_link_libraries(splash PRIVATE splash_tools_lib splash_compare splash_tracking splash_sim
   nlohmann_json::nlohmann_json Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} GSL::gsl)
 target_include_directories(splash SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

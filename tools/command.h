@@ -36,5 +36,6 @@ std::unique_ptr<Command> MakeSynthSamplesCommand();
 std::unique_ptr<Command> MakeSynthCommand();
 std::unique_ptr<Command> MakeTrackCommand();
 std::unique_ptr<Command> MakeDemCommand();
+std::unique_ptr<Command> MakeCompareCommand();
 
 }  // namespace splash::tools

@@ -55,6 +55,10 @@ int Main(int argc, char** argv) {
   entries.push_back({"dem",
                      "2D DEM of steady sediment transport coupled to the 1D mixing-length fluid",
                      MakeDemCommand()});
+  entries.push_back({"compare",
+                     "gamma against Theta/Theta_t for experiment runs and DEM cases: figures, "
+                     "tables, report",
+                     MakeCompareCommand()});
   entries.push_back(
       {"info", "print version, git revision and library versions", MakeInfoCommand()});
 
