@@ -175,7 +175,16 @@ core::Result<Comparison> BuildComparison(const std::vector<ExperimentInput>& exp
       p.blocks = row->gamma_blocks;
       p.flagged = bad;
       p.note = why;
-      if (!row->note.empty()) p.note += (p.note.empty() ? "" : "; ") + row->note;
+      // The row's notes that concern this weighting (they start with "mass" or "number").
+      const std::string other = w == 0 ? "number" : "mass";
+      for (size_t a = 0; a < row->note.size();) {
+        size_t b = row->note.find("; ", a);
+        if (b == std::string::npos) b = row->note.size();
+        const std::string part = row->note.substr(a, b - a);
+        if (part.rfind(other, 0) != 0)
+          p.note += fmt::format("{}{}", p.note.empty() ? "" : "; ", part);
+        a = b + 2;
+      }
       c.points.push_back(p);
     }
   }
