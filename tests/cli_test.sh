@@ -197,4 +197,45 @@ python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); sys.e
 [ -s "$tmp/thr/threshold.png" ] && [ -s "$tmp/thr/threshold_rungs.csv" ] || { echo "FAIL: dem threshold wrote no figure or rungs table"; fail=1; }
 expect_rc 2 "dem threshold: ladder must descend" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr2" --ratios 1,2,3
 expect_text "$tmp/err" "descend" "dem threshold names the bad ladder"
+# synth --from-dem (issue 8, closed loop): a hand-made dimensionless DEM-like samples table
+# (ballistic hops in the 6-20 d band, s = 2000, periodic box 200 d) is rendered every 2nd DEM frame,
+# tracked and fed to gamma; the quick bedload run (no grains 6-20 d), an SI file and a bad stride
+# are refused.
+python3 - > "$tmp/dem_like.csv" <<'EOF'
+import random
+random.seed(5)
+s, L, fr = 2000.0, 200.0, 0.4
+rows = []
+for pid in range(1, 61):
+    t0, vz0 = random.uniform(-450, 350), random.uniform(0.08, 0.125)
+    vx, x0 = random.uniform(0.15, 0.45), random.uniform(0, L)
+    for f in range(200):
+        t = f / fr; tau = t - t0
+        z = 5 + vz0 * tau - tau * tau / (2 * s)
+        if 6 <= z <= 20:
+            rows.append((pid, f, t, (x0 + vx * t) % L, z, vx, vz0 - tau / s, 0.5236))
+rows.sort(key=lambda r: (r[1], r[0]))
+print("# calibration: unit_system=dimensionless,d=1,rho_p=1,rho_f=%r,g=%r,frame_rate=%r" % (1 / s, 1 / (s - 1), fr))
+print("# units: particle=1,frame=frame,t=d/U,x=d,z=d,vx=U,vz=U,mass=rho_p d^3")
+print("particle,frame,t,x,z,vx,vz,mass")
+for r in rows:
+    print("%d,%d,%r,%r,%r,%r,%r,%r" % r)
+EOF
+fromdem=(--d 230e-6 --pixel-size 40e-6 --width 256 --height 128 --bed-row 122 --box-length 200)
+expect_rc 0 "synth --from-dem renders a DEM samples table" "$SPLASH" -q synth --from-dem "$tmp/dem_like.csv" --frame-stride 2 "${fromdem[@]}" -o "$tmp/fromdem"
+expect_text "$tmp/out" "wrote 100 frames (1846.75 Hz" "synth --from-dem: stride 2 halves the DEM frame rate"
+expect_text "$tmp/out" "DEM gamma(13d +- 5d) = [0-9.e+-]* m^2/s^3" "synth --from-dem prints the DEM's own gamma"
+for f in calibration.toml truth.h5 truth.csv samples_truth.h5 frames/frame_000099.png; do
+  [ -s "$tmp/fromdem/$f" ] || { echo "FAIL: synth --from-dem did not write $f"; fail=1; }
+done
+[ ! -e "$tmp/fromdem/frames/frame_000100.png" ] || { echo "FAIL: synth --from-dem wrote too many frames"; fail=1; }
+expect_rc 0 "track the DEM rendering" "$SPLASH" -q track "$tmp/fromdem/frames" --calib "$tmp/fromdem/calibration.toml" -o "$tmp/fromdem_trk"
+expect_rc 0 "gamma on the tracked DEM rendering" "$SPLASH" -q gamma "$tmp/fromdem_trk/track.h5" --resamples 1999 -o "$tmp/fromdem_g"
+expect_rc 1 "synth --from-dem: quick bedload run has no samples 6-20 d" "$SPLASH" -q synth --from-dem "$tmp/d1/samples.h5" "${fromdem[@]}" -o "$tmp/fromdem_bed"
+expect_text "$tmp/err" "no samples" "synth --from-dem says the DEM file holds no samples"
+expect_rc 2 "synth --from-dem: an SI samples file is not a DEM run" "$SPLASH" -q synth --from-dem "$SAMPLES" "${fromdem[@]}" -o "$tmp/fromdem_si"
+expect_text "$tmp/err" "unit_system" "synth --from-dem names the unit system"
+expect_rc 2 "synth --from-dem: frame stride 0" "$SPLASH" -q synth --from-dem "$tmp/dem_like.csv" --frame-stride 0 "${fromdem[@]}" -o "$tmp/fromdem_bad"
+expect_text "$tmp/err" "frame_stride" "synth --from-dem names the bad stride"
+[ ! -e "$tmp/fromdem_bad" ] && [ ! -e "$tmp/fromdem_si" ] || { echo "FAIL: refused synth --from-dem left output"; fail=1; }
 exit $fail

@@ -1,11 +1,15 @@
 // `splash synth --config scene.toml --output-dir DIR`: a synthetic wind-tunnel PTV recording
 // with exact ground truth (tracking/synth.h). Every SceneOptions field is a config key; the
-// common ones also have flags.
+// common ones also have flags. With `--from-dem RUN/samples.h5 --d D --frame-stride K` the grains
+// of a DEM run are rendered instead of the scene's own (tracking/dem_render.h); sand.d_m, sand.g
+// and sand.rho_p give the physical scale, the camera/optics/noise options apply as usual.
 #include <spdlog/spdlog.h>
 
 #include "core/provenance.h"
+#include "core/samples.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
+#include "tracking/dem_render.h"
 #include "tracking/synth.h"
 
 namespace splash::tools {
@@ -67,6 +71,14 @@ class SynthCommand : public Command {
     binder_->Add("noise.snr", "--snr", &o.noise.snr, "peak signal / read noise");
     binder_->Add("noise.photons_at_full_scale", "", &o.noise.photons_at_full_scale,
                  "shot noise photons at full scale");
+    binder_->Add("dem.samples", "--from-dem", &from_dem_,
+                 "render the grains of a DEM run's samples.h5 (dimensionless) instead");
+    binder_->Add("dem.frame_stride", "--frame-stride", &dem_.frame_stride,
+                 "--from-dem: every k-th DEM sample frame becomes a camera frame");
+    binder_->Add("dem.max_frames", "--max-frames", &dem_.max_frames,
+                 "--from-dem: at most this many camera frames (0: all)");
+    binder_->Add("dem.box_length_d", "--box-length", &dem_.box_length_d,
+                 "--from-dem: periodic DEM box length L_x, d (0: max x of the samples)");
   }
 
   int Run(const GlobalFlags& global) override {
@@ -74,6 +86,7 @@ class SynthCommand : public Command {
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
+    if (!from_dem_.empty()) return RunFromDem(global);
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["scene"] = o_.seed;
@@ -87,10 +100,35 @@ class SynthCommand : public Command {
   }
 
  private:
+  int RunFromDem(const GlobalFlags& global) {
+    dem_.d_m = o_.sand.d_m;
+    dem_.g = o_.sand.g;
+    dem_.rho_p = o_.sand.rho_p;
+    dem_.scene = o_;
+    if (auto st = dem_.Validate(); !st) return ReportError(st.error());
+    auto dem = core::ReadSamples(from_dem_);
+    if (!dem) return ReportError(dem.error());
+    core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
+    prov.seeds["scene"] = o_.seed;
+    auto s = tracking::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet);
+    if (!s) return ReportError(s.error());
+    fmt::print(
+        "wrote {} frames ({:.6g} Hz, d = {:.6g} m, U = {:.6g} m/s), {} truth rows ({} in the "
+        "sheet) to {}\n"
+        "truth gamma(13d +- 5d) = {:.6g} m^2/s^3 over {} samples\n"
+        "DEM gamma(13d +- 5d) = {:.6g} m^2/s^3 ({:.6g} U^3/d, number-weighted) over {} samples\n",
+        s->frames, s->frame_rate_hz, dem_.d_m, s->velocity_scale, s->truth_rows, s->visible_rows,
+        output_dir_, s->truth_gamma, s->gamma_samples, s->dem_gamma, s->dem_gamma_code,
+        s->dem_gamma_samples);
+    return 0;
+  }
+
   std::unique_ptr<OptionBinder> binder_;
   std::string config_;
   std::string output_dir_;
   tracking::SceneOptions o_;
+  std::string from_dem_;
+  tracking::DemRenderOptions dem_;
 };
 
 }  // namespace

@@ -1,0 +1,247 @@
+#include "tracking/dem_render.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "core/table.h"
+#include "tracking/calibration_file.h"
+#include "tracking/renderer.h"
+
+namespace splash::tracking {
+namespace {
+
+constexpr double kS = 2000;            // density ratio of the hand-made DEM run
+constexpr double kFrameRate = 0.1;     // DEM samples per d/U
+constexpr double kBox = 100;           // periodic box length L_x, d
+constexpr double kDm = 230e-6;         // grain diameter, m
+constexpr double kGammaRelTol = 1e-9;  // SI gamma vs the DEM's, scaled
+constexpr int kMinContrast = 5;        // counts above the background at a grain's centre
+
+struct Hop {
+  long id;
+  double x0, vx, z0, vz0, t0;  // d, U, d/U: launched at t = t0 from height z0, x = x0 at t = 0
+};
+
+// A dimensionless samples table as sim::WriteDemSamples writes it: ballistic grains
+// z(t) = z0 + vz0 (t - t0) - g~ (t - t0)^2 / 2 (g~ = 1/s), x wrapped into [0, L_x), rows only in
+// 6-20 d. Grain 20 is launched before frame 0 and seen descending only, so gamma > 0.
+core::SamplesFile HandMadeDem() {
+  const std::vector<Hop> hops = {
+      {7, 80, 0.3, 6.0, 0.114, 0}, {12, 10, 0.5, 7.0, 0.105, 0}, {20, 50, -0.1, 6.5, 0.1, -200}};
+  std::vector<double> particle, frame, t, x, z, vx, vz, mass;
+  const double g = 1 / kS;
+  for (int f = 0; f < 60; ++f) {
+    const double tf = f / kFrameRate;
+    for (const Hop& h : hops) {
+      const double tau = tf - h.t0;
+      const double zf = h.z0 + h.vz0 * tau - 0.5 * g * tau * tau;
+      if (zf < 6 || zf > 20) continue;
+      particle.push_back(static_cast<double>(h.id));
+      frame.push_back(f);
+      t.push_back(tf);
+      x.push_back(std::fmod(std::fmod(h.x0 + h.vx * tf, kBox) + kBox, kBox));
+      z.push_back(zf);
+      vx.push_back(h.vx);
+      vz.push_back(h.vz0 - g * tau);
+      mass.push_back(M_PI / 6);
+    }
+  }
+  core::SamplesFile s;
+  s.calibration.unit_system = "dimensionless";
+  s.calibration.d = 1;
+  s.calibration.rho_p = 1;
+  s.calibration.rho_f = 1 / kS;
+  s.calibration.g = 1 / (kS - 1);
+  s.calibration.frame_rate = kFrameRate;
+  s.table.AddColumn("particle", "1", particle, true);
+  s.table.AddColumn("frame", "frame", frame, true);
+  s.table.AddColumn("t", "d/U", t);
+  s.table.AddColumn("x", "d", x);
+  s.table.AddColumn("z", "d", z);
+  s.table.AddColumn("vx", "U", vx);
+  s.table.AddColumn("vz", "U", vz);
+  s.table.AddColumn("mass", "rho_p d^3", mass);
+  return s;
+}
+
+DemRenderOptions Options() {
+  DemRenderOptions o;
+  o.d_m = kDm;
+  o.box_length_d = kBox;
+  o.scene.camera.width_px = 256;
+  o.scene.camera.height_px = 256;
+  o.scene.camera.bed_row_px = 250;  // 20 d = 230 px above the bed: every grain in the image
+  o.scene.camera.exposure_s = 20e-6;
+  o.scene.noise.enabled = false;
+  return o;
+}
+
+std::filesystem::path TempDir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("splash_dem_render_" + name);
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+// -(g~/2) sum vz^3 / sum vz^2 over 8 < z/d < 18, by hand.
+double HandGamma(const core::Table& t, double d, double g_reduced) {
+  double s2 = 0, s3 = 0;
+  for (size_t i = 0; i < t.num_rows(); ++i) {
+    const double zd = t.Get("z").values[i] / d, v = t.Get("vz").values[i];
+    if (zd > 8 && zd < 18) {
+      s2 += v * v;
+      s3 += v * v * v;
+    }
+  }
+  return -g_reduced / 2 * s3 / s2;
+}
+
+TEST(DemRender, TruthIsTheDemScaledToSi) {
+  const core::SamplesFile dem = HandMadeDem();
+  const DemRenderOptions o = Options();
+  const auto dir = TempDir("truth");
+  auto s = RunDemSynth(dem, o, dir, core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  const double U = std::sqrt((kS - 1) * o.g * kDm), T = kDm / U;
+  EXPECT_DOUBLE_EQ(s->velocity_scale, U);
+  EXPECT_DOUBLE_EQ(s->frame_rate_hz, kFrameRate / T);
+  const auto& dem_frames = dem.table.Get("frame").values;
+  EXPECT_EQ(s->frames, *std::max_element(dem_frames.begin(), dem_frames.end()) + 1);  // 0..45
+  ASSERT_EQ(s->truth_rows, dem.table.num_rows());  // every grain in the image once per frame
+  EXPECT_EQ(s->visible_rows, s->truth_rows);
+
+  auto truth = core::ReadCsv(dir / "truth.csv");
+  ASSERT_TRUE(truth) << truth.error().message;
+  // (a) Positions and velocities: the DEM's scaled by d and U, x unwrapped along the passage and
+  // taken modulo the field of view W, shifted by half a pixel (docs in dem_render.h).
+  const double px = o.scene.camera.pixel_size_m, W = o.scene.camera.width_px * px;
+  std::map<long, double> offset, last;
+  std::map<std::pair<long, long>, long> truth_id;  // (passage, tile) -> truth particle
+  const core::Table& d = dem.table;
+  size_t matched = 0;
+  for (size_t i = 0; i < d.num_rows(); ++i) {
+    const long id = static_cast<long>(d.Get("particle").values[i]);
+    const double xd = d.Get("x").values[i];
+    if (last.count(id)) {
+      if (xd + offset[id] - last[id] > kBox / 2) offset[id] -= kBox;
+      if (xd + offset[id] - last[id] < -kBox / 2) offset[id] += kBox;
+    }
+    last[id] = xd + offset[id];
+    const double x_m = last[id] * kDm;
+    const long tile = static_cast<long>(std::floor(x_m / W));
+    const double x_expect = x_m - tile * W - 0.5 * px;
+    const double z_expect = d.Get("z").values[i] * kDm;
+    for (size_t k = 0; k < truth->num_rows(); ++k) {
+      if (truth->Get("frame").values[k] != d.Get("frame").values[i] ||
+          truth->Get("z").values[k] != z_expect) {
+        continue;
+      }
+      ++matched;
+      EXPECT_DOUBLE_EQ(truth->Get("x").values[k], x_expect) << "row " << i;
+      EXPECT_DOUBLE_EQ(truth->Get("vx").values[k], d.Get("vx").values[i] * U);
+      EXPECT_DOUBLE_EQ(truth->Get("vz").values[k], d.Get("vz").values[i] * U);
+      EXPECT_DOUBLE_EQ(truth->Get("t").values[k], d.Get("frame").values[i] / s->frame_rate_hz);
+      const long pid = static_cast<long>(truth->Get("particle").values[k]);
+      auto [it, fresh] = truth_id.try_emplace({id, tile}, pid);
+      EXPECT_EQ(it->second, pid) << "one truth id per passage and field-of-view crossing";
+      (void)fresh;
+    }
+  }
+  EXPECT_EQ(matched, d.num_rows());
+  // Grain 12 (vx = 0.5 U) crosses the box end and the field of view several times.
+  EXPECT_GT(truth_id.size(), 4u);
+
+  // (b) A bright spot at each grain's projected position in frame 10.
+  cv::Mat img = cv::imread((dir / "frames" / "frame_000010.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(img.empty());
+  SceneOptions scene = o.scene;
+  Renderer background(scene);
+  int spots = 0;
+  for (size_t k = 0; k < truth->num_rows(); ++k) {
+    if (truth->Get("frame").values[k] != 10) continue;
+    const int c = static_cast<int>(std::lround(truth->Get("x_px").values[k]));
+    const int r = static_cast<int>(std::lround(truth->Get("y_px").values[k]));
+    const double bg = 255 * background.background().at<float>(r, c);
+    EXPECT_GT(img.at<uint8_t>(r, c), bg + kMinContrast) << "grain at (" << c << ", " << r << ")";
+    ++spots;
+  }
+  EXPECT_EQ(spots, 3);
+
+  // (c) The calibration round-trips.
+  auto cal = ReadCalibrationFile(dir / "calibration.toml");
+  ASSERT_TRUE(cal) << cal.error().message;
+  EXPECT_DOUBLE_EQ(cal->frame_rate_hz, kFrameRate / T);
+  EXPECT_DOUBLE_EQ(cal->d_m, kDm);
+  EXPECT_DOUBLE_EQ(cal->rho_f, o.rho_p / kS);
+  EXPECT_DOUBLE_EQ(cal->bed_row_px, 250);
+  EXPECT_DOUBLE_EQ(cal->pixel_size_m, px);
+
+  // (d) gamma of samples_truth.h5 is the DEM's gamma scaled by U^3 / d.
+  auto st = core::ReadSamples(dir / "samples_truth.h5");
+  ASSERT_TRUE(st) << st.error().message;
+  ASSERT_EQ(st->calibration.unit_system, "SI");
+  const double g_si = o.g * (kS - 1) / kS;
+  const double gamma_si = HandGamma(st->table, kDm, g_si);
+  const double gamma_dem = HandGamma(dem.table, 1, 1 / kS) * U * U * U / kDm;
+  EXPECT_NEAR(gamma_si, gamma_dem, kGammaRelTol * std::fabs(gamma_dem));
+  EXPECT_NEAR(s->dem_gamma, gamma_dem, kGammaRelTol * std::fabs(gamma_dem));
+  EXPECT_NEAR(s->truth_gamma, gamma_dem, kGammaRelTol * std::fabs(gamma_dem));
+  EXPECT_GT(gamma_dem, 0);  // grain 20 only descends: sum vz^3 < 0
+}
+
+TEST(DemRender, FrameStrideSubsamplesTheDemFrames) {
+  DemRenderOptions o = Options();
+  o.frame_stride = 3;
+  const auto dir = TempDir("stride");
+  auto s = RunDemSynth(HandMadeDem(), o, dir, core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->frames, 16);  // DEM frames 0, 3, ..., 45 (the last grain lands after frame 45)
+  EXPECT_DOUBLE_EQ(s->frame_rate_hz, kFrameRate / (kDm / s->velocity_scale) / 3);
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "frame_000015.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "frames" / "frame_000016.png"));
+}
+
+TEST(DemRender, RejectsSiSamplesEmptyFilesAndBadStride) {
+  const auto p = core::Provenance::Current("test", "");
+  core::SamplesFile si = HandMadeDem();
+  si.calibration.unit_system = "SI";
+  si.calibration.d = kDm;
+  auto r = RunDemSynth(si, Options(), TempDir("si"), p, "ptv.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("ptv.h5"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("unit_system"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().code, core::ErrorCode::kInvalidArgument);
+
+  const core::SamplesFile full = HandMadeDem();
+  core::SamplesFile empty;
+  empty.calibration = full.calibration;
+  for (const core::Column& c : full.table.columns()) {
+    empty.table.AddColumn(c.name, c.unit, c.integer);
+  }
+  r = RunDemSynth(empty, Options(), TempDir("empty"), p, "run/samples.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("run/samples.h5: no samples"), std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(r.error().code, core::ErrorCode::kData);
+
+  for (int stride : {0, -2}) {
+    DemRenderOptions o = Options();
+    o.frame_stride = stride;
+    r = RunDemSynth(HandMadeDem(), o, TempDir("stride0"), p);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("frame_stride"), std::string::npos) << r.error().message;
+    EXPECT_FALSE(std::filesystem::exists(TempDir("stride0")));
+  }
+
+  DemRenderOptions o = Options();
+  o.box_length_d = 50;  // the samples reach x = 99 d
+  r = RunDemSynth(HandMadeDem(), o, TempDir("box"), p, "run/samples.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("box_length_d"), std::string::npos) << r.error().message;
+}
+
+}  // namespace
+}  // namespace splash::tracking

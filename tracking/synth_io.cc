@@ -1,0 +1,144 @@
+#include "tracking/synth_io.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+
+#include "core/atomic_file.h"
+#include "core/hdf5_file.h"
+
+namespace splash::tracking {
+
+TruthColumns MakeTruthTable(core::Table* t) {
+  return {&t->AddColumn("particle", "1", true).values,
+          &t->AddColumn("frame", "frame", true).values,
+          &t->AddColumn("t", "s").values,
+          &t->AddColumn("x", "m").values,
+          &t->AddColumn("y", "m").values,
+          &t->AddColumn("z", "m").values,
+          &t->AddColumn("vx", "m/s").values,
+          &t->AddColumn("vy", "m/s").values,
+          &t->AddColumn("vz", "m/s").values,
+          &t->AddColumn("d_p", "m").values,
+          &t->AddColumn("x_px", "px").values,
+          &t->AddColumn("y_px", "px").values,
+          &t->AddColumn("brightness", "full scale").values,
+          &t->AddColumn("in_sheet", "1", true).values};
+}
+
+void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<Grain>& grains,
+                 const std::vector<GrainImage>& ims) {
+  for (size_t i = 0; i < grains.size(); ++i) {
+    if (!ims[i].in_image) continue;
+    const Grain& g = grains[i];
+    c.particle->push_back(static_cast<double>(g.id));
+    c.frame->push_back(frame);
+    c.t->push_back(t);
+    c.x->push_back(g.state.x);
+    c.y->push_back(g.state.y);
+    c.z->push_back(g.state.z);
+    c.vx->push_back(g.state.vx);
+    c.vy->push_back(g.state.vy);
+    c.vz->push_back(g.state.vz);
+    c.d_p->push_back(g.d_p);
+    c.x_px->push_back(ims[i].x_px);
+    c.y_px->push_back(ims[i].y_px);
+    c.brightness->push_back(ims[i].brightness);
+    c.in_sheet->push_back(ims[i].in_sheet ? 1 : 0);
+  }
+}
+
+CameraCalibration CalibrationOf(const SceneOptions& o) {
+  CameraCalibration c;
+  c.pixel_size_m = o.camera.pixel_size_m;
+  c.frame_rate_hz = o.camera.frame_rate_hz;
+  c.exposure_s = o.camera.exposure_s;
+  c.width_px = o.camera.width_px;
+  c.height_px = o.camera.height_px;
+  c.bed_row_px = o.camera.bed_row_px;
+  c.bed_tilt = o.camera.bed_tilt;
+  c.d_m = o.sand.d_m;
+  c.rho_p = o.sand.rho_p;
+  c.rho_f = o.sand.rho_f;
+  c.g = o.sand.g;
+  c.u_star = o.wind.u_star;
+  return c;
+}
+
+core::Status WriteImage(const std::filesystem::path& path, const cv::Mat& img) {
+  return core::WriteAtomically(path, [&](const std::filesystem::path& tmp) -> core::Status {
+    try {
+      if (!cv::imwrite(tmp.string(), img)) {
+        return core::Fail(core::ErrorCode::kIo, "{}: cannot write image", path.string());
+      }
+    } catch (const cv::Exception& e) {
+      return core::Fail(core::ErrorCode::kIo, "{}: {}", path.string(), e.what());
+    }
+    return core::Ok();
+  });
+}
+
+core::Status WriteFrameStacks(const std::filesystem::path& dir, const std::vector<cv::Mat>& frames,
+                              const CameraOptions& camera) {
+  if (camera.multipage_tiff) {
+    SPLASH_RETURN_IF_ERROR(core::WriteAtomically(
+        dir / "frames.tif", [&](const std::filesystem::path& tmp) -> core::Status {
+          if (!cv::imwritemulti(tmp.string(), frames)) {
+            return core::Fail(core::ErrorCode::kIo, "{}: cannot write multipage TIFF",
+                              (dir / "frames.tif").string());
+          }
+          return core::Ok();
+        }));
+  }
+  if (camera.video) {
+    SPLASH_RETURN_IF_ERROR(core::WriteAtomically(
+        dir / "frames.avi", [&](const std::filesystem::path& tmp) -> core::Status {
+          cv::VideoWriter vw(tmp.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                             std::min(camera.frame_rate_hz, 1000.0),
+                             cv::Size(camera.width_px, camera.height_px), false);
+          if (!vw.isOpened()) {
+            return core::Fail(core::ErrorCode::kIo, "{}: cannot open video writer",
+                              (dir / "frames.avi").string());
+          }
+          for (const cv::Mat& m : frames) {
+            cv::Mat m8;
+            m.convertTo(m8, CV_8U, m.depth() == CV_16U ? 1.0 / 257 : 1.0);
+            vw.write(m8);
+          }
+          return core::Ok();
+        }));
+  }
+  return core::Ok();
+}
+
+core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Table& truth,
+                              const core::SamplesFile& samples, const CameraCalibration& cal,
+                              const std::vector<std::string>& header, double truth_gamma,
+                              size_t gamma_samples, const std::vector<TruthScalar>& extra,
+                              const core::Provenance& provenance) {
+  std::vector<std::string> comments = provenance.ToCsvComments();
+  comments.insert(comments.begin(), header.begin(), header.end());
+  SPLASH_RETURN_IF_ERROR(core::WriteCsv(truth, dir / "truth.csv", comments));
+  SPLASH_RETURN_IF_ERROR(core::WriteAtomically(
+      dir / "truth.h5", [&](const std::filesystem::path& tmp) -> core::Status {
+        auto f = core::H5File::Create(tmp);
+        if (!f) return tl::unexpected(f.error());
+        SPLASH_RETURN_IF_ERROR(f->root().SetAttribute("splash_format", "synth_truth"));
+        SPLASH_RETURN_IF_ERROR(f->root().WriteTable("truth", truth));
+        SPLASH_RETURN_IF_ERROR(f->root().WriteScalar("truth_gamma", truth_gamma, "m^2/s^3"));
+        SPLASH_RETURN_IF_ERROR(
+            f->root().SetAttribute("truth_gamma_samples", static_cast<int64_t>(gamma_samples)));
+        for (const TruthScalar& s : extra) {
+          SPLASH_RETURN_IF_ERROR(f->root().WriteScalar(s.name, s.value, s.unit));
+        }
+        SPLASH_RETURN_IF_ERROR(core::WriteProvenance(f->root(), provenance));
+        return f->Close();
+      }));
+  SPLASH_RETURN_IF_ERROR(core::WriteSamplesHdf5(dir / "samples_truth.h5", samples, provenance));
+  return WriteCalibrationFile(dir / "calibration.toml", cal,
+                              fmt::format("git_revision: {}\ncommand_line: {}",
+                                          provenance.git_revision, provenance.command_line));
+}
+
+}  // namespace splash::tracking

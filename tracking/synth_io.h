@@ -1,0 +1,65 @@
+// Output helpers shared by the synthetic recordings (`splash synth`, tracking/synth.h, and its
+// DEM-driven variant, tracking/dem_render.h): the truth table's columns, image and stack writing,
+// the calibration of a scene, and the truth/samples/calibration files of docs/formats/synth.md.
+// SI units; every file is written atomically (core/atomic_file.h). Errors name the file.
+// Free functions, thread-compatible.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/provenance.h"
+#include "core/samples.h"
+#include "core/table.h"
+#include "tracking/calibration_file.h"
+#include "tracking/renderer.h"
+#include "tracking/saltation_scene.h"
+#include "tracking/scene_options.h"
+
+namespace splash::tracking {
+
+// Pointers into the columns of a truth table (stable: core::Table keeps columns in a deque).
+struct TruthColumns {
+  std::vector<double>*particle, *frame, *t, *x, *y, *z, *vx, *vy, *vz, *d_p, *x_px, *y_px,
+      *brightness, *in_sheet;
+};
+
+// Adds the truth columns particle, frame, t [s], x, y, z [m], vx, vy, vz [m/s], d_p [m],
+// x_px, y_px [px], brightness [full scale], in_sheet [1] to `t`.
+TruthColumns MakeTruthTable(core::Table* t);
+
+// Appends one row per grain that is in the image (ims[i] = projection of grains[i]).
+void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<Grain>& grains,
+                 const std::vector<GrainImage>& ims);
+
+// The camera calibration a recording of scene `o` is taken with.
+CameraCalibration CalibrationOf(const SceneOptions& o);
+
+// Writes one frame (format by the extension) atomically; kIo naming the path.
+core::Status WriteImage(const std::filesystem::path& path, const cv::Mat& img);
+
+// frames.tif (camera.multipage_tiff) and frames.avi (camera.video) in `dir` from all frames.
+core::Status WriteFrameStacks(const std::filesystem::path& dir, const std::vector<cv::Mat>& frames,
+                              const CameraOptions& camera);
+
+// A scalar written into truth.h5 beside truth_gamma (name, value, unit).
+struct TruthScalar {
+  std::string name;
+  double value = 0;
+  std::string unit;
+};
+
+// Writes truth.csv (`header` lines first, then the provenance comments), truth.h5 (truth table,
+// truth_gamma [m^2/s^3], its sample count, `extra` scalars, provenance), samples_truth.h5
+// (`samples`) and calibration.toml (`cal`) into `dir`.
+core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Table& truth,
+                              const core::SamplesFile& samples, const CameraCalibration& cal,
+                              const std::vector<std::string>& header, double truth_gamma,
+                              size_t gamma_samples, const std::vector<TruthScalar>& extra,
+                              const core::Provenance& provenance);
+
+}  // namespace splash::tracking
