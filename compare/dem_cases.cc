@@ -260,6 +260,7 @@ core::Status WriteDemCaseFigures(const std::vector<DemCaseRow>& rows, const fs::
       curves.push_back(std::move(*c));
     }
     sim::ProfileFigureOptions fo;
+    fo.saltation = s >= 100;
     fo.title = fmt::format("{}, s = {:g}", s >= 100 ? "saltation" : "bedload", s);
     fo.prefix = fmt::format("s{:g}_", s);
     SPLASH_RETURN_IF_ERROR(sim::WriteProfileFigures(dir, curves, fo));

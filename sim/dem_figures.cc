@@ -123,14 +123,19 @@ core::Status WriteProfileFigures(const std::filesystem::path& dir,
   if (curves.empty()) return core::Fail(core::ErrorCode::kInvalidArgument, "no profile to plot");
   double top = o.z_hi;
   if (!(top > 0)) {
+    // Up to where the grains are, at most 10 d (bedload) or 30 d (saltation) above the bed: the
+    // balance terms live near and inside the bed (the paper plots from -4 d).
     top = 0;
     for (const ProfileCurve& c : curves) top = std::max(top, AutoTop(c));
+    top = std::min(top, o.saltation ? 30.0 : 10.0);
   }
   const std::string zl = "z - z#d0#u (d)";
   const std::string gu = "(#gr#dp#u g~ U)";
+  const double full_top = top;
   auto panel = [&](const std::string& title, const std::string& xl,
                    const std::vector<std::pair<std::string, std::string>>& quantities,
-                   bool zero_line) {
+                   bool zero_line, double panel_top = 0) {
+    const double top = panel_top > 0 ? std::min(panel_top, full_top) : full_top;
     PlotPanel p;
     p.title = title;
     p.x_label = xl;
@@ -162,10 +167,10 @@ core::Status WriteProfileFigures(const std::filesystem::path& dir,
       {"fig1_dissipation", "fluctuation-energy dissipation",
        panel("collisional and drag dissipation", "#gG#dii#u " + gu,
              {{"gamma_coll_ii", "#gG#ucoll#d#dii#u"}, {"gamma_drag_ii", "#gG#udrag#d#dii#u"}},
-             true),
+             true, 10.0),
        panel("vertical components", "#gG#dzz#u " + gu,
              {{"gamma_coll_zz", "#gG#ucoll#d#dzz#u"}, {"gamma_drag_zz", "#gG#udrag#d#dzz#u"}},
-             true)},
+             true, 10.0)},
       {"fig2_heat_flux", "granular heat flux and temperature",
        panel("heat flux", "q#dzii#u (#gr#dp#u g~ d U)",
              {{"q_zii", "q#dzii#u"}, {"q_c_zii", "q#uc#d#dzii#u"}}, true),

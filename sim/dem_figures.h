@@ -41,7 +41,9 @@ struct ProfileFigureOptions {
   std::string title;   // e.g. "saltation, s = 2000, Re = 10"
   std::string prefix;  // file-name prefix inside dir
   double z_lo = -4;    // lowest height shown, d above the bed surface
-  double z_hi = 0;     // highest; 0: where the mass above drops below 1e-3 of its bed value
+  double z_hi = 0;     // highest; 0: where the mass above drops below 1e-3 of its bed value, at
+                       // most 10 d (bedload) or 30 d (saltation); dissipation panels stop at 10 d
+  bool saltation = false;
   std::vector<std::string> formats = {"png", "svg"};
 };
 

@@ -58,6 +58,7 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
   if (co.figures && run.energy().kinetic_samples() > 0) {
     const TransportOptions& o = run.options();
     ProfileFigureOptions fo;
+    fo.saltation = o.saltation();
     fo.title =
         fmt::format("{}, s = {:g}, Re = {:g}, #gH/#gH#dt#u = {:.3g}",
                     o.saltation() ? "saltation" : "bedload", o.s, o.Re, o.Theta() / o.ThetaT());
