@@ -238,4 +238,24 @@ expect_text "$tmp/err" "unit_system" "synth --from-dem names the unit system"
 expect_rc 2 "synth --from-dem: frame stride 0" "$SPLASH" -q synth --from-dem "$tmp/dem_like.csv" --frame-stride 0 "${fromdem[@]}" -o "$tmp/fromdem_bad"
 expect_text "$tmp/err" "frame_stride" "synth --from-dem names the bad stride"
 [ ! -e "$tmp/fromdem_bad" ] && [ ! -e "$tmp/fromdem_si" ] || { echo "FAIL: refused synth --from-dem left output"; fail=1; }
+# Closed loop (issue 8), small scale: a short saltation DEM run rendered as the camera sees it,
+# tracked, and gamma(13d +- 5d) from the tracked grains compared with the DEM's own: the tracked
+# dimensionless gamma must lie inside the DEM's 95 % interval (time-block, or trajectory when the
+# short run has 3 or fewer time blocks).
+expect_rc 0 "closed loop: saltation DEM run" "$SPLASH" -q dem run --s 2000 --theta-ratio 3 --length-x 100 --spinup 500 --averaging 1500 --paraview=false --threads 1 --output-dir "$tmp/cl_dem"
+expect_rc 0 "closed loop: render the DEM grains" "$SPLASH" -q synth --from-dem "$tmp/cl_dem/samples.h5" --d 230e-6 --frame-stride 4 --box-length 100 --output-dir "$tmp/cl_rec"
+expect_rc 0 "closed loop: track the rendering" "$SPLASH" -q track "$tmp/cl_rec/frames" --calib "$tmp/cl_rec/calibration.toml" --output-dir "$tmp/cl_track"
+expect_rc 0 "closed loop: gamma of the tracked grains" "$SPLASH" -q gamma "$tmp/cl_track/track.h5" --output-dir "$tmp/cl_g"
+expect_rc 0 "closed loop: gamma of the DEM samples" "$SPLASH" -q gamma "$tmp/cl_dem/samples.h5" --output-dir "$tmp/cl_gd"
+python3 - "$tmp/cl_g/gamma.json" "$tmp/cl_gd/gamma.json" <<'PY' || { echo "FAIL: closed loop: tracked gamma outside the DEM interval"; fail=1; }
+import json, sys
+t = json.load(open(sys.argv[1]))["runs"][0]
+d = json.load(open(sys.argv[2]))["runs"][0]
+iv = d["intervals"]["time_block_bootstrap_t"] or d["intervals"]["trajectory_bootstrap_t"]
+k = d["gamma_dimensionless"] / d["gamma"]
+lo, hi = sorted((iv["lo"] * k, iv["hi"] * k))
+g = t["gamma_dimensionless"]
+print(f"closed loop: tracked gamma* = {g:.4g}, DEM gamma* = {d['gamma_dimensionless']:.4g} [{lo:.4g}, {hi:.4g}]")
+sys.exit(0 if lo <= g <= hi else 1)
+PY
 exit $fail
