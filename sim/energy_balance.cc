@@ -322,6 +322,24 @@ std::span<const ProfileColumn> ProfileColumns() {
   return cols;
 }
 
+double StandardErrorOfMean(std::span<const double> values) {
+  double sum = 0;
+  int k = 0;
+  for (double x : values) {
+    if (!std::isfinite(x)) continue;
+    sum += x;
+    ++k;
+  }
+  if (k < 2) return NAN;
+  const double mean = sum / k;
+  double ss = 0;
+  for (double x : values) {
+    if (std::isfinite(x)) ss += (x - mean) * (x - mean);
+  }
+  const double var = ss / (k - 1);
+  return std::sqrt(var / k);
+}
+
 EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Profiles>& blocks) {
   EnergyBalance::Profiles se;
   if (blocks.empty()) return se;
@@ -330,24 +348,13 @@ EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Pro
     std::vector<double>& out = se.*c.member;
     const size_t n = (blocks.front().*c.member).size();
     out.assign(n, NAN);
+    std::vector<double> v(blocks.size());
     for (size_t b = 0; b < n; ++b) {
-      double sum = 0;
-      int k = 0;
-      for (const auto& bl : blocks) {
-        const std::vector<double>& v = bl.*c.member;
-        if (b >= v.size() || !std::isfinite(v[b])) continue;
-        sum += v[b];
-        ++k;
+      for (size_t k = 0; k < blocks.size(); ++k) {
+        const std::vector<double>& col = blocks[k].*c.member;
+        v[k] = b < col.size() ? col[b] : NAN;
       }
-      if (k < 2) continue;
-      const double mean = sum / k;
-      double ss = 0;
-      for (const auto& bl : blocks) {
-        const std::vector<double>& v = bl.*c.member;
-        if (b < v.size() && std::isfinite(v[b])) ss += (v[b] - mean) * (v[b] - mean);
-      }
-      const double var = ss / (k - 1);
-      out[b] = std::sqrt(var / k);
+      out[b] = StandardErrorOfMean(v);
     }
   }
   return se;

@@ -121,6 +121,9 @@ struct ProfileColumn {
 };
 std::span<const ProfileColumn> ProfileColumns();
 
+// Standard error of the mean of the finite values: sample sd / sqrt(n); NaN with fewer than 2.
+double StandardErrorOfMean(std::span<const double> values);
+
 // Standard error per bin of every column over block profiles: sample sd / sqrt(n) over the
 // blocks with a finite value (NaN with fewer than 2). The z column holds the bin centres.
 EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Profiles>& blocks);

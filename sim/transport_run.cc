@@ -643,23 +643,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   {
     const auto blocks = EnergyBlocks();
     s.energy_blocks = static_cast<int>(blocks.size());
-    auto se = [](const std::vector<double>& v) -> double {
-      double m = 0;
-      int k = 0;
-      for (double x : v) {
-        if (std::isfinite(x)) {
-          m += x;
-          ++k;
-        }
-      }
-      if (k < 2) return NAN;
-      m /= k;
-      double ss = 0;
-      for (double x : v) {
-        if (std::isfinite(x)) ss += (x - m) * (x - m);
-      }
-      return std::sqrt(ss / (k - 1) / k);
-    };
+    auto se = [](const std::vector<double>& v) { return StandardErrorOfMean(v); };
     std::vector<double> gm, gn, pc4, pca;
     std::vector<EnergyBalance::Profiles> bp;
     for (const EnergyBalance& b : blocks) {
