@@ -46,13 +46,6 @@ std::string Base64(const std::string& in) {
   return out;
 }
 
-std::string ReadBinary(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string F(double v, const char* spec = "{:.4g}") {
   return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : std::string("n/a");
 }
@@ -453,7 +446,7 @@ core::Status WriteComparison(const fs::path& dir, const std::string& title, cons
                              provenance.git_revision, provenance.created_utc)) +
       "</p>\n";
   auto figure = [&](const Figure& f) {
-    const std::string data = ReadBinary(dir / f.path);
+    const std::string data = core::ReadWholeFile(dir / f.path).value_or("");
     return "<figure><img alt=\"" + HtmlEscape(f.path) + "\" src=\"data:image/png;base64," +
            Base64(data) + "\"><figcaption>" + HtmlEscape(f.caption) + "</figcaption></figure>\n";
   };

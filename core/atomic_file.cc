@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <iterator>
 #include <system_error>
 
 namespace splash::core {
@@ -68,6 +69,14 @@ Status WriteTextAtomically(const std::filesystem::path& path, const std::string&
     if (!f) return Fail(ErrorCode::kIo, "{}: write failed", path.string());
     return Ok();
   });
+}
+
+Result<std::string> ReadWholeFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Fail(ErrorCode::kIo, "{}: cannot open for reading", path.string());
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return Fail(ErrorCode::kIo, "{}: read error", path.string());
+  return text;
 }
 
 }  // namespace splash::core

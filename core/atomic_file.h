@@ -43,4 +43,7 @@ Status WriteAtomically(const std::filesystem::path& final_path,
 // Writes `text` to `path` atomically.
 Status WriteTextAtomically(const std::filesystem::path& path, const std::string& text);
 
+// The whole content of `path` (bytes as they are); kIo naming the path when it cannot be read.
+Result<std::string> ReadWholeFile(const std::filesystem::path& path);
+
 }  // namespace splash::core

@@ -71,5 +71,19 @@ TEST(AtomicFileTest, TemporaryKeepsExtension) {
   EXPECT_EQ(out.temp_path().parent_path(), "/tmp");
 }
 
+TEST(AtomicFileTest, ReadWholeFileReturnsTheBytesOrNamesThePath) {
+  const auto p = std::filesystem::temp_directory_path() / "splash_read_whole.bin";
+  const std::string bytes("a\0b\nc\r\n", 7);
+  ASSERT_TRUE(WriteTextAtomically(p, bytes));
+  auto r = ReadWholeFile(p);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r, bytes);
+  std::filesystem::remove(p);
+  auto missing = ReadWholeFile(p);
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::kIo);
+  EXPECT_NE(missing.error().message.find("splash_read_whole.bin"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace splash::core

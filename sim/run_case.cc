@@ -3,8 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 
 #include "core/atomic_file.h"
 #include "sim/dem_figures.h"
@@ -108,13 +106,10 @@ core::Result<CaseOutcome> ResumeCase(const CaseOptions& options) {
   const fs::path& dir = options.dir;
   auto run = TransportRun::LoadCheckpoint(CheckpointPath(dir));
   if (!run) return tl::unexpected(run.error());
-  std::ifstream in(dir / "config.toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
   spdlog::info("{}: resuming {} at step {} of {} ({})",
                options.log_name.empty() ? "dem" : options.log_name, dir.string(), run->step(),
                run->total_steps(), run->phase());
-  return Drive(*run, options, ss.str());
+  return Drive(*run, options, core::ReadWholeFile(dir / "config.toml").value_or(""));
 }
 
 }  // namespace splash::sim

@@ -7,11 +7,10 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "compare/campaign.h"
 #include "compare/comparison.h"
+#include "core/atomic_file.h"
 #include "core/provenance.h"
 #include "tools/command.h"
 #include "tracking/calibration_file.h"
@@ -50,7 +49,8 @@ class CompareCommand : public Command {
     auto c = compare::LoadCampaign(campaign_);
     if (!c) return ReportError(c.error());
     const fs::path out(output_dir_);
-    core::Provenance prov = core::Provenance::Current(global.command_line, ReadText(campaign_));
+    core::Provenance prov =
+        core::Provenance::Current(global.command_line, core::ReadWholeFile(campaign_).value_or(""));
     prov.seeds["bootstrap"] = gamma_.seed;
     std::vector<compare::ExperimentInput> inputs;
     for (const compare::CampaignRun& r : c->runs) {
@@ -109,12 +109,6 @@ class CompareCommand : public Command {
   }
 
  private:
-  static std::string ReadText(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
   std::string campaign_, output_dir_;
   compare::GammaOptions gamma_;
 };

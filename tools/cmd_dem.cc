@@ -12,10 +12,8 @@
 
 #include <atomic>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <thread>
 
 #include "compare/dem_cases.h"
@@ -309,8 +307,8 @@ class DemCommand : public Command {
     if (!rows.empty()) {
       std::error_code ec;
       fs::create_directories(out, ec);
-      core::Provenance prov =
-          core::Provenance::Current(global_.command_line, ReadText(spec->source));
+      core::Provenance prov = core::Provenance::Current(
+          global_.command_line, core::ReadWholeFile(spec->source).value_or(""));
       if (auto st = compare::WriteDemCaseTables(rows, out / "sweep_summary.csv",
                                                 out / "sweep_summary.h5", prov);
           !st) {
@@ -448,13 +446,6 @@ class DemCommand : public Command {
             : std::string("NO rung died out: not confirmed, extend the ladder down"),
         sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re), dir.string());
     return 0;
-  }
-
-  static std::string ReadText(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
   }
 
   CLI::App* run_ = nullptr;
