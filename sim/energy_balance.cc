@@ -7,15 +7,16 @@
 
 namespace splash::sim {
 
-EnergyBalance::EnergyBalance(double dz, int bins, double area)
-    : dz_(dz),
+EnergyBalance::EnergyBalance(double dz, int bins, double area, int refine)
+    : dz_(dz / refine),
       area_(area),
-      bins_(bins),
-      band_(static_cast<int>(std::ceil(1.5 / dz)) + 1),
-      kin_(static_cast<size_t>(bins) * kKinetic, 0.0),
-      con_(static_cast<size_t>(bins) * kContact, 0.0),
-      fx_band_(static_cast<size_t>(bins) * (2 * band_ + 1), 0.0),
-      hq_band_(static_cast<size_t>(bins) * (2 * band_ + 1), 0.0) {}
+      bins_(bins * refine),
+      refine_(refine),
+      band_(static_cast<int>(std::ceil(1.5 * refine / dz)) + 1),
+      kin_(static_cast<size_t>(bins_) * kKinetic, 0.0),
+      con_(static_cast<size_t>(bins_) * kContact, 0.0),
+      fx_band_(static_cast<size_t>(bins_) * (2 * band_ + 1), 0.0),
+      hq_band_(static_cast<size_t>(bins_) * (2 * band_ + 1), 0.0) {}
 
 void EnergyBalance::AddKineticSample(const DemSystem& sys) {
   const auto& p = sys.particles();
@@ -93,8 +94,7 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
   }
 }
 
-EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) const {
-  (void)g_reduced;
+EnergyBalance::Profiles EnergyBalance::ComputeFine(double g_reduced) const {
   Profiles pr;
   const double vol = area_ * dz_;
   const double ns = std::max<long>(kinetic_samples_, 1), nc = std::max<long>(contact_steps_, 1);
@@ -196,9 +196,72 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     pr.m_above[b] = ma;
     pr.gamma_e3[b] = ma > 0 ? pa / ma : NAN;
   }
-  for (int b = 0; b < bins_; ++b) {
-    const int lo = std::max(0, b - 1), hi = std::min(bins_ - 1, b + 1);
-    const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dz_) : 0;
+  return pr;
+}
+
+EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) const {
+  const Profiles f = ComputeFine(g_reduced);
+  const int nb = bins_ / refine_;
+  const double dzc = dz_ * refine_;
+  Profiles pr;
+  // Densities, fluxes and sources: the mean over the sub-bins (the coarse-bin average of the
+  // field); per-mass quantities: mass-weighted means, i.e. the fluctuations stay relative to the
+  // sub-bin means. Integrals from the top (P(>z), M(>z)): their value at the coarse bin's bottom.
+  using V = std::vector<double> Profiles::*;
+  const V mean_cols[] = {&Profiles::rho,
+                         &Profiles::P_t_zx,
+                         &Profiles::P_t_zz,
+                         &Profiles::P_c_zx,
+                         &Profiles::P_c_zz,
+                         &Profiles::P_c_xx,
+                         &Profiles::q_t_zxx,
+                         &Profiles::q_t_zzz,
+                         &Profiles::q_c_zxx,
+                         &Profiles::q_c_zzz,
+                         &Profiles::gamma_drag_xx,
+                         &Profiles::gamma_drag_zz,
+                         &Profiles::gamma_coll_xx,
+                         &Profiles::gamma_coll_zz,
+                         &Profiles::w_shear,
+                         &Profiles::e1_rhs,
+                         &Profiles::e2_rhs,
+                         &Profiles::gamma_coll_xx_c,
+                         &Profiles::q_c_zxx_centre,
+                         &Profiles::w_shear_kinetic,
+                         &Profiles::w_shear_contact,
+                         &Profiles::e2c_rhs};
+  for (V c : mean_cols) {
+    std::vector<double>& out = pr.*c;
+    out.assign(nb, 0.0);
+    for (int b = 0; b < bins_; ++b) out[b / refine_] += (f.*c)[b] / refine_;
+  }
+  for (V c : {&Profiles::vx, &Profiles::T_xx, &Profiles::T_zz, &Profiles::T}) {
+    std::vector<double>& out = pr.*c;
+    out.assign(nb, 0.0);
+    for (int k = 0; k < nb; ++k) {
+      double w = 0, sum = 0;
+      for (int b = k * refine_; b < (k + 1) * refine_; ++b) {
+        w += f.rho[b];
+        sum += f.rho[b] * (f.*c)[b];
+      }
+      out[k] = w > 0 ? sum / w : 0;
+    }
+  }
+  for (int k = 0; k < nb; ++k) {
+    pr.z.push_back((k + 0.5) * dzc);
+    pr.p_above.push_back(f.p_above[k * refine_]);
+    pr.m_above.push_back(f.m_above[k * refine_]);
+    pr.gamma_e3.push_back(f.gamma_e3[k * refine_]);
+    double s2 = 0, s3 = 0;
+    for (int b = k * refine_; b < (k + 1) * refine_; ++b) {
+      s2 += kin_[static_cast<size_t>(b) * kKinetic + kS2zz];
+      s3 += kin_[static_cast<size_t>(b) * kKinetic + kS3zzz];
+    }
+    pr.gamma_z.push_back(s2 > 0 ? -0.5 * g_reduced * s3 / s2 : NAN);
+  }
+  for (int b = 0; b < nb; ++b) {
+    const int lo = std::max(0, b - 1), hi = std::min(nb - 1, b + 1);
+    const double dvdz = hi > lo ? (pr.vx[hi] - pr.vx[lo]) / ((hi - lo) * dzc) : 0;
     pr.shear_ratio.push_back(pr.T[b] > 0 ? dvdz / std::sqrt(pr.T[b]) : NAN);
     pr.anisotropy.push_back(pr.T_zz[b] > 0 ? pr.T_xx[b] / pr.T_zz[b] : NAN);
     pr.gamma_coll_ii.push_back(pr.gamma_coll_xx[b] + pr.gamma_coll_zz[b]);
@@ -208,7 +271,7 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
     pr.vx_over_sqrt_T.push_back(pr.T[b] > 0 ? pr.vx[b] / std::sqrt(pr.T[b]) : NAN);
   }
   double peak1 = 0, peak2 = 0, peak2c = 0, r1 = 0, r2 = 0, r2c = 0;
-  for (int b = 0; b < bins_; ++b) {
+  for (int b = 0; b < nb; ++b) {
     if (pr.z[b] < z_from) continue;
     const double q1 = pr.q_t_zzz[b] + pr.q_c_zzz[b], q2 = pr.q_t_zxx[b] + pr.q_c_zxx[b];
     const double q2c = pr.q_t_zxx[b] + pr.q_c_zxx_centre[b];
@@ -239,7 +302,7 @@ double EnergyBalance::WindowGamma(double lo, double hi, double g_reduced,
 }
 
 double EnergyBalance::CollisionalFraction(double lo, double g_reduced) const {
-  const Profiles pr = Compute(g_reduced, lo);
+  const Profiles pr = ComputeFine(g_reduced);  // sub-bins: the drag covariance converges as dz^2
   double coll = 0, drag = 0;
   for (int b = 0; b < bins_; ++b) {
     if (pr.z[b] < lo) continue;
@@ -250,9 +313,12 @@ double EnergyBalance::CollisionalFraction(double lo, double g_reduced) const {
 }
 
 std::vector<double> EnergyBalance::Serialise() const {
-  std::vector<double> v = {dz_, area_, static_cast<double>(bins_),
+  std::vector<double> v = {dz_,
+                           area_,
+                           static_cast<double>(bins_),
                            static_cast<double>(kinetic_samples_),
-                           static_cast<double>(contact_steps_)};
+                           static_cast<double>(contact_steps_),
+                           static_cast<double>(refine_)};
   v.insert(v.end(), kin_.begin(), kin_.end());
   v.insert(v.end(), con_.begin(), con_.end());
   v.insert(v.end(), fx_band_.begin(), fx_band_.end());
@@ -261,21 +327,34 @@ std::vector<double> EnergyBalance::Serialise() const {
 }
 
 bool EnergyBalance::Deserialise(const std::vector<double>& v) {
-  if (v.size() < 5) return false;
+  // Header: dz (of the sub-bins), area, sub-bins, kinetic samples, contact steps, sub-bins per
+  // profile bin. Accumulators written before the sub-bins existed (a 5-value header) load with
+  // one sub-bin per bin.
+  if (v.size() < 6) return false;
   const int bins = static_cast<int>(v[2]);
   if (bins < 0 || !(v[0] > 0)) return false;
-  EnergyBalance e(v[0], bins, v[1]);
-  const size_t need = 5 + e.kin_.size() + e.con_.size() + e.fx_band_.size() + e.hq_band_.size();
-  if (v.size() != need) return false;
-  e.kinetic_samples_ = static_cast<long>(v[3]);
-  e.contact_steps_ = static_cast<long>(v[4]);
-  auto it = v.begin() + 5;
-  for (std::vector<double>* a : {&e.kin_, &e.con_, &e.fx_band_, &e.hq_band_}) {
-    std::copy(it, it + static_cast<std::ptrdiff_t>(a->size()), a->begin());
-    it += static_cast<std::ptrdiff_t>(a->size());
+  auto layout = [&](int refine) {
+    return EnergyBalance(v[0] * refine, bins / refine, v[1], refine);
+  };
+  for (const size_t header : {size_t{6}, size_t{5}}) {
+    const int refine = header == 6 ? static_cast<int>(v[5]) : 1;
+    if (refine < 1 || bins % refine != 0) continue;
+    EnergyBalance e = layout(refine);
+    const size_t need =
+        header + e.kin_.size() + e.con_.size() + e.fx_band_.size() + e.hq_band_.size();
+    if (v.size() != need || e.bins_ != bins) continue;
+    e.dz_ = v[0];
+    e.kinetic_samples_ = static_cast<long>(v[3]);
+    e.contact_steps_ = static_cast<long>(v[4]);
+    auto it = v.begin() + static_cast<std::ptrdiff_t>(header);
+    for (std::vector<double>* a : {&e.kin_, &e.con_, &e.fx_band_, &e.hq_band_}) {
+      std::copy(it, it + static_cast<std::ptrdiff_t>(a->size()), a->begin());
+      it += static_cast<std::ptrdiff_t>(a->size());
+    }
+    *this = std::move(e);
+    return true;
   }
-  *this = std::move(e);
-  return true;
+  return false;
 }
 
 std::span<const ProfileColumn> ProfileColumns() {
@@ -361,7 +440,8 @@ EnergyBalance::Profiles BlockStandardErrors(const std::vector<EnergyBalance::Pro
 }
 
 EnergyBalance EnergyBalance::Minus(const EnergyBalance& earlier) const {
-  SPLASH_CHECK(earlier.bins_ == bins_ && earlier.dz_ == dz_ && earlier.area_ == area_);
+  SPLASH_CHECK(earlier.bins_ == bins_ && earlier.dz_ == dz_ && earlier.area_ == area_ &&
+               earlier.refine_ == refine_);
   EnergyBalance d = *this;
   d.kinetic_samples_ -= earlier.kinetic_samples_;
   d.contact_steps_ -= earlier.contact_steps_;

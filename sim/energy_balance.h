@@ -27,7 +27,13 @@ namespace splash::sim {
 class EnergyBalance {
  public:
   EnergyBalance() = default;
-  EnergyBalance(double dz, int bins, double area);
+  // `bins` profile bins of height `dz`; the sums are kept on `refine` sub-bins per bin (height
+  // dz/refine) and the balance terms are computed there before they are averaged to the profile
+  // bins: the shear work, the drag and collisional dissipation and the temperatures contain
+  // products of sub-bin fields (mean velocity gradient times stress, drag-velocity covariance)
+  // whose bin-averaging error is O(dz^2) and large at a bed surface where <v_x> rises within
+  // a fraction of d (model.md 6.9).
+  EnergyBalance(double dz, int bins, double area, int refine = 1);
 
   void AddKineticSample(const DemSystem& sys);
   // One contact (indices into `p`), with the velocities at the end of the step.
@@ -59,8 +65,11 @@ class EnergyBalance {
     double e2c_residual = 0;
     double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
   };
-  // `z_from`: lower limit of the closure check (above the exclusion zone), DEM coordinates.
+  // The profiles on the profile bins. `z_from`: lower limit of the closure check (above the
+  // exclusion zone), DEM coordinates. The closures compare the sub-bin fluxes with the sub-bin
+  // source integrals, averaged over each profile bin.
   Profiles Compute(double g_reduced, double z_from) const;
+  int refine() const { return refine_; }
 
   // Pooled gamma over centres with z in (lo, hi): -(g~/2) sum w v_z^3 / sum w v_z^2, mass or
   // number weighted; bins cut by the window edges are taken in proportion to their overlap.
@@ -96,8 +105,12 @@ class EnergyBalance {
     kKinetic
   };
   enum C { kPcxx, kPczx, kPczz, kRawZxx, kRawZzz, kGxx, kGzz, kContact };
-  double dz_ = 0.25, area_ = 1;
+  // The profiles on the sub-bins (no closure residuals, no derived ratios).
+  Profiles ComputeFine(double g_reduced) const;
+
+  double dz_ = 0.25, area_ = 1;  // dz_ and bins_: the sub-bins
   int bins_ = 0;
+  int refine_ = 1;
   int band_ = 0;  // half-width in bins of the pair-bin bands (a contact spans < 1.5 d)
   long kinetic_samples_ = 0, contact_steps_ = 0;
   std::vector<double> kin_;  // bins x kKinetic

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <set>
 #include <string>
 
@@ -156,6 +157,115 @@ TEST(EnergyBalanceTest, FluctuationPairingSubtractsTheBinMeanVelocities) {
   EXPECT_EQ(back.Compute(0.5, 0.0).gamma_coll_xx_c, pr.gamma_coll_xx_c);
   const auto zero = e.Minus(e).Compute(0.5, 0.0);
   for (int b = 0; b < 8; ++b) EXPECT_EQ(zero.gamma_coll_xx_c[b], 0.0);
+}
+
+// Random grains (small, so they never touch) in z in [0, 2) and random contacts between them
+// (branch vectors < 1.2 d), fed to every balance in `es`.
+void FeedRandomColumn(std::vector<EnergyBalance*> es) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(0, 10), uz(0, 2), uv(-1, 1);
+  std::vector<Particle> p;
+  for (int i = 0; i < 400; ++i) {
+    const double z = uz(rng);
+    p.push_back({ux(rng), z, 2 * z * z + 0.3 * uv(rng), 0.4 * uv(rng), 0, 0.02, false});
+  }
+  auto s = DemSystem::Create(p, Gas());
+  ASSERT_TRUE(s) << s.error().message;
+  for (EnergyBalance* e : es) e->AddKineticSample(*s);
+  for (int c = 0; c < 600; ++c) {
+    const int m = static_cast<int>(rng() % p.size()), n = static_cast<int>(rng() % p.size());
+    if (m == n || std::fabs(p[m].z - p[n].z) > 1.2) continue;
+    const Vec2 r{p[m].x - p[n].x, p[m].z - p[n].z}, f{uv(rng), uv(rng)};
+    for (EnergyBalance* e : es) e->AddContact(m, n, r, f, p);
+  }
+  for (EnergyBalance* e : es) e->EndContactStep();
+}
+
+TEST(EnergyBalanceTest, SubBinsAverageToTheProfileBinsAndKeepTheBinFreeQuantities) {
+  // refine = 4 on bins of d/4 against the same sums on bins of d/16 (refine 1) and on bins of
+  // d/4 (refine 1).
+  EnergyBalance sub(0.25, 8, 10.0, 4), fine(0.0625, 32, 10.0), coarse(0.25, 8, 10.0);
+  FeedRandomColumn({&sub, &fine, &coarse});
+  const auto a = sub.Compute(0.5, 0.0), f = fine.Compute(0.5, 0.0), c = coarse.Compute(0.5, 0.0);
+  ASSERT_EQ(a.z.size(), 8u);
+  ASSERT_EQ(f.z.size(), 32u);
+  using P = EnergyBalance::Profiles;
+  for (auto col : {&P::rho, &P::P_c_zx, &P::P_t_zx, &P::q_c_zxx, &P::q_t_zxx, &P::gamma_coll_xx,
+                   &P::gamma_coll_zz, &P::w_shear, &P::gamma_coll_xx_c, &P::e2_rhs}) {
+    for (int k = 0; k < 8; ++k) {
+      double mean = 0;
+      for (int j = 0; j < 4; ++j) mean += (f.*col)[4 * k + j] / 4;
+      EXPECT_NEAR((a.*col)[k], mean, 1e-12 * (1 + std::fabs(mean))) << "bin " << k;
+    }
+  }
+  double coll_a = 0, coll_c = 0, pc_a = 0, pc_c = 0;
+  for (int k = 0; k < 8; ++k) {
+    // Pooled per-mass quantities do not depend on the sub-bins.
+    EXPECT_NEAR(a.vx[k], c.vx[k], 1e-12) << "bin " << k;
+    EXPECT_NEAR(a.gamma_z[k], c.gamma_z[k], 1e-12) << "bin " << k;
+    EXPECT_NEAR(a.m_above[k], c.m_above[k], 1e-12) << "bin " << k;
+    coll_a += a.gamma_coll_ii[k];
+    coll_c += c.gamma_coll_ii[k];
+    pc_a += a.P_c_zz[k];
+    pc_c += c.P_c_zz[k];
+  }
+  // Bin-free integrals (model.md 6.9): int Gamma^coll[v] dz and int P^c dz.
+  EXPECT_NEAR(coll_a, coll_c, 1e-12 * std::fabs(coll_c));
+  EXPECT_NEAR(pc_a, pc_c, 1e-12 * std::fabs(pc_c));
+  // A window on bin edges pools the same grains (edges inside bins are shared out in proportion
+  // to the overlap, which the sub-bins make finer).
+  EXPECT_NEAR(sub.WindowGamma(0.25, 1.75, 0.5, true), coarse.WindowGamma(0.25, 1.75, 0.5, true),
+              1e-12);
+  // The sub-bins survive a round trip; accumulators with the older 5-value header (no sub-bins)
+  // still load, as one sub-bin per bin.
+  EnergyBalance back;
+  ASSERT_TRUE(back.Deserialise(sub.Serialise()));
+  EXPECT_EQ(back.refine(), 4);
+  EXPECT_EQ(back.Serialise(), sub.Serialise());
+  std::vector<double> old = coarse.Serialise();
+  old.erase(old.begin() + 5);
+  ASSERT_TRUE(back.Deserialise(old));
+  EXPECT_EQ(back.refine(), 1);
+  EXPECT_EQ(back.Compute(0.5, 0.0).w_shear, c.w_shear);
+}
+
+TEST(EnergyBalanceTest, SubBinsRemoveTheBinAveragingErrorOfTheShearWork) {
+  // A uniform contact stress P^c_zx = P0 (vertical branches of 0.5 d, evenly spread) under a
+  // mean velocity u(z) = z^3 carried by a dense, fluctuation-free column of grains: the exact
+  // bin average of W^shear = -P0 u' is -P0 (u(top) - u(bottom)) / dz. The central difference
+  // of bin means misses it by O(dz^2 u'''); four sub-bins shrink the error ~16-fold.
+  std::vector<Particle> p;
+  const int n = 3200;
+  for (int i = 0; i < n; ++i) {
+    const double z = (i + 0.5) * 3.0 / n;
+    p.push_back({std::fmod(i * 0.61803398875, 1.0) * 10, z, z * z * z, 0, 0, 0.01, false});
+  }
+  auto s = DemSystem::Create(p, Gas());
+  ASSERT_TRUE(s) << s.error().message;
+  std::vector<Particle> ends;
+  for (int i = 0; i < 2000; ++i) {
+    const double z = -0.5 + (i + 0.5) * 4.0 / 2000;
+    ends.push_back({0, z + 0.5, 0, 0, 0, 0.01, false});
+    ends.push_back({0, z, 0, 0, 0, 0.01, false});
+  }
+  EnergyBalance one(0.25, 12, 10.0), four(0.25, 12, 10.0, 4);
+  for (EnergyBalance* e : {&one, &four}) {
+    e->AddKineticSample(*s);
+    for (int i = 0; i < 2000; ++i) e->AddContact(2 * i, 2 * i + 1, {0, 0.5}, {1.0, 0}, ends);
+    e->EndContactStep();
+  }
+  const auto a = one.Compute(0.5, 0.0), b = four.Compute(0.5, 0.0);
+  double err1 = 0, err4 = 0;
+  for (int k = 2; k < 10; ++k) {  // interior bins, uniform stress
+    const double p0 = a.P_c_zx[k];
+    ASSERT_NEAR(b.P_c_zx[k], p0, 1e-12);
+    const double lo = k * 0.25, hi = lo + 0.25;
+    const double exact = -p0 * (hi * hi * hi - lo * lo * lo) / 0.25;
+    err1 = std::max(err1, std::fabs(a.w_shear[k] - exact) / std::fabs(exact));
+    err4 = std::max(err4, std::fabs(b.w_shear[k] - exact) / std::fabs(exact));
+  }
+  EXPECT_GT(err1, 3e-3);  // the error the sub-bins are there to remove is really there
+  EXPECT_LT(err4, err1 / 8);
 }
 
 TEST(EnergyBalanceTest, BlockStandardErrorIsTheSpreadOverRootN) {

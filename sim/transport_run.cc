@@ -92,6 +92,9 @@ core::Status TransportOptions::Validate() const {
   if (!(drag_average_time >= 0)) return Bad("fluid.drag_average_time must be >= 0");
   if (sample_every < 1) return Bad("output.sample_every must be >= 1");
   if (!(profile_dz > 0)) return Bad("output.profile_dz must be > 0");
+  if (balance_refine < 1 || balance_refine > 16) {
+    return Bad("output.balance_refine must be in 1-16 (sub-bins per profile bin)");
+  }
   if (!(plane_dz > 0)) return Bad("output.plane_dz must be > 0");
   if (threads < 0) return Bad("threads must be >= 0");
   // The time step against the stability limit of the contact law.
@@ -194,7 +197,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   const double z_first = run.exclusion_top();
   const int nplanes = static_cast<int>(std::floor((o.profile_height - z_first) / o.plane_dz)) + 1;
   run.planes_ = PlaneStress(z_first, o.plane_dz, std::max(nplanes, 0), o.length_x * kW);
-  run.energy_ = EnergyBalance(o.profile_dz, nbins, o.length_x * kW);
+  run.energy_ = EnergyBalance(o.profile_dz, nbins, o.length_x * kW, o.balance_refine);
   return run;
 }
 
@@ -292,31 +295,32 @@ void TransportRun::UpdateFluid(double alpha) {
                 ? std::min(1.0, o_.fluid_every * sys_->dt() / o_.drag_average_time)
                 : 1.0;
   }
-  // The grains' drag per volume (exactly what they feel), averaged.
-  std::vector<double> z, r, fx;
-  for (size_t i = 0; i < p.size(); ++i) {
-    if (p[i].fixed) continue;
-    z.push_back(p[i].z);
-    r.push_back(0.5 * p[i].d);
-    fx.push_back(sys_->drag_force(i).x);
-  }
-  const auto f = DragPerVolume(column_, z, r, fx, o_.length_x, kW);
-  for (size_t k = 0; k < f.size(); ++k) f_avg_[k] += alpha * (f[k] - f_avg_[k]);
-  if (o_.fluid_solver == "quasi-steady-explicit") return;
-  // Its sensitivity to the fluid velocity, dF/du ~ beta = |F|/|u_r| per grain, per volume: the
-  // solver uses f(u) = f_avg + beta (u - u_now), so the fluid feels exactly the grains' average
-  // drag at a steady state while the beta term keeps the coupling stable.
+  // The grains' drag per volume (exactly what they feel), averaged, and its sensitivity to the
+  // fluid velocity, dF/du ~ beta = |F|/|u_r| per grain, per volume: the implicit solver uses
+  // f(u) = f_avg + beta (u - u_now), so the fluid feels exactly the grains' average drag at a
+  // steady state while the beta term keeps the coupling stable. One pass over the grains' slices.
+  const bool implicit = o_.fluid_solver != "quasi-steady-explicit";
   const size_t nc = column_.num_cells();
-  std::vector<double> beta(nc, 0.0);
+  std::vector<double> f(nc, 0.0), beta(nc, 0.0);
   const DemOptions& d = sys_->options();
   for (size_t i = 0; i < p.size(); ++i) {
     if (p[i].fixed) continue;
-    const double ux = column_.VelocityAt(p[i].z) - p[i].vx, uz = -p[i].vz;
-    const double ur = std::sqrt(ux * ux + uz * uz);
-    const double b = ur > 1e-12 ? DragMagnitude(ur, p[i].d, d.rho_f, d.nu, d.drag_law) / ur
-                                : M_PI / 8 * d.rho_f * p[i].d * d.nu * d.drag_law.a;
-    for (const auto& [k, w] : SliceWeights(column_.z(), p[i].z, 0.5 * p[i].d)) beta[k] += b * w;
+    const double fx = sys_->drag_force(i).x;
+    double b = 0;
+    if (implicit) {
+      const double ux = column_.VelocityAt(p[i].z) - p[i].vx, uz = -p[i].vz;
+      const double ur = std::sqrt(ux * ux + uz * uz);
+      b = ur > 1e-12 ? DragMagnitude(ur, p[i].d, d.rho_f, d.nu, d.drag_law) / ur
+                     : M_PI / 8 * d.rho_f * p[i].d * d.nu * d.drag_law.a;
+    }
+    ForEachSliceWeight(column_.z(), p[i].z, 0.5 * p[i].d, [&](size_t k, double w) {
+      f[k] += fx * w;
+      beta[k] += b * w;
+    });
   }
+  for (size_t k = 0; k < nc; ++k) f[k] /= o_.length_x * kW * column_.cell_height(k);
+  for (size_t k = 0; k < f.size(); ++k) f_avg_[k] += alpha * (f[k] - f_avg_[k]);
+  if (!implicit) return;
   for (size_t k = 0; k < nc; ++k) {
     const double vol = o_.length_x * kW * column_.cell_height(k);
     beta_avg_[k] += alpha * (beta[k] / vol - beta_avg_[k]);
@@ -963,6 +967,7 @@ core::Result<TransportRun> TransportRun::LoadCheckpoint(const std::filesystem::p
   auto en = r->GetDoubles("energy balance");
   if (!en) return tl::unexpected(en.error());
   if (!run->energy_.Deserialise(*en)) return fail("energy-balance accumulators");
+  run->o_.balance_refine = run->energy_.refine();  // not in the option list: older checkpoints
   auto nmarks = r->GetInt("energy blocks");
   if (!nmarks || *nmarks < 0 || *nmarks > kErrorBlocks) return fail("energy blocks");
   for (int64_t k = 0; k < *nmarks; ++k) {
