@@ -50,44 +50,48 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
   const Particle& a = p[m];
   const Particle& b = p[n];
   if (a.fixed || b.fixed) return;
-  // Delta-line weights of the branch segment over the bins.
-  const double lo = std::min(a.z, b.z), hi = std::max(a.z, b.z);
-  const double vxm = 0.5 * (a.vx + b.vx), vzm = 0.5 * (a.vz + b.vz);
   const int km = static_cast<int>(std::floor(a.z / dz_)),
             kn = static_cast<int>(std::floor(b.z / dz_));
   const int width = 2 * band_ + 1;
-  auto in_band = [&](int k, int other) { return std::abs(other - k) <= band_; };
+  // Per-contact products; the delta-line weights w_k of the branch segment spread them over the
+  // line bins k (model.md 6.3).
+  const double pxx = f.x * r.x, pzx = f.x * r.z, pzz = f.z * r.z;
+  const double raw_x = pzx * 0.5 * (a.vx + b.vx), raw_z = pzz * 0.5 * (a.vz + b.vz);
+  // Every line bin lies between the two ends, so both ends are within the band of every line bin
+  // when the ends are (branch vectors are shorter than 1.5 d).
+  const bool banded = std::abs(km - kn) <= band_;
   auto add_line = [&](int k, double w) {
     if (k < 0 || k >= bins_) return;
     double* c = &con_[static_cast<size_t>(k) * kContact];
-    c[kPcxx] += w * f.x * r.x;
-    c[kPczx] += w * f.x * r.z;
-    c[kPczz] += w * f.z * r.z;
-    c[kRawZxx] += w * f.x * r.z * vxm;
-    c[kRawZzz] += w * f.z * r.z * vzm;
-    for (int end : {km, kn}) {
-      if (end >= 0 && end < bins_ && in_band(k, end)) {
-        hq_band_[static_cast<size_t>(k) * width + (end - k + band_)] += 0.5 * w * f.x * r.z;
-      }
-    }
+    c[kPcxx] += w * pxx;
+    c[kPczx] += w * pzx;
+    c[kPczz] += w * pzz;
+    c[kRawZxx] += w * raw_x;
+    c[kRawZzz] += w * raw_z;
+    if (!banded) return;
+    double* h = &hq_band_[static_cast<size_t>(k) * width + band_ - k];
+    const double half = 0.5 * w * pzx;
+    if (km >= 0 && km < bins_) h[km] += half;
+    if (kn >= 0 && kn < bins_) h[kn] += half;
   };
-  if (km >= 0 && km < bins_ && kn >= 0 && kn < bins_ && in_band(km, kn)) {
+  if (km >= 0 && km < bins_ && kn >= 0 && kn < bins_ && banded) {
     fx_band_[static_cast<size_t>(km) * width + (kn - km + band_)] += f.x;
   }
+  const double lo = std::min(a.z, b.z), hi = std::max(a.z, b.z);
   if (hi - lo < 1e-12) {
     add_line(static_cast<int>(std::floor(0.5 * (lo + hi) / dz_)), 1.0);
   } else {
-    const int k0 = static_cast<int>(std::floor(lo / dz_));
-    const int k1 = static_cast<int>(std::floor(hi / dz_));
+    const int k0 = std::max(0, static_cast<int>(std::floor(lo / dz_)));
+    const int k1 = std::min(bins_ - 1, static_cast<int>(std::floor(hi / dz_)));
+    const double inv = 1.0 / (hi - lo);
     for (int k = k0; k <= k1; ++k) {
       const double top = std::min(hi, (k + 1) * dz_), bot = std::max(lo, k * dz_);
-      if (top > bot) add_line(k, (top - bot) / (hi - lo));
+      if (top > bot) add_line(k, (top - bot) * inv);
     }
   }
   // Collisional dissipation with the full velocities, half to each grain's bin.
   const double gx = -0.5 * f.x * (a.vx - b.vx), gz = -0.5 * f.z * (a.vz - b.vz);
-  for (const Particle* q : {&a, &b}) {
-    const int k = static_cast<int>(std::floor(q->z / dz_));
+  for (const int k : {km, kn}) {
     if (k < 0 || k >= bins_) continue;
     con_[static_cast<size_t>(k) * kContact + kGxx] += gx;
     con_[static_cast<size_t>(k) * kContact + kGzz] += gz;
