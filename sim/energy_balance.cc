@@ -203,65 +203,49 @@ EnergyBalance::Profiles EnergyBalance::ComputeFine(double g_reduced) const {
   return pr;
 }
 
+EnergyBalance EnergyBalance::Coarsened() const {
+  if (refine_ == 1) return *this;
+  EnergyBalance c(dz_ * refine_, bins_ / refine_, area_, 1);
+  c.kinetic_samples_ = kinetic_samples_;
+  c.contact_steps_ = contact_steps_;
+  for (int b = 0; b < bins_; ++b) {
+    const size_t to = static_cast<size_t>(b / refine_), from = static_cast<size_t>(b);
+    for (int k = 0; k < kKinetic; ++k) c.kin_[to * kKinetic + k] += kin_[from * kKinetic + k];
+    for (int k = 0; k < kContact; ++k) c.con_[to * kContact + k] += con_[from * kContact + k];
+  }
+  // The pair-bin bands are not carried over: the [c] pairing is taken from the sub-bins.
+  return c;
+}
+
 EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) const {
-  const Profiles f = ComputeFine(g_reduced);
+  // Everything on the profile bins, then the x-balance terms (shear work, the xx dissipation and
+  // heat flux, T_xx, both pairings) replaced by their sub-bin values: the mean over the sub-bins
+  // for densities, fluxes and sources, the mass-weighted mean for T_xx. The vertical balance
+  // (E1) stays on the profile bins: <v_z> = 0 leaves it no sub-bin structure to resolve, while
+  // the sub-bin <v_z> noise times the large bed pressure P^c_zz would enter q^c_zzz.
+  Profiles pr = Coarsened().ComputeFine(g_reduced);
   const int nb = bins_ / refine_;
   const double dzc = dz_ * refine_;
-  Profiles pr;
-  // Densities, fluxes and sources: the mean over the sub-bins (the coarse-bin average of the
-  // field); per-mass quantities: mass-weighted means, i.e. the fluctuations stay relative to the
-  // sub-bin means. Integrals from the top (P(>z), M(>z)): their value at the coarse bin's bottom.
-  using V = std::vector<double> Profiles::*;
-  const V mean_cols[] = {&Profiles::rho,
-                         &Profiles::P_t_zx,
-                         &Profiles::P_t_zz,
-                         &Profiles::P_c_zx,
-                         &Profiles::P_c_zz,
-                         &Profiles::P_c_xx,
-                         &Profiles::q_t_zxx,
-                         &Profiles::q_t_zzz,
-                         &Profiles::q_c_zxx,
-                         &Profiles::q_c_zzz,
-                         &Profiles::gamma_drag_xx,
-                         &Profiles::gamma_drag_zz,
-                         &Profiles::gamma_coll_xx,
-                         &Profiles::gamma_coll_zz,
-                         &Profiles::w_shear,
-                         &Profiles::e1_rhs,
-                         &Profiles::e2_rhs,
-                         &Profiles::gamma_coll_xx_c,
-                         &Profiles::q_c_zxx_centre,
-                         &Profiles::w_shear_kinetic,
-                         &Profiles::w_shear_contact,
-                         &Profiles::e2c_rhs};
-  for (V c : mean_cols) {
-    std::vector<double>& out = pr.*c;
-    out.assign(nb, 0.0);
-    for (int b = 0; b < bins_; ++b) out[b / refine_] += (f.*c)[b] / refine_;
-  }
-  for (V c : {&Profiles::vx, &Profiles::T_xx, &Profiles::T_zz, &Profiles::T}) {
-    std::vector<double>& out = pr.*c;
-    out.assign(nb, 0.0);
+  if (refine_ > 1) {
+    const Profiles f = ComputeFine(g_reduced);
+    using V = std::vector<double> Profiles::*;
+    for (V c : {&Profiles::P_t_zx, &Profiles::q_t_zxx, &Profiles::q_c_zxx, &Profiles::gamma_drag_xx,
+                &Profiles::w_shear, &Profiles::e2_rhs, &Profiles::gamma_coll_xx_c,
+                &Profiles::q_c_zxx_centre, &Profiles::w_shear_kinetic, &Profiles::w_shear_contact,
+                &Profiles::e2c_rhs}) {
+      std::vector<double>& out = pr.*c;
+      out.assign(nb, 0.0);
+      for (int b = 0; b < bins_; ++b) out[b / refine_] += (f.*c)[b] / refine_;
+    }
     for (int k = 0; k < nb; ++k) {
       double w = 0, sum = 0;
       for (int b = k * refine_; b < (k + 1) * refine_; ++b) {
         w += f.rho[b];
-        sum += f.rho[b] * (f.*c)[b];
+        sum += f.rho[b] * f.T_xx[b];
       }
-      out[k] = w > 0 ? sum / w : 0;
+      pr.T_xx[k] = w > 0 ? sum / w : 0;
+      pr.T[k] = 0.5 * (pr.T_xx[k] + pr.T_zz[k]);
     }
-  }
-  for (int k = 0; k < nb; ++k) {
-    pr.z.push_back((k + 0.5) * dzc);
-    pr.p_above.push_back(f.p_above[k * refine_]);
-    pr.m_above.push_back(f.m_above[k * refine_]);
-    pr.gamma_e3.push_back(f.gamma_e3[k * refine_]);
-    double s2 = 0, s3 = 0;
-    for (int b = k * refine_; b < (k + 1) * refine_; ++b) {
-      s2 += kin_[static_cast<size_t>(b) * kKinetic + kS2zz];
-      s3 += kin_[static_cast<size_t>(b) * kKinetic + kS3zzz];
-    }
-    pr.gamma_z.push_back(s2 > 0 ? -0.5 * g_reduced * s3 / s2 : NAN);
   }
   for (int b = 0; b < nb; ++b) {
     const int lo = std::max(0, b - 1), hi = std::min(nb - 1, b + 1);
@@ -306,9 +290,9 @@ double EnergyBalance::WindowGamma(double lo, double hi, double g_reduced,
 }
 
 double EnergyBalance::CollisionalFraction(double lo, double g_reduced) const {
-  const Profiles pr = ComputeFine(g_reduced);  // sub-bins: the drag covariance converges as dz^2
+  const Profiles pr = Compute(g_reduced, lo);
   double coll = 0, drag = 0;
-  for (int b = 0; b < bins_; ++b) {
+  for (size_t b = 0; b < pr.z.size(); ++b) {
     if (pr.z[b] < lo) continue;
     coll += pr.gamma_coll_xx[b] + pr.gamma_coll_zz[b];
     drag += pr.gamma_drag_xx[b] + pr.gamma_drag_zz[b];

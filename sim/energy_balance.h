@@ -29,10 +29,10 @@ class EnergyBalance {
   EnergyBalance() = default;
   // `bins` profile bins of height `dz`; the sums are kept on `refine` sub-bins per bin (height
   // dz/refine) and the balance terms are computed there before they are averaged to the profile
-  // bins: the shear work, the drag and collisional dissipation and the temperatures contain
-  // products of sub-bin fields (mean velocity gradient times stress, drag-velocity covariance)
-  // whose bin-averaging error is O(dz^2) and large at a bed surface where <v_x> rises within
-  // a fraction of d (model.md 6.9).
+  // bins for the x balance: the shear work, the xx drag dissipation, the heat flux q_zxx and T_xx
+  // contain products of sub-bin fields (mean velocity gradient times stress, drag-velocity
+  // covariance) whose bin-averaging error is O(dz^2) and large at a bed surface where <v_x> rises
+  // within a fraction of d (model.md 6.9). The vertical balance stays on the profile bins.
   EnergyBalance(double dz, int bins, double area, int refine = 1);
 
   void AddKineticSample(const DemSystem& sys);
@@ -66,7 +66,7 @@ class EnergyBalance {
     double e1_residual = 0, e2_residual = 0;  // max |q - rhs| / max |q| over z >= z_from
   };
   // The profiles on the profile bins. `z_from`: lower limit of the closure check (above the
-  // exclusion zone), DEM coordinates. The closures compare the sub-bin fluxes with the sub-bin
+  // exclusion zone), DEM coordinates. E2 and E2[c] compare the sub-bin fluxes with the sub-bin
   // source integrals, averaged over each profile bin.
   Profiles Compute(double g_reduced, double z_from) const;
   int refine() const { return refine_; }
@@ -107,6 +107,8 @@ class EnergyBalance {
   enum C { kPcxx, kPczx, kPczz, kRawZxx, kRawZzz, kGxx, kGzz, kContact };
   // The profiles on the sub-bins (no closure residuals, no derived ratios).
   Profiles ComputeFine(double g_reduced) const;
+  // The same sums on the profile bins (refine 1; without the pair-bin bands).
+  EnergyBalance Coarsened() const;
 
   double dz_ = 0.25, area_ = 1;  // dz_ and bins_: the sub-bins
   int bins_ = 0;

@@ -183,7 +183,8 @@ void FeedRandomColumn(std::vector<EnergyBalance*> es) {
 
 TEST(EnergyBalanceTest, SubBinsAverageToTheProfileBinsAndKeepTheBinFreeQuantities) {
   // refine = 4 on bins of d/4 against the same sums on bins of d/16 (refine 1) and on bins of
-  // d/4 (refine 1).
+  // d/4 (refine 1): the x-balance terms are the sub-bin means, the vertical balance and the
+  // pooled quantities are those of the profile bins.
   EnergyBalance sub(0.25, 8, 10.0, 4), fine(0.0625, 32, 10.0), coarse(0.25, 8, 10.0);
   FeedRandomColumn({&sub, &fine, &coarse});
   const auto a = sub.Compute(0.5, 0.0), f = fine.Compute(0.5, 0.0), c = coarse.Compute(0.5, 0.0);
@@ -191,7 +192,8 @@ TEST(EnergyBalanceTest, SubBinsAverageToTheProfileBinsAndKeepTheBinFreeQuantitie
   ASSERT_EQ(f.z.size(), 32u);
   using P = EnergyBalance::Profiles;
   for (auto col : {&P::rho, &P::P_c_zx, &P::P_t_zx, &P::q_c_zxx, &P::q_t_zxx, &P::gamma_coll_xx,
-                   &P::gamma_coll_zz, &P::w_shear, &P::gamma_coll_xx_c, &P::e2_rhs}) {
+                   &P::gamma_coll_zz, &P::gamma_drag_xx, &P::w_shear, &P::gamma_coll_xx_c,
+                   &P::q_c_zxx_centre, &P::e2_rhs, &P::e2c_rhs}) {
     for (int k = 0; k < 8; ++k) {
       double mean = 0;
       for (int j = 0; j < 4; ++j) mean += (f.*col)[4 * k + j] / 4;
@@ -200,6 +202,13 @@ TEST(EnergyBalanceTest, SubBinsAverageToTheProfileBinsAndKeepTheBinFreeQuantitie
   }
   double coll_a = 0, coll_c = 0, pc_a = 0, pc_c = 0;
   for (int k = 0; k < 8; ++k) {
+    // The vertical balance stays on the profile bins.
+    EXPECT_NEAR(a.q_t_zzz[k], c.q_t_zzz[k], 1e-12 * (1 + std::fabs(c.q_t_zzz[k]))) << "bin " << k;
+    EXPECT_NEAR(a.q_c_zzz[k], c.q_c_zzz[k], 1e-12 * (1 + std::fabs(c.q_c_zzz[k]))) << "bin " << k;
+    EXPECT_NEAR(a.gamma_drag_zz[k], c.gamma_drag_zz[k], 1e-12 * (1 + std::fabs(c.gamma_drag_zz[k])))
+        << "bin " << k;
+    EXPECT_NEAR(a.e1_rhs[k], c.e1_rhs[k], 1e-12 * (1 + std::fabs(c.e1_rhs[k]))) << "bin " << k;
+    EXPECT_NEAR(a.T_zz[k], c.T_zz[k], 1e-12 * (1 + std::fabs(c.T_zz[k]))) << "bin " << k;
     // Pooled per-mass quantities do not depend on the sub-bins.
     EXPECT_NEAR(a.vx[k], c.vx[k], 1e-12) << "bin " << k;
     EXPECT_NEAR(a.gamma_z[k], c.gamma_z[k], 1e-12) << "bin " << k;

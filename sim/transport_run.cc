@@ -92,8 +92,8 @@ core::Status TransportOptions::Validate() const {
   if (!(drag_average_time >= 0)) return Bad("fluid.drag_average_time must be >= 0");
   if (sample_every < 1) return Bad("output.sample_every must be >= 1");
   if (!(profile_dz > 0)) return Bad("output.profile_dz must be > 0");
-  if (balance_refine < 1 || balance_refine > 16) {
-    return Bad("output.balance_refine must be in 1-16 (sub-bins per profile bin)");
+  if (balance_refine < 0 || balance_refine > 16) {
+    return Bad("output.balance_refine must be in 0-16 (sub-bins per profile bin; 0: automatic)");
   }
   if (!(plane_dz > 0)) return Bad("output.plane_dz must be > 0");
   if (threads < 0) return Bad("threads must be >= 0");
@@ -127,6 +127,9 @@ TransportOptions TransportOptions::Resolved() const {
   if (r.snapshot_interval == 0) r.snapshot_interval = r.averaging_time / 20;
   if (r.checkpoint_interval == 0) r.checkpoint_interval = (r.spinup_time + r.averaging_time) / 10;
   if (r.profile_height == 0) r.profile_height = salt ? 150 : 40;
+  // Sub-bins where the dense bed surface shears within a fraction of d (bedload); none in dilute
+  // saltation, where products of sub-bin means that share grains add more bias than they remove.
+  if (r.balance_refine == 0) r.balance_refine = salt ? 1 : 4;
   return r;
 }
 

@@ -67,7 +67,7 @@ struct TransportOptions {
   double checkpoint_interval = 0;  // (spin-up + averaging) / 10
   int sample_every = 10;           // DEM steps between kinetic profile samples
   double profile_dz = 0.25;        // profile bins, d
-  int balance_refine = 4;          // energy-balance sub-bins per profile bin (model.md 6.9)
+  int balance_refine = 0;          // energy-balance sub-bins per profile bin (6.9); 4 / 1
   double profile_height = 0;       // top of the profiles above the glued row; 150 / 40
   double plane_dz = 0.5;           // spacing of the method-of-planes planes, d
   uint64_t seed = 1;

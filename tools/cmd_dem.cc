@@ -74,7 +74,7 @@ void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
   b.Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
   b.Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
   b.Add("output.balance_refine", "", &o.balance_refine,
-        "energy-balance sub-bins per profile bin (model.md 6.9; 1: none)");
+        "energy-balance sub-bins per profile bin (model.md 6.9; 0: 4 bedload, 1 saltation)");
   b.Add("output.profile_height", "", &o.profile_height, "profile top, d (0: auto)");
   b.Add("output.plane_dz", "", &o.plane_dz, "method-of-planes spacing, d");
   b.Add("seed", f("--seed"), &o.seed, "random seed (placement, diameters)");
