@@ -36,12 +36,75 @@ core::Status ThresholdOptions::Validate() const {
   if (fit != "M_moving" && fit != "Q") {
     return bad(fmt::format("threshold: fit must be M_moving or Q, got '{}'", fit));
   }
+  if (fit_rungs < 0 || fit_rungs == 1) {
+    return bad(fmt::format("threshold: fit_rungs must be 0 (all) or >= 2, got {}", fit_rungs));
+  }
   if (!(dead_fraction > 0 && dead_fraction < 1)) {
     return bad(fmt::format("threshold: dead_fraction must be in (0, 1), got {}", dead_fraction));
   }
   if (!(spinup_time >= 0) || !(averaging_time >= 0)) {
     return bad("threshold: spinup_time and averaging_time must be >= 0");
   }
+  return core::Ok();
+}
+
+core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res) {
+  // Fit the sustained rungs above the first dead one.
+  res->fit = options.fit;
+  res->lowest_alive = 0;
+  res->highest_dead = 0;
+  std::vector<double> x, y, w;
+  for (const ThresholdRung& r : res->rungs) {
+    if (!r.alive) {
+      res->highest_dead = std::max(res->highest_dead, r.theta);
+      break;
+    }
+    res->lowest_alive = r.theta;
+    const double v = options.fit == "Q" ? r.Q : r.M_moving;
+    const double se = options.fit == "Q" ? r.Q_se : r.M_moving_se;
+    x.push_back(r.theta);
+    y.push_back(v);
+    w.push_back(se > 0 && std::isfinite(se) ? 1 / (se * se) : 1.0);
+  }
+  // The lowest fit_rungs of them (the last in ladder order).
+  if (options.fit_rungs > 0 && x.size() > static_cast<size_t>(options.fit_rungs)) {
+    const auto drop = static_cast<std::ptrdiff_t>(x.size()) - options.fit_rungs;
+    x.erase(x.begin(), x.begin() + drop);
+    y.erase(y.begin(), y.begin() + drop);
+    w.erase(w.begin(), w.begin() + drop);
+  }
+  res->fitted_rungs = static_cast<int>(x.size());
+  if (x.size() < 2) {
+    return core::Fail(
+        core::ErrorCode::kRuntime,
+        "threshold: only {} rung(s) sustained transport (the first at Theta = {:.4g}); "
+        "start the ladder higher",
+        x.size(), res->rungs.empty() ? 0.0 : res->rungs.front().theta);
+  }
+  double c0, c1, cov00, cov01, cov11, chisq;
+  gsl_fit_wlinear(x.data(), 1, w.data(), 1, y.data(), 1, x.size(), &c0, &c1, &cov00, &cov01, &cov11,
+                  &chisq);
+  // With weights 1/se^2, scale the covariance by the reduced chi^2 when it exceeds 1 (scatter
+  // beyond the block errors).
+  const double dof = static_cast<double>(x.size()) - 2;
+  const double scale = dof > 0 ? std::max(1.0, chisq / dof) : 1.0;
+  cov00 *= scale;
+  cov01 *= scale;
+  cov11 *= scale;
+  res->intercept = c0;
+  res->slope = c1;
+  if (!(c1 > 0)) {
+    return core::Fail(core::ErrorCode::kRuntime,
+                      "threshold: the load does not grow with Theta over the sustained rungs "
+                      "(slope {:.3g}); lengthen the averaging or widen the ladder",
+                      c1);
+  }
+  const double x0 = -c0 / c1;
+  res->theta_t = x0;
+  // Delta method for x0 = -c0/c1.
+  const double v = (cov00 + x0 * x0 * cov11 + 2 * x0 * cov01) / (c1 * c1);
+  res->theta_t_se = std::sqrt(std::max(0.0, v));
+  res->confirmed = res->highest_dead > 0 && res->highest_dead <= x0 + 2 * res->theta_t_se;
   return core::Ok();
 }
 
@@ -91,52 +154,7 @@ core::Result<ThresholdResult> FindThreshold(
     if (k == 0 && !r.alive) break;
     if (!r.alive && options.stop_at_first_dead) break;
   }
-  // Fit the sustained rungs above the first dead one.
-  std::vector<double> x, y, w;
-  for (const ThresholdRung& r : res.rungs) {
-    if (!r.alive) {
-      res.highest_dead = std::max(res.highest_dead, r.theta);
-      break;
-    }
-    res.lowest_alive = r.theta;
-    const double v = options.fit == "Q" ? r.Q : r.M_moving;
-    const double se = options.fit == "Q" ? r.Q_se : r.M_moving_se;
-    x.push_back(r.theta);
-    y.push_back(v);
-    w.push_back(se > 0 && std::isfinite(se) ? 1 / (se * se) : 1.0);
-  }
-  res.fitted_rungs = static_cast<int>(x.size());
-  if (x.size() < 2) {
-    return core::Fail(
-        core::ErrorCode::kRuntime,
-        "threshold: only {} rung(s) sustained transport (the first at Theta = {:.4g}); "
-        "start the ladder higher",
-        x.size(), thetas.front());
-  }
-  double c0, c1, cov00, cov01, cov11, chisq;
-  gsl_fit_wlinear(x.data(), 1, w.data(), 1, y.data(), 1, x.size(), &c0, &c1, &cov00, &cov01, &cov11,
-                  &chisq);
-  // With weights 1/se^2, scale the covariance by the reduced chi^2 when it exceeds 1 (scatter
-  // beyond the block errors).
-  const double dof = static_cast<double>(x.size()) - 2;
-  const double scale = dof > 0 ? std::max(1.0, chisq / dof) : 1.0;
-  cov00 *= scale;
-  cov01 *= scale;
-  cov11 *= scale;
-  res.intercept = c0;
-  res.slope = c1;
-  if (!(c1 > 0)) {
-    return core::Fail(core::ErrorCode::kRuntime,
-                      "threshold: the load does not grow with Theta over the sustained rungs "
-                      "(slope {:.3g}); lengthen the averaging or widen the ladder",
-                      c1);
-  }
-  const double x0 = -c0 / c1;
-  res.theta_t = x0;
-  // Delta method for x0 = -c0/c1.
-  const double v = (cov00 + x0 * x0 * cov11 + 2 * x0 * cov01) / (c1 * c1);
-  res.theta_t_se = std::sqrt(std::max(0.0, v));
-  res.confirmed = res.highest_dead > 0 && res.highest_dead <= x0 + 2 * res.theta_t_se;
+  SPLASH_RETURN_IF_ERROR(FitThreshold(options, &res));
   return res;
 }
 

@@ -30,9 +30,16 @@ struct ThresholdOptions {
   std::vector<double> thetas;
   std::vector<double> ratios = {2.0, 1.6, 1.3, 1.1, 0.95, 0.8, 0.65, 0.5};
   double theta_guess = 0;
-  double spinup_time = 0;        // per continued rung, d/U (0: the base's resolved spin-up / 2)
-  double averaging_time = 0;     // per rung, d/U (0: the base's resolved averaging time)
-  std::string fit = "M_moving";  // "M_moving" or "Q"
+  double spinup_time = 0;     // per continued rung, d/U (0: the base's resolved spin-up / 2)
+  double averaging_time = 0;  // per rung, d/U (0: the base's resolved averaging time)
+  // The load fitted against Theta, "Q" or "M_moving", over the lowest `fit_rungs` sustained rungs
+  // (0: all of them): a straight line holds only near the threshold (Q grows faster than
+  // linearly further up), and M_moving of the moving grains stays finite as transport stops
+  // (bedload reference ladder, bench/results/2026-12-14-threshold-s2: M_moving over all five
+  // sustained rungs extrapolated to 0.086, below the dead rung at 0.096; Q over the lowest three
+  // to 0.099, inside the bracket).
+  std::string fit = "Q";
+  int fit_rungs = 3;
   double dead_fraction = 0.02;
   bool stop_at_first_dead = true;
 
@@ -56,6 +63,11 @@ struct ThresholdResult {
   bool confirmed = false;                     // a dead rung below the extrapolated value exists
   std::string fit;
 };
+
+// Fits `res->rungs` (ladder order, descending Theta) as FindThreshold does and fills every other
+// field of `res`; for refitting a finished ladder (`splash dem threshold --refit`). Failures as
+// FindThreshold's fit (fewer than 2 sustained rungs, a load that does not grow with Theta).
+core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res);
 
 core::Result<ThresholdResult> FindThreshold(
     const ThresholdOptions& options, const std::function<void(const ThresholdRung&)>& on_rung);

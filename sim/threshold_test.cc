@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 namespace splash::sim {
@@ -69,6 +70,47 @@ TEST(ThresholdTest, BadLaddersNameTheProblem) {
   r = FindThreshold(t, nullptr);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("theta-guess"), std::string::npos);
+}
+
+TEST(ThresholdTest, FitUsesTheLowestSustainedRungs) {
+  // A load exactly linear near the threshold, Q = 0.9 (Theta - 0.1) up to Theta = 0.16, and
+  // growing faster above (as Q does): the lowest three sustained rungs recover Theta_t = 0.1
+  // exactly; all five are pulled away from it. The rung below the first dead one is ignored.
+  ThresholdOptions o;
+  ThresholdResult r;
+  for (double th : {0.24, 0.19, 0.156, 0.132, 0.114, 0.096, 0.09}) {
+    ThresholdRung g;
+    g.theta = th;
+    const double x = th - 0.1;
+    g.Q = th > 0.1 ? 0.9 * x + (th > 0.16 ? 8 * (th - 0.16) * (th - 0.16) : 0) : 0;
+    g.Q_se = 1e-3;
+    g.M_moving = 0.03 + 0.8 * x;  // finite as transport stops
+    g.M_moving_se = 1e-3;
+    g.alive = th > 0.1 || th == 0.09;  // 0.09: after the dead rung, ignored
+    r.rungs.push_back(g);
+  }
+  ASSERT_TRUE(FitThreshold(o, &r));
+  EXPECT_EQ(o.fit, "Q");
+  EXPECT_EQ(r.fitted_rungs, 3);
+  EXPECT_NEAR(r.theta_t, 0.1, 1e-9);
+  EXPECT_NEAR(r.slope, 0.9, 1e-9);
+  EXPECT_DOUBLE_EQ(r.lowest_alive, 0.114);
+  EXPECT_DOUBLE_EQ(r.highest_dead, 0.096);
+  EXPECT_TRUE(r.confirmed);
+  o.fit_rungs = 0;  // all five
+  ASSERT_TRUE(FitThreshold(o, &r));
+  EXPECT_EQ(r.fitted_rungs, 5);
+  EXPECT_GT(std::fabs(r.theta_t - 0.1), 0.005);
+  o.fit_rungs = 3;
+  o.fit = "M_moving";  // extrapolates below the dead rung: not confirmed
+  ASSERT_TRUE(FitThreshold(o, &r));
+  EXPECT_NEAR(r.theta_t, 0.1 - 0.03 / 0.8, 1e-9);
+  EXPECT_FALSE(r.confirmed);
+  o.base.s = 2;
+  o.fit_rungs = 1;
+  auto v = o.Validate();
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find("fit_rungs"), std::string::npos) << v.error().message;
 }
 
 }  // namespace

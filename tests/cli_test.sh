@@ -195,6 +195,15 @@ expect_rc 0 "dem threshold: quick bedload ladder" "$SPLASH" -q dem threshold --c
 expect_text "$tmp/out" "DEAD" "dem threshold reports the rung that died out"
 python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); sys.exit(0 if 0.05 < j['theta_t'] < 0.24 and j['highest_dead_theta'] > 0 else 1)" || { echo "FAIL: threshold.json: Theta_t outside (0.05, 0.24) or no dead rung"; cat "$tmp/thr/threshold.json"; fail=1; }
 [ -s "$tmp/thr/threshold.png" ] && [ -s "$tmp/thr/threshold_rungs.csv" ] || { echo "FAIL: dem threshold wrote no figure or rungs table"; fail=1; }
+# --refit: the finished ladder refitted (all rungs, M_moving) without running; the rungs table
+# is kept as the ladder wrote it; a folder without a ladder is refused naming the file.
+cp "$tmp/thr/threshold_rungs.csv" "$tmp/thr_rungs_before.csv"
+expect_rc 0 "dem threshold --refit" "$SPLASH" -q dem threshold --s 2 --output-dir "$tmp/thr" --refit --fit M_moving --fit-rungs 0
+python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); f=j['fit']; sys.exit(0 if f['refit_of_a_finished_ladder'] and f['load'] == 'M_moving' and f['lowest_rungs_option'] == 0 else 1)" || { echo "FAIL: dem threshold --refit: threshold.json does not record the refit"; fail=1; }
+cmp -s "$tmp/thr/threshold_rungs.csv" "$tmp/thr_rungs_before.csv" || { echo "FAIL: dem threshold --refit rewrote the rungs table"; fail=1; }
+mkdir -p "$tmp/thr_empty"
+expect_rc 2 "dem threshold --refit without a ladder" "$SPLASH" -q dem threshold --s 2 --output-dir "$tmp/thr_empty" --refit
+expect_text "$tmp/err" "threshold_rungs.csv" "dem threshold --refit names the missing table"
 expect_rc 2 "dem threshold: ladder must descend" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr2" --ratios 1,2,3
 expect_text "$tmp/err" "descend" "dem threshold names the bad ladder"
 # synth --from-dem (issue 8, closed loop): a hand-made dimensionless DEM-like samples table

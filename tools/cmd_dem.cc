@@ -135,8 +135,14 @@ class DemCommand : public Command {
                      "spin-up of each continued rung, d/U (0: half the base spin-up)");
     thr_->add_option("--rung-averaging", thr_o_.averaging_time,
                      "averaging of each rung, d/U (0: the base averaging time)");
-    thr_->add_option("--fit", thr_o_.fit, "load fitted against Theta: M_moving or Q")
+    thr_->add_option("--fit", thr_o_.fit, "load fitted against Theta: Q or M_moving")
         ->capture_default_str();
+    thr_->add_option("--fit-rungs", thr_o_.fit_rungs,
+                     "fit the lowest N sustained rungs (0: all; a line holds near threshold)")
+        ->capture_default_str();
+    thr_->add_flag("--refit", thr_refit_,
+                   "refit the rungs of a finished ladder (OUTPUT_DIR/threshold_rungs.csv) with "
+                   "--fit and --fit-rungs instead of running it");
     thr_->add_option("--dead-fraction", thr_o_.dead_fraction,
                      "a rung is dead when Q(last quarter) < this x Q of the first rung")
         ->capture_default_str();
@@ -357,15 +363,56 @@ class DemCommand : public Command {
       return ReportError({core::ErrorCode::kIo, fmt::format("{}: cannot create directory: {}",
                                                             dir.string(), ec.message())});
     }
+    if (thr_refit_ && !fs::exists(dir / "threshold_rungs.csv")) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--refit: {} not found (no finished ladder in this folder)",
+                                      (dir / "threshold_rungs.csv").string())});
+    }
     fmt::print("{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>6s}\n", "Theta", "Th/Tt_ref", "Q",
                "M_moving", "Q(last 1/4)", "alive");
     std::vector<sim::ThresholdRung> rungs;
-    auto res = sim::FindThreshold(thr_o_, [&](const sim::ThresholdRung& r) {
-      rungs.push_back(r);
+    auto print_rung = [&](const sim::ThresholdRung& r) {
       fmt::print("{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>6s}\n", r.theta,
                  r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.alive ? "yes" : "DEAD");
       std::fflush(stdout);
-    });
+    };
+    core::Result<sim::ThresholdResult> res;
+    if (thr_refit_) {
+      // The rungs of a finished ladder, refitted.
+      const fs::path csv = dir / "threshold_rungs.csv";
+      auto t = core::ReadCsv(csv);
+      if (!t) return ReportError(t.error());
+      sim::ThresholdResult r0;
+      for (const char* c :
+           {"theta", "Q", "Q_se", "M_moving", "M_moving_se", "Q_last_quarter", "alive"}) {
+        if (auto col = t->Require(c, csv.string()); !col) return ReportError(col.error());
+      }
+      const double tt = sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re);
+      for (size_t i = 0; i < t->num_rows(); ++i) {
+        sim::ThresholdRung r;
+        r.theta = t->Get("theta").values[i];
+        r.theta_ratio = tt > 0 ? r.theta / tt : 0;
+        r.Q = t->Get("Q").values[i];
+        r.Q_se = t->Get("Q_se").values[i];
+        r.M_moving = t->Get("M_moving").values[i];
+        r.M_moving_se = t->Get("M_moving_se").values[i];
+        r.Q_last_quarter = t->Get("Q_last_quarter").values[i];
+        r.alive = t->Get("alive").values[i] > 0.5;
+        r0.rungs.push_back(r);
+        rungs.push_back(r);
+        print_rung(r);
+      }
+      if (auto st = sim::FitThreshold(thr_o_, &r0); !st) {
+        res = tl::unexpected(st.error());
+      } else {
+        res = std::move(r0);
+      }
+    } else {
+      res = sim::FindThreshold(thr_o_, [&](const sim::ThresholdRung& r) {
+        rungs.push_back(r);
+        print_rung(r);
+      });
+    }
     core::Provenance prov =
         core::Provenance::Current(global_.command_line, thr_binder_->ResolvedToml());
     prov.seeds["placement"] = thr_o_.base.seed;
@@ -381,8 +428,10 @@ class DemCommand : public Command {
     add("M_moving_se", "rho_p d", [](const auto& r) { return r.M_moving_se; });
     add("Q_last_quarter", "rho_p d U", [](const auto& r) { return r.Q_last_quarter; });
     add("alive", "1", [](const auto& r) { return r.alive ? 1.0 : 0.0; });
-    if (auto st = core::WriteCsv(t, dir / "threshold_rungs.csv", prov.ToCsvComments()); !st) {
-      return ReportError(st.error());
+    if (!thr_refit_) {  // a refit keeps the ladder's own table and its provenance
+      if (auto st = core::WriteCsv(t, dir / "threshold_rungs.csv", prov.ToCsvComments()); !st) {
+        return ReportError(st.error());
+      }
     }
     if (!res) return ReportError(res.error());
     nlohmann::json j;
@@ -392,7 +441,9 @@ class DemCommand : public Command {
     j["fit"] = {{"load", res->fit},
                 {"intercept", res->intercept},
                 {"slope", res->slope},
-                {"rungs", res->fitted_rungs}};
+                {"rungs", res->fitted_rungs},
+                {"lowest_rungs_option", thr_o_.fit_rungs},
+                {"refit_of_a_finished_ladder", thr_refit_}};
     j["lowest_sustained_theta"] = res->lowest_alive;
     j["highest_dead_theta"] = res->highest_dead;
     j["confirmed_by_a_dead_rung"] = res->confirmed;
@@ -426,7 +477,15 @@ class DemCommand : public Command {
     line.label = "weighted linear fit";
     line.style = core::PlotSeries::Style::kLine;
     line.line_style = 2;
-    for (double x : {res->theta_t, res->lowest_alive > 0 ? rungs.front().theta : res->theta_t}) {
+    double fit_top = res->theta_t;  // the highest fitted rung
+    {
+      size_t end = 0;
+      while (end < rungs.size() && rungs[end].alive) ++end;
+      if (end >= static_cast<size_t>(res->fitted_rungs) && res->fitted_rungs > 0) {
+        fit_top = rungs[end - static_cast<size_t>(res->fitted_rungs)].theta;
+      }
+    }
+    for (double x : {res->theta_t, fit_top}) {
       line.x.push_back(x);
       line.y.push_back(res->intercept + res->slope * x);
     }
@@ -437,7 +496,8 @@ class DemCommand : public Command {
       return ReportError(st.error());
     }
     fmt::print(
-        "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over {} sustained rungs); "
+        "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over the lowest {} sustained "
+        "rungs); "
         "lowest sustained rung {:.4g}, {} (paper: {:g})\nwrote {}/threshold.json, "
         "threshold_rungs.csv, threshold.png\n",
         res->theta_t, 2 * res->theta_t_se, res->fit, res->fitted_rungs, res->lowest_alive,
@@ -457,6 +517,7 @@ class DemCommand : public Command {
   std::string thr_config_;
   sim::TransportOptions thr_base_;
   sim::ThresholdOptions thr_o_;
+  bool thr_refit_ = false;
   std::unique_ptr<OptionBinder> binder_;
   std::string config_, output_dir_, resume_, sweep_file_;
   long max_steps_ = 0;
