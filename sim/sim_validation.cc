@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "sim/dem_output.h"
+#include "sim/test_cases.h"
 #include "sim/transport_run.h"
 
 namespace splash::sim {
@@ -38,17 +39,8 @@ void ExpectClosed(const TransportOptions& o, const char* name) {
 
 TEST(SimValidation, BedloadClosesWithTheFullTolerances) {
   // s = 2 at 2 Theta_t on a 24 d box (data_samples/dem/quick_bedload.toml, 10x its averaging).
-  TransportOptions o;
-  o.s = 2;
-  o.theta_ratio = 2;
-  o.length_x = 24;
-  o.bed_depth = 5;
-  o.fluid_height = 60;
-  o.spinup_time = 60;
+  TransportOptions o = SmallBedload();
   o.averaging_time = 600;
-  o.profile_height = 30;
-  o.seed = 7;
-  o.threads = 1;
   ExpectClosed(o, "bedload s=2, 2 Theta_t, L_x 24 d");
 }
 

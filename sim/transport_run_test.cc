@@ -8,26 +8,12 @@
 #include <fstream>
 
 #include "sim/dem_output.h"
+#include "sim/test_cases.h"
 
 namespace splash::sim {
 namespace {
 
 // A small bedload run (s = 2, Theta = 2 Theta_t): a few seconds of CPU.
-TransportOptions SmallBedload() {
-  TransportOptions o;
-  o.s = 2;
-  o.theta_ratio = 2;
-  o.length_x = 24;
-  o.bed_depth = 5;
-  o.fluid_height = 60;
-  o.spinup_time = 60;
-  o.averaging_time = 60;
-  o.profile_height = 30;
-  o.seed = 7;
-  o.threads = 1;  // results do not depend on it (tested below); one thread shares ctest -j best
-  return o;
-}
-
 TransportOptions Tiny() {
   TransportOptions o = SmallBedload();
   o.length_x = 12;
