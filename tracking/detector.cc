@@ -1,11 +1,12 @@
 #include "tracking/detector.h"
 
-#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
 #include <omp.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace splash::tracking {
 namespace {
@@ -17,43 +18,68 @@ double Median(std::vector<float>& v) {
   return v[mid];
 }
 
-// Residuals of a Gaussian spot A exp(-r^2/(2 s^2)) + b over a window; parameters
-// p = (x0, y0, A, s, b).
-class GaussianSpotCost : public ceres::CostFunction {
- public:
-  GaussianSpotCost(const cv::Mat& img, int c0, int r0, int w, int h)
-      : img_(img), c0_(c0), r0_(r0), w_(w), h_(h) {
-    set_num_residuals(w * h);
-    mutable_parameter_block_sizes()->push_back(5);
-  }
-  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double* p = params[0];
+// Residuals of a Gaussian spot A exp(-r^2/(2 s^2)) + b over a w x h window, for Ceres'
+// TinySolver (a small dense Levenberg-Marquardt without the set-up cost of ceres::Solve: the fit
+// of one spot takes a few microseconds); parameters p = (x0, y0, A, s, b); the Jacobian is
+// column-major, as TinySolver expects.
+struct GaussianSpotCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 5 };
+  GaussianSpotCost(const cv::Mat* image, int col0, int row0, int width, int height)
+      : img(image), c0(col0), r0(row0), w(width), h(height), ex(width), ey(height) {}
+  const cv::Mat* img;
+  int c0, r0, w, h;
+  mutable std::vector<double> ex, ey;  // the separable factors exp(-dx^2/2s^2), exp(-dy^2/2s^2)
+  int NumResiduals() const { return w * h; }
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
     const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
-    const double inv = 1.0 / (2 * s * s);
+    const double inv = 1.0 / (2 * s * s), inv_s2 = 1.0 / (s * s);
+    for (int c = 0; c < w; ++c) ex[c] = std::exp(-(c0 + c - x0) * (c0 + c - x0) * inv);
+    for (int r = 0; r < h; ++r) ey[r] = std::exp(-(r0 + r - y0) * (r0 + r - y0) * inv);
+    const int n = w * h;
     int k = 0;
-    for (int r = 0; r < h_; ++r) {
-      const float* row = img_.ptr<float>(r0_ + r);
-      const double dy = r0_ + r - y0;
-      for (int c = 0; c < w_; ++c, ++k) {
-        const double dx = c0_ + c - x0;
-        const double e = std::exp(-(dx * dx + dy * dy) * inv);
-        residuals[k] = a * e + b - row[c0_ + c];
-        if (jacobians && jacobians[0]) {
-          double* j = jacobians[0] + 5 * k;
-          j[0] = a * e * dx / (s * s);
-          j[1] = a * e * dy / (s * s);
-          j[2] = e;
-          j[3] = a * e * (dx * dx + dy * dy) / (s * s * s);
-          j[4] = 1;
+    for (int r = 0; r < h; ++r) {
+      const float* row = img->ptr<float>(r0 + r);
+      const double dy = r0 + r - y0;
+      for (int c = 0; c < w; ++c, ++k) {
+        const double dx = c0 + c - x0;
+        const double r2 = dx * dx + dy * dy;
+        const double e = ex[c] * ey[r];
+        residuals[k] = a * e + b - row[c0 + c];
+        if (jacobian) {
+          const double ae = a * e * inv_s2;
+          jacobian[k] = ae * dx;
+          jacobian[n + k] = ae * dy;
+          jacobian[2 * n + k] = e;
+          jacobian[3 * n + k] = ae * r2 / s;
+          jacobian[4 * n + k] = 1;
         }
       }
     }
     return true;
   }
+};
 
- private:
-  const cv::Mat& img_;
-  int c0_, r0_, w_, h_;
+// Fits p = (x0, y0, A, s, b) in place with a stopping rule relative to `scale` (the sum of
+// squared pixel values: TinySolver's function tolerance is absolute); returns the final cost
+// 1/2 sum r^2, NaN when the solution is not finite.
+double FitSpot(const GaussianSpotCost& cost, double scale, double* p) {
+  thread_local ceres::TinySolver<GaussianSpotCost> solver;
+  solver.options.max_num_iterations = 25;
+  solver.options.function_tolerance = 1e-10 * std::max(scale, 1e-30);
+  solver.options.gradient_tolerance = 1e-14 * std::max(scale, 1e-30);
+  Eigen::Matrix<double, 5, 1> pv(p);
+  const auto& sum = solver.Solve(cost, &pv);
+  for (int i = 0; i < 5; ++i) p[i] = pv[i];
+  return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Per-thread buffers reused across frames: fresh multi-megabyte images each frame cost more in
+// page faults than the filtering itself.
+struct Workspace {
+  cv::Mat sub, smooth;
+  std::vector<float> sample;
+  std::vector<std::pair<int, int>> candidates;
 };
 
 }  // namespace
@@ -77,15 +103,21 @@ core::Status DetectorOptions::Validate() const {
 
 std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
                                     const DetectorOptions& o, FrameNoise* noise_out) {
-  cv::Mat sub = frame - background;
-  cv::Mat smooth;
+  thread_local Workspace ws;
+  cv::Mat& sub = ws.sub;
+  cv::Mat& smooth = ws.smooth;
+  cv::subtract(frame, background, sub);
   cv::GaussianBlur(sub, smooth, cv::Size(0, 0), o.spot_sigma_px);
-  // Noise of the smoothed image from a subsample (robust: median and MAD).
-  std::vector<float> sample;
-  sample.reserve(smooth.total() / 16 + 1);
-  for (int r = 0; r < smooth.rows; r += 4) {
+  // Noise of the smoothed image from a subsample (robust: median and MAD): every 4th pixel in
+  // each direction, sparser on large frames so that ~16 000 values are sorted (the MAD's
+  // relative standard error is then ~1 %).
+  std::vector<float>& sample = ws.sample;
+  sample.clear();
+  const int stride =
+      std::max(4, static_cast<int>(std::sqrt(static_cast<double>(smooth.total()) / 16384)));
+  for (int r = 0; r < smooth.rows; r += stride) {
     const float* p = smooth.ptr<float>(r);
-    for (int c = 0; c < smooth.cols; c += 4) sample.push_back(p[c]);
+    for (int c = 0; c < smooth.cols; c += stride) sample.push_back(p[c]);
   }
   const double med = Median(sample);
   for (float& v : sample) v = std::fabs(v - static_cast<float>(med));
@@ -94,18 +126,25 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::ceil(2.5 * o.spot_sigma_px)) + 1;
-  cv::Mat dil;
-  cv::dilate(smooth, dil, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
-  // Candidates in raster order, then refined independently (in parallel: the result does not
-  // depend on the thread count).
-  std::vector<std::pair<int, int>> candidates;
+  // Candidates: pixels above the threshold that are a maximum of their 3 x 3 neighbourhood (a
+  // grey dilation tested only where the threshold is passed), in raster order, then refined
+  // independently (in parallel: the result does not depend on the thread count).
+  std::vector<std::pair<int, int>>& candidates = ws.candidates;
+  candidates.clear();
+  const float thr = static_cast<float>(threshold);
   for (int r = radius; r < smooth.rows - radius; ++r) {
+    const float* up = smooth.ptr<float>(r - 1);
     const float* s = smooth.ptr<float>(r);
-    const float* d = dil.ptr<float>(r);
+    const float* dn = smooth.ptr<float>(r + 1);
     for (int c = radius; c < smooth.cols - radius; ++c) {
-      if (s[c] < threshold || s[c] < d[c]) continue;
+      const float v = s[c];
+      if (v < thr) continue;
+      if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
+          v < dn[c] || v < dn[c + 1]) {
+        continue;
+      }
       // Plateaus: keep the first maximum only.
-      if (c > 0 && s[c - 1] == s[c]) continue;
+      if (s[c - 1] >= v) continue;
       candidates.emplace_back(r, c);
     }
   }
@@ -217,23 +256,21 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
     if (o.gaussian_fit && det.ecc <= 0.3) {
       const int w = 2 * radius + 1;
-      ceres::Problem problem;
-      problem.AddResidualBlock(new GaussianSpotCost(sub, cx - radius, cy - radius, w, w), nullptr,
-                               p);
-      ceres::Solver::Options so;
-      so.linear_solver_type = ceres::DENSE_QR;
-      so.max_num_iterations = 25;
-      so.logging_type = ceres::SILENT;
-      ceres::Solver::Summary sum;
-      ceres::Solve(so, &problem, &sum);
-      const bool sane = sum.IsSolutionUsable() && std::fabs(p[0] - x) < 1.5 &&
+      double data2 = 0;  // scale of the cost, for a relative stopping rule
+      for (int rr = 0; rr < w; ++rr) {
+        const float* row = sub.ptr<float>(cy - radius + rr);
+        for (int cc = 0; cc < w; ++cc) data2 += row[cx - radius + cc] * row[cx - radius + cc];
+      }
+      const double final_cost =
+          FitSpot(GaussianSpotCost(&sub, cx - radius, cy - radius, w, w), data2, p);
+      const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
       if (sane) {
         x = p[0];
         y = p[1];
         det.amplitude = p[2];
         det.sigma_fit = p[3];
-        det.fit_rms = std::sqrt(2 * sum.final_cost / (w * w));
+        det.fit_rms = std::sqrt(2 * final_cost / (w * w));
       }
     }
     det.x = x;

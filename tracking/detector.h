@@ -1,10 +1,10 @@
 // Grain detection in one background-subtracted frame (trackpy-style locate, Crocker & Grier 1996):
 // Gaussian smoothing matched to the spot width, candidates at local maxima above a noise-based
 // threshold (median + threshold_sigma * MAD of the smoothed image), iterative intensity
-// centroid, then a least-squares Gaussian spot fit (Ceres, analytic Jacobian) that removes the
-// centroid's pixel locking. Second moments give size, eccentricity and, for elongated images,
-// the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin at the centre of
-// the top-left pixel, y down. Thread-safe (const; no shared state).
+// centroid, then a least-squares Gaussian spot fit (Ceres TinySolver, analytic Jacobian) that
+// removes the centroid's pixel locking. Second moments give size, eccentricity and, for elongated
+// images, the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin at the centre
+// of the top-left pixel, y down. Thread-safe (per-thread work buffers, reused across calls).
 #pragma once
 
 #include <opencv2/core.hpp>
