@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 namespace splash::tracking {
 namespace {
@@ -95,10 +94,8 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
   const int k = frame - t.last_frame;
   const TrackPoint& a = pts.back();
   if (pts.size() == 1) {
-    const double dx = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
-    const double dy = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
-    *px = a.x + dx * k;
-    *py = a.y + dy * k;
+    *px = a.x + prior_dx_ * k;
+    *py = a.y + prior_dy_ * k;
     *gate = o_.new_track_radius_px + o_.gap_radius_growth_px * (k - 1);
     return;
   }
@@ -124,33 +121,50 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
 void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   const int nt = static_cast<int>(live_.size());
   const int nd = static_cast<int>(dets.size());
-  // Grid of detections.
-  const double cell = std::max(o_.search_radius_px, 4.0);
-  auto key = [&](double x, double y) {
-    const long cx = static_cast<long>(std::floor(x / cell));
-    const long cy = static_cast<long>(std::floor(y / cell));
-    return (cx << 32) ^ (cy & 0xffffffffL);
-  };
-  std::unordered_map<long, std::vector<int>> grid;
-  for (int j = 0; j < nd; ++j) grid[key(dets[j].x, dets[j].y)].push_back(j);
-  struct Edge {
-    int t, d;
-    double cost;
-  };
-  std::vector<Edge> edges;
-  std::vector<double> gate2(nt);
+  // Uniform grid of the detections in compressed rows (counting sort by cell): cells of at
+  // least the track gate, and about one detection per cell over their bounding box.
+  Workspace& w = ws_;
+  double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+  for (int j = 0; j < nd; ++j) {
+    xmin = j ? std::min(xmin, dets[j].x) : dets[j].x;
+    xmax = j ? std::max(xmax, dets[j].x) : dets[j].x;
+    ymin = j ? std::min(ymin, dets[j].y) : dets[j].y;
+    ymax = j ? std::max(ymax, dets[j].y) : dets[j].y;
+  }
+  const double area = std::max((xmax - xmin) * (ymax - ymin), 1.0);
+  const double cell = std::max({o_.search_radius_px, 4.0, std::sqrt(area / std::max(nd, 1))});
+  const long gnx = static_cast<long>((xmax - xmin) / cell) + 1;
+  const long gny = static_cast<long>((ymax - ymin) / cell) + 1;
+  auto cell_x = [&](double x) { return static_cast<long>(std::floor((x - xmin) / cell)); };
+  auto cell_y = [&](double y) { return static_cast<long>(std::floor((y - ymin) / cell)); };
+  w.cell_start.assign(static_cast<size_t>(gnx * gny) + 1, 0);
+  w.cell_of.resize(nd);
+  for (int j = 0; j < nd; ++j) {
+    w.cell_of[j] = static_cast<int>(cell_y(dets[j].y) * gnx + cell_x(dets[j].x));
+    ++w.cell_start[w.cell_of[j] + 1];
+  }
+  for (size_t c = 1; c < w.cell_start.size(); ++c) w.cell_start[c] += w.cell_start[c - 1];
+  w.cell_items.resize(nd);
+  w.fill.assign(w.cell_start.begin(), w.cell_start.end() - 1);
+  for (int j = 0; j < nd; ++j) w.cell_items[w.fill[w.cell_of[j]]++] = j;
+  // The mean-flow prior of one-point tracks, once per frame.
+  prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
+  prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
+  std::vector<Edge>& edges = w.edges;
+  edges.clear();
+  std::vector<double>& gate2 = w.gate2;
+  gate2.resize(nt);
   for (int i = 0; i < nt; ++i) {
     double px, py, gate;
     Predict(live_[i], frame, &px, &py, &gate);
     gate2[i] = gate * gate;
-    const long r = static_cast<long>(std::ceil(gate / cell));
-    const long cx = static_cast<long>(std::floor(px / cell));
-    const long cy = static_cast<long>(std::floor(py / cell));
-    for (long gx = cx - r; gx <= cx + r; ++gx) {
-      for (long gy = cy - r; gy <= cy + r; ++gy) {
-        auto it = grid.find((gx << 32) ^ (gy & 0xffffffffL));
-        if (it == grid.end()) continue;
-        for (int j : it->second) {
+    const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
+    const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
+    for (long gy = y0; gy <= y1; ++gy) {
+      for (long gx = x0; gx <= x1; ++gx) {
+        const long c = gy * gnx + gx;
+        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
+          const int j = w.cell_items[q];
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
           if (d2 <= gate2[i]) edges.push_back({i, j, d2});
@@ -158,25 +172,52 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       }
     }
   }
-  // Components of the bipartite graph (tracks 0..nt-1, detections nt..nt+nd-1).
+  // Components of the bipartite graph (tracks 0..nt-1, detections nt..nt+nd-1), their edges
+  // grouped by component root (counting sort).
   UnionFind uf(nt + nd);
   for (const Edge& e : edges) uf.Unite(e.t, nt + e.d);
-  std::unordered_map<int, std::vector<int>> comp_edges;
-  for (size_t k = 0; k < edges.size(); ++k)
-    comp_edges[uf.Find(edges[k].t)].push_back(static_cast<int>(k));
+  w.comp_start.assign(static_cast<size_t>(nt + nd) + 1, 0);
+  for (const Edge& e : edges) ++w.comp_start[uf.Find(e.t) + 1];
+  for (size_t c = 1; c < w.comp_start.size(); ++c) w.comp_start[c] += w.comp_start[c - 1];
+  w.comp_edges.resize(edges.size());
+  w.fill.assign(w.comp_start.begin(), w.comp_start.end() - 1);
+  for (size_t k = 0; k < edges.size(); ++k) {
+    w.comp_edges[w.fill[uf.Find(edges[k].t)]++] = static_cast<int>(k);
+  }
   std::vector<int> det_to_track(nd, -1), track_to_det(nt, -1);
-  for (auto& [root, eidx] : comp_edges) {
-    std::vector<int> ts, ds;
-    std::unordered_map<int, int> tpos, dpos;
-    for (int k : eidx) {
-      if (tpos.emplace(edges[k].t, ts.size()).second) ts.push_back(edges[k].t);
-      if (dpos.emplace(edges[k].d, ds.size()).second) ds.push_back(edges[k].d);
+  w.tpos.assign(nt, -1);
+  w.dpos.assign(nd, -1);
+  for (int root = 0; root < nt + nd; ++root) {
+    const int e0 = w.comp_start[root], e1 = w.comp_start[root + 1];
+    if (e0 == e1) continue;
+    if (e1 - e0 == 1) {
+      // One track, one detection: the link (d2 <= the gate) always beats leaving both unlinked.
+      const Edge& e = edges[w.comp_edges[e0]];
+      track_to_det[e.t] = e.d;
+      det_to_track[e.d] = e.t;
+      stats_.largest_component = std::max<long>(stats_.largest_component, 2);
+      continue;
+    }
+    std::vector<int>& ts = w.ts;
+    std::vector<int>& ds = w.ds;
+    ts.clear();
+    ds.clear();
+    for (int q = e0; q < e1; ++q) {
+      const Edge& e = edges[w.comp_edges[q]];
+      if (w.tpos[e.t] < 0) {
+        w.tpos[e.t] = static_cast<int>(ts.size());
+        ts.push_back(e.t);
+      }
+      if (w.dpos[e.d] < 0) {
+        w.dpos[e.d] = static_cast<int>(ds.size());
+        ds.push_back(e.d);
+      }
     }
     const int a = static_cast<int>(ts.size()), b = static_cast<int>(ds.size());
     stats_.largest_component = std::max<long>(stats_.largest_component, a + b);
     if (a + b > o_.max_component) {
       ++stats_.greedy_components;
-      std::vector<int> order(eidx);
+      std::vector<int> order(w.comp_edges.begin() + e0, w.comp_edges.begin() + e1);
       std::sort(order.begin(), order.end(),
                 [&](int x, int y) { return edges[x].cost < edges[y].cost; });
       for (int k : order) {
@@ -185,34 +226,42 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           det_to_track[edges[k].d] = edges[k].t;
         }
       }
-      continue;
-    }
-    // Square (a + b) problem: real links, "track unlinked" and "detection unlinked" dummies.
-    const int n = a + b;
-    const double big = 1e18;
-    std::vector<double> cost(static_cast<size_t>(n) * n, big);
-    for (int k : eidx) cost[tpos[edges[k].t] * n + dpos[edges[k].d]] = edges[k].cost;
-    for (int i = 0; i < a; ++i) cost[i * n + b + i] = gate2[ts[i]];  // track i ends or gaps
-    for (int j = 0; j < b; ++j) {
-      // Detection j starts a new track: dummy row a + j, real column j.
-      double g = 0;
-      for (int k : eidx) {
-        if (edges[k].d == ds[j]) g = std::max(g, gate2[edges[k].t]);
+    } else {
+      // Square (a + b) problem: real links, "track unlinked" and "detection unlinked" dummies.
+      const int n = a + b;
+      const double big = 1e18;
+      std::vector<double>& cost = w.cost;
+      cost.assign(static_cast<size_t>(n) * n, big);
+      std::vector<double>& det_gate = w.det_gate;  // detection j unlinked: its largest gate
+      det_gate.assign(b, 0);
+      for (int q = e0; q < e1; ++q) {
+        const Edge& e = edges[w.comp_edges[q]];
+        cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
+        det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], gate2[e.t]);
       }
-      cost[(a + j) * n + j] = g;
-      for (int i = 0; i < a; ++i) cost[(a + j) * n + b + i] = 0;  // dummy-dummy
-    }
-    const std::vector<int> sol = SolveAssignment(cost, n, n);
-    for (int i = 0; i < a; ++i) {
-      const int j = sol[i];
-      if (j >= 0 && j < b && cost[i * n + j] < big) {
-        track_to_det[ts[i]] = ds[j];
-        det_to_track[ds[j]] = ts[i];
+      for (int i = 0; i < a; ++i) cost[i * n + b + i] = gate2[ts[i]];  // track i ends or gaps
+      for (int j = 0; j < b; ++j) {
+        // Detection j starts a new track: dummy row a + j, real column j.
+        cost[(a + j) * n + j] = det_gate[j];
+        for (int i = 0; i < a; ++i) cost[(a + j) * n + b + i] = 0;  // dummy-dummy
+      }
+      const std::vector<int> sol = SolveAssignment(cost, n, n);
+      for (int i = 0; i < a; ++i) {
+        const int j = sol[i];
+        if (j >= 0 && j < b && cost[i * n + j] < big) {
+          track_to_det[ts[i]] = ds[j];
+          det_to_track[ds[j]] = ts[i];
+        }
       }
     }
+    for (int t : ts) w.tpos[t] = -1;
+    for (int d : ds) w.dpos[d] = -1;
   }
   // Apply links, collect displacement statistics.
-  std::vector<double> dxs, dys;
+  std::vector<double>& dxs = w.dxs;
+  std::vector<double>& dys = w.dys;
+  dxs.clear();
+  dys.clear();
   std::vector<Live> next;
   next.reserve(live_.size() + nd);
   for (int i = 0; i < nt; ++i) {

@@ -64,8 +64,20 @@ class Linker {
     Track track;
     int last_frame;
   };
+  struct Edge {
+    int t, d;
+    double cost;
+  };
+  struct Workspace {  // per-frame buffers, kept to avoid reallocation
+    std::vector<int> cell_start, cell_of, cell_items, fill, comp_start, comp_edges, tpos, dpos, ts,
+        ds;
+    std::vector<Edge> edges;
+    std::vector<double> gate2, cost, det_gate, dxs, dys;
+  };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
   LinkerOptions o_;
+  Workspace ws_;
+  double prior_dx_ = 0, prior_dy_ = 0;  // mean-flow prior of this frame
   std::vector<Live> live_;
   std::vector<Track> finished_;
   long next_id_ = 0;

@@ -112,5 +112,39 @@ TEST(VelocityFitTest, UncertaintyFollowsTheResiduals) {
   EXPECT_NEAR((mean_sigma / n) / std::sqrt(err2 / n), 1.0, 0.1);
 }
 
+// The detection grid covers the bounding box of each frame's detections: a single grain whose
+// prediction lands off that box edge (negative coordinates, far from the others) still links,
+// and a frame with one detection or none is handled.
+TEST(LinkerTest, LinksAcrossTheGridEdgesAndSparseFrames) {
+  LinkerOptions o;
+  o.prior_dx_px = 3;
+  Linker linker(o);
+  auto det = [](int f, double x, double y) {
+    Detection d;
+    d.frame = f;
+    d.x = x;
+    d.y = y;
+    return d;
+  };
+  for (int f = 0; f < 8; ++f) {
+    std::vector<Detection> ds;
+    ds.push_back(det(f, -30 + 3.0 * f, -5 - 0.5 * f));  // moves out of the top-left corner
+    if (f % 2 == 0) ds.push_back(det(f, 900 + 3.0 * f, 700));
+    if (f == 5) ds.clear();  // an empty frame, bridged (max_gap 2)
+    linker.AddFrame(f, ds);
+  }
+  linker.Finish();
+  std::vector<Track> tracks = linker.TakeFinished();
+  ASSERT_FALSE(tracks.empty());
+  std::sort(tracks.begin(), tracks.end(),
+            [](const Track& a, const Track& b) { return a.points.size() > b.points.size(); });
+  EXPECT_EQ(tracks[0].points.size(), 7u);  // frames 0-4, 6, 7
+  for (const TrackPoint& p : tracks[0].points) EXPECT_LT(p.x, 0);
+  ASSERT_EQ(tracks.size(), 2u);
+  EXPECT_EQ(tracks[1].points.size(), 4u);  // frames 0, 2, 4, 6
+  for (const TrackPoint& p : tracks[1].points) EXPECT_GT(p.x, 800);
+  EXPECT_EQ(linker.stats().gap_links, 4);  // 4 -> 6 for the first grain, every link of the second
+}
+
 }  // namespace
 }  // namespace splash::tracking
