@@ -363,14 +363,37 @@ const cv::Mat& BackgroundModel::Current() {
   stale_ = false;
   const int n = static_cast<int>(frames_.size());
   median_.create(frames_[0].size(), CV_32F);
-#pragma omp parallel for schedule(static)
-  for (int r = 0; r < median_.rows; ++r) {
-    std::vector<float> v(n);
-    float* out = median_.ptr<float>(r);
-    for (int c = 0; c < median_.cols; ++c) {
-      for (int k = 0; k < n; ++k) v[k] = frames_[k].ptr<float>(r)[c];
-      std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-      out[c] = v[n / 2];
+  // Per row, blocks of kBlock pixels: the n values of each pixel are sorted by an odd-even
+  // transposition network of branch-free min/max steps that the compiler vectorises across the
+  // block (n passes; the result is the exact upper median, as std::nth_element gives).
+  constexpr int kBlock = 64;
+  const int cols = median_.cols;
+#pragma omp parallel
+  {
+    std::vector<float> buf(static_cast<size_t>(n) * kBlock);
+#pragma omp for schedule(static)
+    for (int r = 0; r < median_.rows; ++r) {
+      float* out = median_.ptr<float>(r);
+      for (int c0 = 0; c0 < cols; c0 += kBlock) {
+        const int bw = std::min(kBlock, cols - c0);
+        for (int k = 0; k < n; ++k) {
+          const float* src = frames_[k].ptr<float>(r) + c0;
+          std::copy(src, src + bw, buf.begin() + static_cast<size_t>(k) * kBlock);
+        }
+        for (int pass = 0; pass < n; ++pass) {
+          for (int i = pass % 2; i + 1 < n; i += 2) {
+            float* a = buf.data() + static_cast<size_t>(i) * kBlock;
+            float* b = a + kBlock;
+            for (int c = 0; c < kBlock; ++c) {
+              const float lo = std::min(a[c], b[c]), hi = std::max(a[c], b[c]);
+              a[c] = lo;
+              b[c] = hi;
+            }
+          }
+        }
+        const float* mid = buf.data() + static_cast<size_t>(n / 2) * kBlock;
+        std::copy(mid, mid + bw, out + c0);
+      }
     }
   }
   return median_;

@@ -1,7 +1,9 @@
 #include "tracking/detector.h"
 
 #include <gtest/gtest.h>
+
 #include <omp.h>
+#include <algorithm>
 
 #include <cmath>
 #include <random>
@@ -125,6 +127,33 @@ TEST(DetectorTest, BackgroundModelIsTheTemporalMedian) {
   EXPECT_FLOAT_EQ(bg.Current().at<float>(2, 2), 0.3f);
   bg.Add(cv::Mat(4, 4, CV_32F, cv::Scalar(0.05f)));  // replaces the oldest (0.1)
   EXPECT_FLOAT_EQ(bg.Current().at<float>(0, 0), 0.3f);
+}
+
+// The sorting-network median equals std::nth_element's (upper) median pixel by pixel, for odd
+// and even windows, while the window fills, and on a width that is not a multiple of the block.
+TEST(DetectorTest, BackgroundMedianMatchesNthElementPerPixel) {
+  for (int window : {15, 8}) {
+    BackgroundModel bg(window, 1);
+    std::vector<cv::Mat> frames;
+    cv::RNG rng(window);
+    for (int f = 0; f < window + 3; ++f) {
+      cv::Mat m(7, 150, CV_32F);
+      rng.fill(m, cv::RNG::UNIFORM, 0.0, 1.0);
+      frames.push_back(m);
+      bg.Add(m);
+      const int first = std::max(0, static_cast<int>(frames.size()) - window);
+      const cv::Mat& med = bg.Current();
+      for (int r = 0; r < m.rows; ++r) {
+        for (int c = 0; c < m.cols; ++c) {
+          std::vector<float> v;
+          for (size_t k = first; k < frames.size(); ++k) v.push_back(frames[k].at<float>(r, c));
+          std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+          ASSERT_EQ(med.at<float>(r, c), v[v.size() / 2])
+              << window << " " << f << " " << r << " " << c;
+        }
+      }
+    }
+  }
 }
 
 TEST(DetectorTest, OptionsValidateNamesField) {
