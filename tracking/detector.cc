@@ -25,11 +25,13 @@ double Median(std::vector<float>& v) {
 struct GaussianSpotCost {
   using Scalar = double;
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 5 };
-  GaussianSpotCost(const cv::Mat* image, int col0, int row0, int width, int height)
-      : img(image), c0(col0), r0(row0), w(width), h(height), ex(width), ey(height) {}
+  GaussianSpotCost(const cv::Mat* image, int col0, int row0, int width, int height,
+                   const std::vector<unsigned char>* use = nullptr)
+      : img(image), c0(col0), r0(row0), w(width), h(height), mask(use), ex(width), ey(height) {}
   const cv::Mat* img;
   int c0, r0, w, h;
-  mutable std::vector<double> ex, ey;  // the separable factors exp(-dx^2/2s^2), exp(-dy^2/2s^2)
+  const std::vector<unsigned char>* mask;  // w x h, 0: pixel left out (a neighbour's); null: all
+  mutable std::vector<double> ex, ey;      // the separable factors exp(-dx^2/2s^2), exp(-dy^2/2s^2)
   int NumResiduals() const { return w * h; }
   bool operator()(const double* p, double* residuals, double* jacobian) const {
     const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
@@ -45,6 +47,13 @@ struct GaussianSpotCost {
         const double dx = c0 + c - x0;
         const double r2 = dx * dx + dy * dy;
         const double e = ex[c] * ey[r];
+        if (mask && !(*mask)[k]) {
+          residuals[k] = 0;
+          if (jacobian) {
+            for (int q = 0; q < 5; ++q) jacobian[q * n + k] = 0;
+          }
+          continue;
+        }
         residuals[k] = a * e + b - row[c0 + c];
         if (jacobian) {
           const double ae = a * e * inv_s2;
@@ -80,6 +89,7 @@ struct Workspace {
   cv::Mat sub, smooth;
   std::vector<float> sample;
   std::vector<std::pair<int, int>> candidates;
+  std::vector<std::vector<int>> separate;
 };
 
 }  // namespace
@@ -95,6 +105,10 @@ core::Status DetectorOptions::Validate() const {
   }
   if (radius_px < 0)
     return core::Fail(ErrorCode::kInvalidArgument, "detect.radius_px must be >= 0");
+  if (!(split_saddle >= 0 && split_saddle < 1)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.split_saddle must be in [0, 1), got {}",
+                      split_saddle);
+  }
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
@@ -148,7 +162,48 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       candidates.emplace_back(r, c);
     }
   }
-  auto refine = [&](int r, int c, Detection* result) -> bool {
+  // Touching grains: two candidates closer than the fit window whose smoothed image dips between
+  // them below split_saddle x the lower peak are distinct grains (along one streak the smoothed
+  // image stays high between its maxima). Each then uses only the pixels nearer to itself than
+  // to the other (a Voronoi split of the windows) in its centroid, moments and fit.
+  std::vector<std::vector<int>>& separate = ws.separate;
+  separate.assign(candidates.size(), {});
+  if (o.split_saddle > 0) {
+    const int reach = 2 * radius;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      const auto [ri, ci] = candidates[i];
+      for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
+        const auto [rj, cj] = candidates[j];
+        if (std::abs(cj - ci) > reach) continue;
+        const float pi = smooth.at<float>(ri, ci), pj = smooth.at<float>(rj, cj);
+        const int steps = std::max(std::abs(cj - ci), std::abs(rj - ri));
+        float low = std::min(pi, pj);
+        for (int k = 1; k < steps; ++k) {
+          const int rr =
+              static_cast<int>(std::lround(ri + (rj - ri) * static_cast<double>(k) / steps));
+          const int cc =
+              static_cast<int>(std::lround(ci + (cj - ci) * static_cast<double>(k) / steps));
+          low = std::min(low, smooth.at<float>(rr, cc));
+        }
+        if (low < o.split_saddle * std::min(pi, pj)) {
+          separate[i].push_back(static_cast<int>(j));
+          separate[j].push_back(static_cast<int>(i));
+        }
+      }
+    }
+  }
+  auto refine = [&](int k_cand, Detection* result) -> bool {
+    const int r = candidates[k_cand].first, c = candidates[k_cand].second;
+    // Pixel (row, col) belongs to this grain unless it is nearer to a separate neighbour.
+    const std::vector<int>& others = separate[k_cand];
+    auto mine = [&](int row, int col) {
+      const int d0 = (row - r) * (row - r) + (col - c) * (col - c);
+      for (int q : others) {
+        const int dr = row - candidates[q].first, dc = col - candidates[q].second;
+        if (dr * dr + dc * dc < d0) return false;
+      }
+      return true;
+    };
     const float* s = smooth.ptr<float>(r);
     Detection det;
     det.frame = index;
@@ -161,7 +216,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       for (int rr = -radius; rr <= radius; ++rr) {
         const float* row = sub.ptr<float>(cy + rr);
         for (int cc = -radius; cc <= radius; ++cc) {
-          if (rr * rr + cc * cc > radius * radius) continue;
+          if (rr * rr + cc * cc > radius * radius || !mine(cy + rr, cx + cc)) continue;
           const double v = std::max(0.0f, row[cx + cc]);
           m += v;
           mx += v * (cx + cc);
@@ -186,7 +241,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       const float* row = sub.ptr<float>(cy + rr);
       const float* rawrow = frame.ptr<float>(cy + rr);
       for (int cc = -radius; cc <= radius; ++cc) {
-        if (rr * rr + cc * cc > radius * radius) continue;
+        if (rr * rr + cc * cc > radius * radius || !mine(cy + rr, cx + cc)) continue;
         const double v = row[cx + cc];
         const double dx = cx + cc - x, dy = cy + rr - y;
         m += v;
@@ -222,7 +277,10 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
           const float* row = sub.ptr<float>(row_i);
           for (int cc = -rr_max; cc <= rr_max; ++cc) {
             const int col_i = ccx + cc;
-            if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max) continue;
+            if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max ||
+                !mine(row_i, col_i)) {
+              continue;
+            }
             const double v = row[col_i];
             if (v < floor_v) continue;
             const double dx = cc, dy = rr;  // relative to the window centre (precision)
@@ -256,13 +314,24 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
     if (o.gaussian_fit && det.ecc <= 0.3) {
       const int w = 2 * radius + 1;
+      thread_local std::vector<unsigned char> use;
+      use.assign(static_cast<size_t>(w) * w, 1);
       double data2 = 0;  // scale of the cost, for a relative stopping rule
+      int used = 0;
       for (int rr = 0; rr < w; ++rr) {
         const float* row = sub.ptr<float>(cy - radius + rr);
-        for (int cc = 0; cc < w; ++cc) data2 += row[cx - radius + cc] * row[cx - radius + cc];
+        for (int cc = 0; cc < w; ++cc) {
+          if (!others.empty() && !mine(cy - radius + rr, cx - radius + cc)) {
+            use[rr * w + cc] = 0;
+            continue;
+          }
+          data2 += row[cx - radius + cc] * row[cx - radius + cc];
+          ++used;
+        }
       }
-      const double final_cost =
-          FitSpot(GaussianSpotCost(&sub, cx - radius, cy - radius, w, w), data2, p);
+      const double final_cost = FitSpot(
+          GaussianSpotCost(&sub, cx - radius, cy - radius, w, w, others.empty() ? nullptr : &use),
+          data2, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
       if (sane) {
@@ -270,7 +339,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         y = p[1];
         det.amplitude = p[2];
         det.sigma_fit = p[3];
-        det.fit_rms = std::sqrt(2 * final_cost / (w * w));
+        det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
     }
     det.x = x;
@@ -292,7 +361,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   std::vector<char> ok(candidates.size(), 0);
 #pragma omp parallel for schedule(dynamic, 16)
   for (size_t k = 0; k < candidates.size(); ++k) {
-    ok[k] = refine(candidates[k].first, candidates[k].second, &refined[k]) ? 1 : 0;
+    ok[k] = refine(static_cast<int>(k), &refined[k]) ? 1 : 0;
   }
   std::vector<Detection> out;
   for (size_t k = 0; k < candidates.size(); ++k) {

@@ -1,6 +1,8 @@
 // Grain detection in one background-subtracted frame (trackpy-style locate, Crocker & Grier 1996):
 // Gaussian smoothing matched to the spot width, candidates at local maxima above a noise-based
-// threshold (median + threshold_sigma * MAD of the smoothed image), iterative intensity
+// threshold (median + threshold_sigma * MAD of the smoothed image), touching grains split where
+// the smoothed image dips between two maxima (each grain then uses only the pixels nearer to it),
+// iterative intensity
 // centroid, then a least-squares Gaussian spot fit (Ceres TinySolver, analytic Jacobian) that
 // removes the centroid's pixel locking. Second moments give size, eccentricity and, for elongated
 // images, the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin at the centre
@@ -21,6 +23,9 @@ struct DetectorOptions {
   double threshold_sigma = 6.0;  // candidates above median + this many MADs (smoothed image)
   int radius_px = 0;             // half-size of the fit window; 0: ceil(2.5 sigma) + 1
   int centroid_iterations = 10;
+  // Touching grains are split when the smoothed image between two maxima dips below this
+  // fraction of the lower one (0: never split).
+  double split_saddle = 0.7;
   bool gaussian_fit = true;
   double min_mass = 0;  // filters (full-scale units * px^2)
   double max_size_px = 6.0;

@@ -4,6 +4,7 @@
 
 #include <omp.h>
 #include <algorithm>
+#include <cstdio>
 
 #include <cmath>
 #include <random>
@@ -83,6 +84,42 @@ TEST(DetectorTest, NoiseFreeSpotIsExact) {
   EXPECT_NEAR(dets[0].x, 100.37, 1e-3);
   EXPECT_NEAR(dets[0].y, 50.81, 1e-3);
   EXPECT_NEAR(dets[0].sigma_fit, r.SpotSigmaPx(230e-6), 1e-3);
+}
+
+// Two touching spots (5.5 px apart, sigma 1.3 px, amplitudes 0.6 and 0.3, noise-free; their
+// smoothed saddle is 0.86 of the dimmer peak, so split_saddle 0.9 splits them): with the split
+// each grain uses only its own side of the pair and both are found, the dimmer within 0.1 px
+// (the cut removes some of its light); without it the pair is one elongated detection between
+// them.
+TEST(DetectorTest, TouchingGrainsAreSplit) {
+  cv::Mat img(100, 100, CV_32F, cv::Scalar(0)), bg(100, 100, CV_32F, cv::Scalar(0));
+  const double sx[2] = {50.3, 55.8}, sy[2] = {50.6, 51.2}, amp[2] = {0.6, 0.3}, sig = 1.3;
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      double v = 0;
+      for (int k = 0; k < 2; ++k) {
+        v +=
+            amp[k] * std::exp(-(std::pow(c - sx[k], 2) + std::pow(r - sy[k], 2)) / (2 * sig * sig));
+      }
+      img.at<float>(r, c) = static_cast<float>(v);
+    }
+  }
+  auto error_of_dim_grain = [&](double split) {
+    DetectorOptions o;
+    o.spot_sigma_px = sig;
+    o.split_saddle = split;
+    double best = 1e9;
+    for (const Detection& d : DetectGrains(img, bg, 0, o)) {
+      best = std::min(best, std::hypot(d.x - sx[1], d.y - sy[1]));
+    }
+    return best;
+  };
+  const double split = error_of_dim_grain(0.9), merged = error_of_dim_grain(0);
+  EXPECT_LT(split, 0.1);
+  EXPECT_GT(merged, 2.0);
+  RecordProperty("dim_grain_error_split_px", std::to_string(split));
+  RecordProperty("dim_grain_error_unsplit_px", std::to_string(merged));
+  std::printf("dim grain centre error: %.4f px split, %.4f px without\n", split, merged);
 }
 
 TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
