@@ -2,11 +2,11 @@
 // Gaussian smoothing matched to the spot width, candidates at local maxima above a noise-based
 // threshold (median + threshold_sigma * MAD of the smoothed image), touching grains split where
 // the smoothed image dips between two maxima (each grain then uses only the pixels nearer to it),
-// iterative intensity
-// centroid, then a least-squares Gaussian spot fit (Ceres TinySolver, analytic Jacobian) that
-// removes the centroid's pixel locking. Second moments give size, eccentricity and, for elongated
-// images, the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin at the centre
-// of the top-left pixel, y down. Thread-safe (per-thread work buffers, reused across calls).
+// iterative intensity centroid, then a least-squares Gaussian spot fit (Ceres TinySolver, analytic
+// Jacobian) that removes the centroid's pixel locking. Second moments give size, eccentricity and,
+// for elongated images, the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin
+// at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers, reused across
+// calls).
 #pragma once
 
 #include <opencv2/core.hpp>
