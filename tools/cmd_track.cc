@@ -41,6 +41,8 @@ class TrackCommand : public Command {
                  "threshold in noise MADs");
     binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
     binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit, "Gaussian spot fit");
+    binder_->Add("detect.edge_margin_px", "", &o.detect.edge_margin_px,
+                 "candidates this far from the frame edge, px (-1: the fit radius)");
     binder_->Add("detect.split_saddle", "", &o.detect.split_saddle,
                  "split touching grains whose saddle is below this fraction of the lower peak");
     binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass, "minimum mass");

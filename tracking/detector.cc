@@ -109,6 +109,11 @@ core::Status DetectorOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.split_saddle must be in [0, 1), got {}",
                       split_saddle);
   }
+  if (edge_margin_px < -1) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.edge_margin_px must be >= 0 (or -1: the fit radius), got {}",
+                      edge_margin_px);
+  }
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
@@ -146,11 +151,37 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   std::vector<std::pair<int, int>>& candidates = ws.candidates;
   candidates.clear();
   const float thr = static_cast<float>(threshold);
-  for (int r = radius; r < smooth.rows - radius; ++r) {
+  // Candidates at least edge_margin from the frame edge (default: the fit radius, so that every
+  // window is whole; with a smaller margin the windows are clipped to the image); the first and
+  // last rows and columns take the bounds-checked test.
+  const int margin = o.edge_margin_px >= 0 ? o.edge_margin_px : radius;
+  auto border_max = [&](int r, int c) {
+    const float v = smooth.at<float>(r, c);
+    if (v < thr) return false;
+    for (int dr = -1; dr <= 1; ++dr) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        const int rr = r + dr, cc = c + dc;
+        if ((dr == 0 && dc == 0) || rr < 0 || cc < 0 || rr >= smooth.rows || cc >= smooth.cols) {
+          continue;
+        }
+        const float u = smooth.at<float>(rr, cc);
+        if (u > v || (dr == 0 && dc == -1 && u >= v)) return false;  // plateau: first only
+      }
+    }
+    return true;
+  };
+  for (int r = margin; r < smooth.rows - margin; ++r) {
+    if (r == 0 || r == smooth.rows - 1) {
+      for (int c = margin; c < smooth.cols - margin; ++c) {
+        if (border_max(r, c)) candidates.emplace_back(r, c);
+      }
+      continue;
+    }
     const float* up = smooth.ptr<float>(r - 1);
     const float* s = smooth.ptr<float>(r);
     const float* dn = smooth.ptr<float>(r + 1);
-    for (int c = radius; c < smooth.cols - radius; ++c) {
+    if (margin == 0 && border_max(r, 0)) candidates.emplace_back(r, 0);
+    for (int c = std::max(margin, 1); c < smooth.cols - std::max(margin, 1); ++c) {
       const float v = s[c];
       if (v < thr) continue;
       if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
@@ -161,7 +192,11 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       if (s[c - 1] >= v) continue;
       candidates.emplace_back(r, c);
     }
+    if (margin == 0 && smooth.cols > 1 && border_max(r, smooth.cols - 1)) {
+      candidates.emplace_back(r, smooth.cols - 1);
+    }
   }
+
   // Touching grains: two candidates closer than the fit window whose smoothed image dips between
   // them below split_saddle x the lower peak are distinct grains (along one streak the smoothed
   // image stays high between its maxima). Each then uses only the pixels nearer to itself than
@@ -211,11 +246,11 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     double x = c, y = r;
     for (int it = 0; it < o.centroid_iterations; ++it) {
       const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-      if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) break;
+      if (cx < 0 || cy < 0 || cx >= sub.cols || cy >= sub.rows) break;
       double m = 0, mx = 0, my = 0;
-      for (int rr = -radius; rr <= radius; ++rr) {
+      for (int rr = std::max(-radius, -cy); rr <= std::min(radius, sub.rows - 1 - cy); ++rr) {
         const float* row = sub.ptr<float>(cy + rr);
-        for (int cc = -radius; cc <= radius; ++cc) {
+        for (int cc = std::max(-radius, -cx); cc <= std::min(radius, sub.cols - 1 - cx); ++cc) {
           if (rr * rr + cc * cc > radius * radius || !mine(cy + rr, cx + cc)) continue;
           const double v = std::max(0.0f, row[cx + cc]);
           m += v;
@@ -231,16 +266,17 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       if (done) break;
     }
     const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-    if (cx < radius || cy < radius || cx >= sub.cols - radius || cy >= sub.rows - radius) {
-      return false;
-    }
+    if (cx < 0 || cy < 0 || cx >= sub.cols || cy >= sub.rows) return false;
+    // The window around the refined centre, clipped to the image.
+    const int wr0 = std::max(-radius, -cy), wr1 = std::min(radius, sub.rows - 1 - cy);
+    const int wc0 = std::max(-radius, -cx), wc1 = std::min(radius, sub.cols - 1 - cx);
     // Moments in the window around the refined centre.
     double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0;
     int npix = 0;
-    for (int rr = -radius; rr <= radius; ++rr) {
+    for (int rr = wr0; rr <= wr1; ++rr) {
       const float* row = sub.ptr<float>(cy + rr);
       const float* rawrow = frame.ptr<float>(cy + rr);
-      for (int cc = -radius; cc <= radius; ++cc) {
+      for (int cc = wc0; cc <= wc1; ++cc) {
         if (rr * rr + cc * cc > radius * radius || !mine(cy + rr, cx + cc)) continue;
         const double v = row[cx + cc];
         const double dx = cx + cc - x, dy = cy + rr - y;
@@ -313,25 +349,24 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     }
     double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
     if (o.gaussian_fit && det.ecc <= 0.3) {
-      const int w = 2 * radius + 1;
+      const int w = wc1 - wc0 + 1, h = wr1 - wr0 + 1, c0 = cx + wc0, r0 = cy + wr0;
       thread_local std::vector<unsigned char> use;
-      use.assign(static_cast<size_t>(w) * w, 1);
+      use.assign(static_cast<size_t>(w) * h, 1);
       double data2 = 0;  // scale of the cost, for a relative stopping rule
       int used = 0;
-      for (int rr = 0; rr < w; ++rr) {
-        const float* row = sub.ptr<float>(cy - radius + rr);
+      for (int rr = 0; rr < h; ++rr) {
+        const float* row = sub.ptr<float>(r0 + rr);
         for (int cc = 0; cc < w; ++cc) {
-          if (!others.empty() && !mine(cy - radius + rr, cx - radius + cc)) {
+          if (!others.empty() && !mine(r0 + rr, c0 + cc)) {
             use[rr * w + cc] = 0;
             continue;
           }
-          data2 += row[cx - radius + cc] * row[cx - radius + cc];
+          data2 += row[c0 + cc] * row[c0 + cc];
           ++used;
         }
       }
-      const double final_cost = FitSpot(
-          GaussianSpotCost(&sub, cx - radius, cy - radius, w, w, others.empty() ? nullptr : &use),
-          data2, p);
+      const double final_cost =
+          FitSpot(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
       if (sane) {
@@ -342,6 +377,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
     }
+    // A grain whose centre lies outside the frame (only its flank is in view) is not reported.
+    if (x < 0 || y < 0 || x > sub.cols - 1 || y > sub.rows - 1) return false;
     det.x = x;
     det.y = y;
     if (det.amplitude == 0) {

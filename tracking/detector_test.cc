@@ -122,6 +122,35 @@ TEST(DetectorTest, TouchingGrainsAreSplit) {
   std::printf("dim grain centre error: %.4f px split, %.4f px without\n", split, merged);
 }
 
+// With edge_margin_px 0, spots cut by the frame edge (centres 1.4 px from the left and 2.2 px
+// from the bottom edge, noise-free) are found and the fit on the clipped window recovers their
+// centres; the default margin (the fit radius) leaves them out.
+TEST(DetectorTest, SpotsAtTheFrameEdgeAreFitOnTheClippedWindow) {
+  cv::Mat img(60, 80, CV_32F, cv::Scalar(0)), bg(60, 80, CV_32F, cv::Scalar(0));
+  const double sx[2] = {1.4, 40.3}, sy[2] = {30.6, 57.8}, sig = 1.3;
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      double v = 0;
+      for (int k = 0; k < 2; ++k) {
+        v += 0.5 * std::exp(-(std::pow(c - sx[k], 2) + std::pow(r - sy[k], 2)) / (2 * sig * sig));
+      }
+      img.at<float>(r, c) = static_cast<float>(v);
+    }
+  }
+  DetectorOptions o;
+  o.spot_sigma_px = sig;
+  EXPECT_TRUE(DetectGrains(img, bg, 0, o).empty());
+  o.edge_margin_px = 0;
+  auto dets = DetectGrains(img, bg, 0, o);
+  ASSERT_EQ(dets.size(), 2u);
+  std::sort(dets.begin(), dets.end(),
+            [](const Detection& a, const Detection& b) { return a.x < b.x; });
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(dets[k].x, sx[k], 0.01) << k;
+    EXPECT_NEAR(dets[k].y, sy[k], 0.01) << k;
+  }
+}
+
 TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
   SceneOptions o = SpotScene(20, true);
   Renderer r(o);
