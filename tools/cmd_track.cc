@@ -51,6 +51,12 @@ class TrackCommand : public Command {
                  "gate around the prediction, px");
     binder_->Add("link.new_track_radius_px", "--new-track-radius", &o.link.new_track_radius_px,
                  "gate for one-point tracks, px");
+    binder_->Add("link.gate_sigma", "", &o.link.gate_sigma,
+                 "adaptive gate: this many rms prediction errors of the track (0: fixed gate)");
+    binder_->Add("link.min_search_radius_px", "", &o.link.min_search_radius_px,
+                 "smallest adaptive gate, px");
+    binder_->Add("link.established_first", "", &o.link.established_first,
+                 "assign tracks with >= 2 points before one-point tracks");
     binder_->Add("link.max_gap", "--max-gap", &o.link.max_gap, "missing frames bridged");
     binder_->Add("link.gap_radius_growth_px", "", &o.link.gap_radius_growth_px,
                  "gate growth per missing frame, px");

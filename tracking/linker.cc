@@ -32,6 +32,13 @@ core::Status LinkerOptions::Validate() const {
   if (gap_radius_growth_px < 0) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.gap_radius_growth_px must be >= 0");
   }
+  if (!(gate_sigma >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "link.gate_sigma must be >= 0");
+  }
+  if (!(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "link.min_search_radius_px must be in (0, search_radius_px]");
+  }
   if (max_component < 2) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.max_component must be >= 2");
   }
@@ -115,7 +122,12 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
   const double vy = (a.y - b.y) / dt1 + 0.5 * ay * dt1;
   *px = a.x + vx * k + 0.5 * ax * k * k;
   *py = a.y + vy * k + 0.5 * ay * k * k;
-  *gate = o_.search_radius_px + o_.gap_radius_growth_px * (k - 1);
+  double base = o_.search_radius_px;
+  if (o_.gate_sigma > 0 && t.innovations >= 2) {
+    base = std::clamp(o_.gate_sigma * std::sqrt(t.innovation2), o_.min_search_radius_px,
+                      o_.search_radius_px);
+  }
+  *gate = base + o_.gap_radius_growth_px * (k - 1);
 }
 
 void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
@@ -150,14 +162,18 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   // The mean-flow prior of one-point tracks, once per frame.
   prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
   prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
-  std::vector<Edge>& edges = w.edges;
-  edges.clear();
+  std::vector<Edge>& gated = w.edges;
+  gated.clear();
   std::vector<double>& gate2 = w.gate2;
   gate2.resize(nt);
+  w.pred_x.resize(nt);
+  w.pred_y.resize(nt);
   for (int i = 0; i < nt; ++i) {
     double px, py, gate;
     Predict(live_[i], frame, &px, &py, &gate);
     gate2[i] = gate * gate;
+    w.pred_x[i] = px;
+    w.pred_y[i] = py;
     const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
     const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
     for (long gy = y0; gy <= y1; ++gy) {
@@ -167,95 +183,109 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           const int j = w.cell_items[q];
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
-          if (d2 <= gate2[i]) edges.push_back({i, j, d2});
+          if (d2 <= gate2[i]) gated.push_back({i, j, d2});
         }
       }
     }
   }
-  // Components of the bipartite graph (tracks 0..nt-1, detections nt..nt+nd-1), their edges
-  // grouped by component root (counting sort).
-  UnionFind uf(nt + nd);
-  for (const Edge& e : edges) uf.Unite(e.t, nt + e.d);
-  w.comp_start.assign(static_cast<size_t>(nt + nd) + 1, 0);
-  for (const Edge& e : edges) ++w.comp_start[uf.Find(e.t) + 1];
-  for (size_t c = 1; c < w.comp_start.size(); ++c) w.comp_start[c] += w.comp_start[c - 1];
-  w.comp_edges.resize(edges.size());
-  w.fill.assign(w.comp_start.begin(), w.comp_start.end() - 1);
-  for (size_t k = 0; k < edges.size(); ++k) {
-    w.comp_edges[w.fill[uf.Find(edges[k].t)]++] = static_cast<int>(k);
-  }
+  // The assignment in two stages (a matching cascade): tracks with >= 2 points first, then
+  // one-point tracks for the detections left, so that a new track's wide gate cannot take a
+  // detection from an established track (with one stage, leaving the established track unlinked
+  // costs only its small gate^2).
   std::vector<int> det_to_track(nd, -1), track_to_det(nt, -1);
   w.tpos.assign(nt, -1);
   w.dpos.assign(nd, -1);
-  for (int root = 0; root < nt + nd; ++root) {
-    const int e0 = w.comp_start[root], e1 = w.comp_start[root + 1];
-    if (e0 == e1) continue;
-    if (e1 - e0 == 1) {
-      // One track, one detection: the link (d2 <= the gate) always beats leaving both unlinked.
-      const Edge& e = edges[w.comp_edges[e0]];
-      track_to_det[e.t] = e.d;
-      det_to_track[e.d] = e.t;
-      stats_.largest_component = std::max<long>(stats_.largest_component, 2);
-      continue;
+  for (int stage = 0; stage < (o_.established_first ? 2 : 1); ++stage) {
+    std::vector<Edge>& edges = w.stage_edges;
+    edges.clear();
+    for (const Edge& e : gated) {
+      const bool established = live_[e.t].track.points.size() >= 2;
+      if (o_.established_first && (stage == 0) != established) continue;
+      if (det_to_track[e.d] >= 0) continue;
+      edges.push_back(e);
     }
-    std::vector<int>& ts = w.ts;
-    std::vector<int>& ds = w.ds;
-    ts.clear();
-    ds.clear();
-    for (int q = e0; q < e1; ++q) {
-      const Edge& e = edges[w.comp_edges[q]];
-      if (w.tpos[e.t] < 0) {
-        w.tpos[e.t] = static_cast<int>(ts.size());
-        ts.push_back(e.t);
-      }
-      if (w.dpos[e.d] < 0) {
-        w.dpos[e.d] = static_cast<int>(ds.size());
-        ds.push_back(e.d);
-      }
+    // Components of the bipartite graph (tracks 0..nt-1, detections nt..nt+nd-1), their edges
+    // grouped by component root (counting sort).
+    UnionFind uf(nt + nd);
+    for (const Edge& e : edges) uf.Unite(e.t, nt + e.d);
+    w.comp_start.assign(static_cast<size_t>(nt + nd) + 1, 0);
+    for (const Edge& e : edges) ++w.comp_start[uf.Find(e.t) + 1];
+    for (size_t c = 1; c < w.comp_start.size(); ++c) w.comp_start[c] += w.comp_start[c - 1];
+    w.comp_edges.resize(edges.size());
+    w.fill.assign(w.comp_start.begin(), w.comp_start.end() - 1);
+    for (size_t k = 0; k < edges.size(); ++k) {
+      w.comp_edges[w.fill[uf.Find(edges[k].t)]++] = static_cast<int>(k);
     }
-    const int a = static_cast<int>(ts.size()), b = static_cast<int>(ds.size());
-    stats_.largest_component = std::max<long>(stats_.largest_component, a + b);
-    if (a + b > o_.max_component) {
-      ++stats_.greedy_components;
-      std::vector<int> order(w.comp_edges.begin() + e0, w.comp_edges.begin() + e1);
-      std::sort(order.begin(), order.end(),
-                [&](int x, int y) { return edges[x].cost < edges[y].cost; });
-      for (int k : order) {
-        if (track_to_det[edges[k].t] < 0 && det_to_track[edges[k].d] < 0) {
-          track_to_det[edges[k].t] = edges[k].d;
-          det_to_track[edges[k].d] = edges[k].t;
-        }
+    for (int root = 0; root < nt + nd; ++root) {
+      const int e0 = w.comp_start[root], e1 = w.comp_start[root + 1];
+      if (e0 == e1) continue;
+      if (e1 - e0 == 1) {
+        // One track, one detection: the link (d2 <= the gate) always beats leaving both unlinked.
+        const Edge& e = edges[w.comp_edges[e0]];
+        track_to_det[e.t] = e.d;
+        det_to_track[e.d] = e.t;
+        stats_.largest_component = std::max<long>(stats_.largest_component, 2);
+        continue;
       }
-    } else {
-      // Square (a + b) problem: real links, "track unlinked" and "detection unlinked" dummies.
-      const int n = a + b;
-      const double big = 1e18;
-      std::vector<double>& cost = w.cost;
-      cost.assign(static_cast<size_t>(n) * n, big);
-      std::vector<double>& det_gate = w.det_gate;  // detection j unlinked: its largest gate
-      det_gate.assign(b, 0);
+      std::vector<int>& ts = w.ts;
+      std::vector<int>& ds = w.ds;
+      ts.clear();
+      ds.clear();
       for (int q = e0; q < e1; ++q) {
         const Edge& e = edges[w.comp_edges[q]];
-        cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
-        det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], gate2[e.t]);
-      }
-      for (int i = 0; i < a; ++i) cost[i * n + b + i] = gate2[ts[i]];  // track i ends or gaps
-      for (int j = 0; j < b; ++j) {
-        // Detection j starts a new track: dummy row a + j, real column j.
-        cost[(a + j) * n + j] = det_gate[j];
-        for (int i = 0; i < a; ++i) cost[(a + j) * n + b + i] = 0;  // dummy-dummy
-      }
-      const std::vector<int> sol = SolveAssignment(cost, n, n);
-      for (int i = 0; i < a; ++i) {
-        const int j = sol[i];
-        if (j >= 0 && j < b && cost[i * n + j] < big) {
-          track_to_det[ts[i]] = ds[j];
-          det_to_track[ds[j]] = ts[i];
+        if (w.tpos[e.t] < 0) {
+          w.tpos[e.t] = static_cast<int>(ts.size());
+          ts.push_back(e.t);
+        }
+        if (w.dpos[e.d] < 0) {
+          w.dpos[e.d] = static_cast<int>(ds.size());
+          ds.push_back(e.d);
         }
       }
+      const int a = static_cast<int>(ts.size()), b = static_cast<int>(ds.size());
+      stats_.largest_component = std::max<long>(stats_.largest_component, a + b);
+      if (a + b > o_.max_component) {
+        ++stats_.greedy_components;
+        std::vector<int> order(w.comp_edges.begin() + e0, w.comp_edges.begin() + e1);
+        std::sort(order.begin(), order.end(),
+                  [&](int x, int y) { return edges[x].cost < edges[y].cost; });
+        for (int k : order) {
+          if (track_to_det[edges[k].t] < 0 && det_to_track[edges[k].d] < 0) {
+            track_to_det[edges[k].t] = edges[k].d;
+            det_to_track[edges[k].d] = edges[k].t;
+          }
+        }
+      } else {
+        // Square (a + b) problem: real links, "track unlinked" and "detection unlinked" dummies.
+        const int n = a + b;
+        const double big = 1e18;
+        std::vector<double>& cost = w.cost;
+        cost.assign(static_cast<size_t>(n) * n, big);
+        std::vector<double>& det_gate = w.det_gate;  // detection j unlinked: its largest gate
+        det_gate.assign(b, 0);
+        for (int q = e0; q < e1; ++q) {
+          const Edge& e = edges[w.comp_edges[q]];
+          cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
+          det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], gate2[e.t]);
+        }
+        for (int i = 0; i < a; ++i) cost[i * n + b + i] = gate2[ts[i]];  // track i ends or gaps
+        for (int j = 0; j < b; ++j) {
+          // Detection j starts a new track: dummy row a + j, real column j.
+          cost[(a + j) * n + j] = det_gate[j];
+          for (int i = 0; i < a; ++i) cost[(a + j) * n + b + i] = 0;  // dummy-dummy
+        }
+        const std::vector<int> sol = SolveAssignment(cost, n, n);
+        for (int i = 0; i < a; ++i) {
+          const int j = sol[i];
+          if (j >= 0 && j < b && cost[i * n + j] < big) {
+            track_to_det[ts[i]] = ds[j];
+            det_to_track[ds[j]] = ts[i];
+          }
+        }
+      }
+      for (int t : ts) w.tpos[t] = -1;
+      for (int d : ds) w.dpos[d] = -1;
     }
-    for (int t : ts) w.tpos[t] = -1;
-    for (int d : ds) w.dpos[d] = -1;
   }
   // Apply links, collect displacement statistics.
   std::vector<double>& dxs = w.dxs;
@@ -274,6 +304,15 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       if (t.track.points.size() >= 2) {
         dxs.push_back((dets[j].x - t.track.points.back().x) / k);
         dys.push_back((dets[j].y - t.track.points.back().y) / k);
+      }
+      if (t.track.points.size() >= 3) {
+        // Prediction error of a constant-acceleration prediction, per frame of the step.
+        const double e2 =
+            (std::pow(dets[j].x - w.pred_x[i], 2) + std::pow(dets[j].y - w.pred_y[i], 2)) /
+            (static_cast<double>(k) * k);
+        const double a = t.innovations < 4 ? 1.0 / (t.innovations + 1) : 0.25;
+        t.innovation2 += a * (e2 - t.innovation2);
+        ++t.innovations;
       }
       t.track.points.push_back({frame, j, dets[j].x, dets[j].y});
       t.last_frame = frame;

@@ -4,11 +4,12 @@
 // acceleration (second difference of the last three points) when it has three points, gravity
 // (g~ in px/frame^2, +y down) otherwise; one-point tracks use the mean-flow displacement prior
 // (the running median of established links). Candidates are gated around the prediction (radius
-// growing with the gap) through a uniform grid; each frame pair is solved as a global sparse
-// linear assignment problem: connected components of the gated bipartite graph, each solved
-// exactly by the Hungarian method with a "no link" cost equal to the gate (components above
-// `max_component` fall back to greedy by cost, counted). Tracks survive up to `max_gap` missing
-// frames. Not thread-safe.
+// growing with the gap; for tracks with a history, gate_sigma times the rms of their own
+// prediction errors, between min_search_radius_px and search_radius_px) through a uniform grid;
+// each frame pair is solved as a global sparse linear assignment problem: connected components of
+// the gated bipartite graph, each solved exactly by the Hungarian method with a "no link" cost
+// equal to the gate (components above `max_component` fall back to greedy by cost, counted). Tracks
+// survive up to `max_gap` missing frames. Not thread-safe.
 #pragma once
 
 #include <vector>
@@ -19,13 +20,19 @@
 namespace splash::tracking {
 
 struct LinkerOptions {
-  double search_radius_px = 4.0;            // gate for tracks with >= 2 points
-  double new_track_radius_px = 25.0;        // gate for one-point tracks (around the prior)
-  int max_gap = 2;                          // missing frames a track may bridge
-  double gap_radius_growth_px = 2.0;        // extra gate per missing frame
+  double search_radius_px = 4.0;      // gate for tracks with >= 2 points
+  double new_track_radius_px = 25.0;  // gate for one-point tracks (around the prior)
+  int max_gap = 2;                    // missing frames a track may bridge
+  double gap_radius_growth_px = 2.0;  // extra gate per missing frame
+  // Adaptive gate of established tracks: gate_sigma x the rms of the track's own prediction
+  // errors (running mean over its last few links), between min_search_radius_px and
+  // search_radius_px; 0: always search_radius_px.
+  double gate_sigma = 4;
+  double min_search_radius_px = 1.5;
   double gravity_px = 0;                    // g~ / (fps^2 px), +y down
   double prior_dx_px = 0, prior_dy_px = 0;  // initial mean-flow displacement per frame
   int max_component = 400;
+  bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
   core::Status Validate() const;
 };
 
@@ -63,6 +70,8 @@ class Linker {
   struct Live {
     Track track;
     int last_frame;
+    double innovation2 = 0;  // running mean of squared prediction errors (>= 3-point predictions)
+    int innovations = 0;
   };
   struct Edge {
     int t, d;
@@ -71,8 +80,8 @@ class Linker {
   struct Workspace {  // per-frame buffers, kept to avoid reallocation
     std::vector<int> cell_start, cell_of, cell_items, fill, comp_start, comp_edges, tpos, dpos, ts,
         ds;
-    std::vector<Edge> edges;
-    std::vector<double> gate2, cost, det_gate, dxs, dys;
+    std::vector<Edge> edges, stage_edges;
+    std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
   LinkerOptions o_;

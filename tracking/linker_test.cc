@@ -146,5 +146,49 @@ TEST(LinkerTest, LinksAcrossTheGridEdgesAndSparseFrames) {
   EXPECT_EQ(linker.stats().gap_links, 4);  // 4 -> 6 for the first grain, every link of the second
 }
 
+// Adaptive gate: a grain on an exact straight path (prediction errors 0) whose detection is
+// missing in frame 6 while a distractor sits 2.5 px from its prediction: with gate_sigma the gate
+// has shrunk to min_search_radius_px (1.5 px) and the distractor starts its own track; with the
+// fixed 4 px gate the track takes the distractor. In frame 7 the distractor's one-point track
+// (wide gate) competes with the grain's track for its detection: with established_first the grain
+// keeps it and the gap is bridged; in one stage the new track takes it.
+TEST(LinkerTest, AdaptiveGateRejectsADistractorNearAQuietTrack) {
+  auto run = [](double gate_sigma, bool established_first) {
+    LinkerOptions o;
+    o.prior_dx_px = 5;
+    o.gate_sigma = gate_sigma;
+    o.established_first = established_first;
+    Linker linker(o);
+    for (int f = 0; f < 10; ++f) {
+      std::vector<Detection> ds;
+      Detection d;
+      d.frame = f;
+      d.x = 10 + 5.0 * f;
+      d.y = 50 + 1.0 * f;
+      if (f != 6) ds.push_back(d);
+      if (f == 6) {
+        d.y += 2.5;  // the distractor
+        ds.push_back(d);
+      }
+      linker.AddFrame(f, ds);
+    }
+    linker.Finish();
+    std::vector<Track> tracks = linker.TakeFinished();
+    for (const Track& t : tracks) {
+      if (t.points.front().frame != 0) continue;
+      bool took_distractor = false;
+      for (const TrackPoint& p : t.points) took_distractor |= p.frame == 6;
+      return std::make_pair(took_distractor, t.points.size());
+    }
+    return std::make_pair(false, size_t{0});
+  };
+  const auto adaptive = run(4, true), one_stage = run(4, false), fixed = run(0, true);
+  EXPECT_FALSE(adaptive.first);
+  EXPECT_EQ(adaptive.second, 9u);  // frames 0-5 and 7-9, the gap bridged
+  EXPECT_FALSE(one_stage.first);
+  EXPECT_EQ(one_stage.second, 7u);  // frames 0-5 and 8: frame 7 went to the distractor's track
+  EXPECT_TRUE(fixed.first);
+}
+
 }  // namespace
 }  // namespace splash::tracking

@@ -26,13 +26,17 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& pf = tracks.Get("frame").values;
   const auto& px = tracks.Get("x").values;
   const auto& py = tracks.Get("y").values;
+  // Each track point matches every true grain image within match_px (two crossing grains whose
+  // images merge are both matched by the one detection); `match` is the nearest of them.
   std::vector<long> match(pid.size(), -1);  // truth row
+  std::vector<std::vector<long>> matches(pid.size());
   double se = 0;
   for (size_t k = 0; k < pid.size(); ++k) {
     ++s.track_points;
     double best = match_px * match_px;
     for (size_t i : by_frame[static_cast<long>(pf[k])]) {
       const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
+      if (d2 < match_px * match_px) matches[k].push_back(static_cast<long>(i));
       if (d2 < best) {
         best = d2;
         match[k] = static_cast<long>(i);
@@ -44,25 +48,39 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
     }
   }
   s.position_rms_px = s.matched_points > 0 ? std::sqrt(se / s.matched_points) : NAN;
+  auto has_grain = [&](size_t k, double grain) {
+    for (long i : matches[k]) {
+      if (tid[i] == grain) return true;
+    }
+    return false;
+  };
   // Group points per track (rows of one track are contiguous, in frame order).
   std::map<long, std::vector<size_t>> per_track;
   for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
   std::vector<char> found(tf.size(), 0);
+  std::vector<long> followed(pid.size(), -1);  // truth row of the track's grain at this point
   for (const auto& [id, rows] : per_track) {
     for (size_t a = 1; a < rows.size(); ++a) {
       ++s.links;
-      const long m0 = match[rows[a - 1]], m1 = match[rows[a]];
-      const bool pure = m0 >= 0 && m1 >= 0 && tid[m0] == tid[m1];
+      // Pure: the two points share a true grain.
+      bool pure = false;
+      for (long i : matches[rows[a - 1]]) pure = pure || has_grain(rows[a], tid[i]);
       if (pure) ++s.pure_links;
+      const long m0 = match[rows[a - 1]], m1 = match[rows[a]];
       if (d_m > 0 && m0 >= 0 && m1 >= 0 && tz[m0] >= 2 * d_m && tz[m1] >= 2 * d_m) {
         ++s.links_above_bed;
         if (pure) ++s.pure_links_above_bed;
       }
     }
-    if (static_cast<int>(rows.size()) < min_length) continue;
+    // The grain the track follows: matched by most of its points.
     std::map<double, int> votes;
     for (size_t k : rows) {
-      if (match[k] >= 0) ++votes[tid[match[k]]];
+      std::vector<double> seen;
+      for (long i : matches[k]) {
+        if (std::find(seen.begin(), seen.end(), tid[i]) != seen.end()) continue;
+        seen.push_back(tid[i]);
+        ++votes[tid[i]];
+      }
     }
     double major = -1;
     int best = 0;
@@ -73,7 +91,13 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
       }
     }
     for (size_t k : rows) {
-      if (match[k] >= 0 && tid[match[k]] == major) found[match[k]] = 1;
+      for (long i : matches[k]) {
+        if (tid[i] == major) followed[k] = i;
+      }
+    }
+    if (static_cast<int>(rows.size()) < min_length) continue;
+    for (size_t k : rows) {
+      if (followed[k] >= 0) found[followed[k]] = 1;
     }
   }
   for (size_t i = 0; i < tf.size(); ++i) {
@@ -101,7 +125,9 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   for (size_t j = 0; j < sid.size(); ++j) {
     auto it = track_row.find({static_cast<long>(sid[j]), static_cast<long>(sf[j])});
     if (it == track_row.end() || match[it->second] < 0) continue;
-    const double truth_vz = tvz[match[it->second]];
+    // Against the grain the track follows where this point matches it, else the nearest.
+    const long ti = followed[it->second] >= 0 ? followed[it->second] : match[it->second];
+    const double truth_vz = tvz[ti];
     e2 += std::pow(svz[j] - truth_vz, 2);
     abs_err.push_back(std::fabs(svz[j] - truth_vz));
     if (szd[j] > 8 && szd[j] < 18) {

@@ -35,8 +35,11 @@ struct TrackScore {
 
 // `tracks`: the /tracks table of track.h5 (particle, frame, x, y in px, at_end); `samples`: its
 // /samples table (particle, frame, vz); `truth`: truth.h5's /truth table. A track point matches
-// the true grain within `match_px` of its detected position. A true grain-frame is found when it
-// is matched by a point of a track of >= min_length points whose majority grain is that grain.
+// every true grain within `match_px` of its detected position (one detection of two crossing
+// grains whose images merge matches both). A link is pure when its two points share a grain. A
+// track follows the grain matched by most of its points; a true grain-frame is found when it is
+// matched by a point of a track of >= min_length points that follows that grain. Velocity errors
+// are taken against the followed grain where the point matches it, else the nearest grain.
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px = 1.5, int min_length = 5,
                          double min_brightness = 0.1, double d_m = 0);
