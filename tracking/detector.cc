@@ -155,6 +155,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   // window is whole; with a smaller margin the windows are clipped to the image); the first and
   // last rows and columns take the bounds-checked test.
   const int margin = o.edge_margin_px >= 0 ? o.edge_margin_px : radius;
+  const int keep = std::min(margin, radius);  // refined centres must stay this far inside
   auto border_max = [&](int r, int c) {
     const float v = smooth.at<float>(r, c);
     if (v < thr) return false;
@@ -246,7 +247,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     double x = c, y = r;
     for (int it = 0; it < o.centroid_iterations; ++it) {
       const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-      if (cx < 0 || cy < 0 || cx >= sub.cols || cy >= sub.rows) break;
+      if (cx < keep || cy < keep || cx >= sub.cols - keep || cy >= sub.rows - keep) break;
       double m = 0, mx = 0, my = 0;
       for (int rr = std::max(-radius, -cy); rr <= std::min(radius, sub.rows - 1 - cy); ++rr) {
         const float* row = sub.ptr<float>(cy + rr);
@@ -266,7 +267,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       if (done) break;
     }
     const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
-    if (cx < 0 || cy < 0 || cx >= sub.cols || cy >= sub.rows) return false;
+    if (cx < keep || cy < keep || cx >= sub.cols - keep || cy >= sub.rows - keep) return false;
     // The window around the refined centre, clipped to the image.
     const int wr0 = std::max(-radius, -cy), wr1 = std::min(radius, sub.rows - 1 - cy);
     const int wc0 = std::max(-radius, -cx), wc1 = std::min(radius, sub.cols - 1 - cx);

@@ -35,7 +35,7 @@ core::Status LinkerOptions::Validate() const {
   if (!(gate_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.gate_sigma must be >= 0");
   }
-  if (!(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
+  if (gate_sigma > 0 && !(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "link.min_search_radius_px must be in (0, search_radius_px]");
   }
@@ -136,29 +136,51 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   // Uniform grid of the detections in compressed rows (counting sort by cell): cells of at
   // least the track gate, and about one detection per cell over their bounding box.
   Workspace& w = ws_;
+  // Detections with non-finite coordinates take no cell (they can only start tracks).
+  auto finite = [&](int j) { return std::isfinite(dets[j].x) && std::isfinite(dets[j].y); };
   double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+  bool any = false;
   for (int j = 0; j < nd; ++j) {
-    xmin = j ? std::min(xmin, dets[j].x) : dets[j].x;
-    xmax = j ? std::max(xmax, dets[j].x) : dets[j].x;
-    ymin = j ? std::min(ymin, dets[j].y) : dets[j].y;
-    ymax = j ? std::max(ymax, dets[j].y) : dets[j].y;
+    if (!finite(j)) continue;
+    xmin = any ? std::min(xmin, dets[j].x) : dets[j].x;
+    xmax = any ? std::max(xmax, dets[j].x) : dets[j].x;
+    ymin = any ? std::min(ymin, dets[j].y) : dets[j].y;
+    ymax = any ? std::max(ymax, dets[j].y) : dets[j].y;
+    any = true;
   }
   const double area = std::max((xmax - xmin) * (ymax - ymin), 1.0);
-  const double cell = std::max({o_.search_radius_px, 4.0, std::sqrt(area / std::max(nd, 1))});
+  double cell = std::max({o_.search_radius_px, 4.0, std::sqrt(area / std::max(nd, 1))});
+  // At most ~4 cells per detection, also for a long thin bounding box.
+  const double max_cells = 4.0 * nd + 1024;
+  while ((std::floor((xmax - xmin) / cell) + 1) * (std::floor((ymax - ymin) / cell) + 1) >
+         max_cells) {
+    cell *= 2;
+  }
   const long gnx = static_cast<long>((xmax - xmin) / cell) + 1;
   const long gny = static_cast<long>((ymax - ymin) / cell) + 1;
-  auto cell_x = [&](double x) { return static_cast<long>(std::floor((x - xmin) / cell)); };
-  auto cell_y = [&](double y) { return static_cast<long>(std::floor((y - ymin) / cell)); };
+  // Cell indices, clamped to [-1, n] before the integer conversion (far or NaN predictions).
+  auto clamp_cell = [](double v, long n) {
+    if (!(v > -1)) return -1L;  // also NaN
+    return v >= static_cast<double>(n) ? n : static_cast<long>(std::floor(v));
+  };
+  auto cell_x = [&](double x) { return clamp_cell((x - xmin) / cell, gnx); };
+  auto cell_y = [&](double y) { return clamp_cell((y - ymin) / cell, gny); };
   w.cell_start.assign(static_cast<size_t>(gnx * gny) + 1, 0);
   w.cell_of.resize(nd);
   for (int j = 0; j < nd; ++j) {
+    if (!finite(j)) {
+      w.cell_of[j] = -1;
+      continue;
+    }
     w.cell_of[j] = static_cast<int>(cell_y(dets[j].y) * gnx + cell_x(dets[j].x));
     ++w.cell_start[w.cell_of[j] + 1];
   }
   for (size_t c = 1; c < w.cell_start.size(); ++c) w.cell_start[c] += w.cell_start[c - 1];
   w.cell_items.resize(nd);
   w.fill.assign(w.cell_start.begin(), w.cell_start.end() - 1);
-  for (int j = 0; j < nd; ++j) w.cell_items[w.fill[w.cell_of[j]]++] = j;
+  for (int j = 0; j < nd; ++j) {
+    if (w.cell_of[j] >= 0) w.cell_items[w.fill[w.cell_of[j]]++] = j;
+  }
   // The mean-flow prior of one-point tracks, once per frame.
   prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
   prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -188,6 +189,29 @@ TEST(LinkerTest, AdaptiveGateRejectsADistractorNearAQuietTrack) {
   EXPECT_FALSE(one_stage.first);
   EXPECT_EQ(one_stage.second, 7u);  // frames 0-5 and 8: frame 7 went to the distractor's track
   EXPECT_TRUE(fixed.first);
+}
+
+// Detections with non-finite or huge coordinates (a corrupt input) take no grid cell or are put
+// in coarse cells; the ordinary grain beside them still links in every frame.
+TEST(LinkerTest, NonFiniteAndFarDetectionsDoNotBreakTheGrid) {
+  LinkerOptions o;
+  o.prior_dx_px = 2;
+  Linker linker(o);
+  for (int f = 0; f < 6; ++f) {
+    std::vector<Detection> ds(3);
+    for (Detection& d : ds) d.frame = f;
+    ds[0].x = 100 + 2.0 * f;
+    ds[0].y = 40;
+    ds[1].x = std::numeric_limits<double>::quiet_NaN();
+    ds[1].y = 5;
+    ds[2].x = 1e12;
+    ds[2].y = -1e12;
+    linker.AddFrame(f, ds);
+  }
+  linker.Finish();
+  size_t longest = 0;
+  for (const Track& t : linker.TakeFinished()) longest = std::max(longest, t.points.size());
+  EXPECT_EQ(longest, 6u);
 }
 
 }  // namespace
