@@ -223,7 +223,7 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
   // for densities, fluxes and sources, the mass-weighted mean for T_xx. The vertical balance
   // (E1) stays on the profile bins: <v_z> = 0 leaves it no sub-bin structure to resolve, while
   // the sub-bin <v_z> noise times the large bed pressure P^c_zz would enter q^c_zzz.
-  Profiles pr = Coarsened().ComputeFine(g_reduced);
+  Profiles pr = refine_ == 1 ? ComputeFine(g_reduced) : Coarsened().ComputeFine(g_reduced);
   const int nb = bins_ / refine_;
   const double dzc = dz_ * refine_;
   if (refine_ > 1) {
