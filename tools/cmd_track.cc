@@ -57,6 +57,9 @@ class TrackCommand : public Command {
                  "smallest adaptive gate, px");
     binder_->Add("link.established_first", "", &o.link.established_first,
                  "assign tracks with >= 2 points before one-point tracks");
+    binder_->Add("link.backward_sigma", "", &o.link.backward_sigma,
+                 "forward-backward check: split links the backward prediction misses by more "
+                 "than this many rms errors (0: off)");
     binder_->Add("link.max_gap", "--max-gap", &o.link.max_gap, "missing frames bridged");
     binder_->Add("link.gap_radius_growth_px", "", &o.link.gap_radius_growth_px,
                  "gate growth per missing frame, px");

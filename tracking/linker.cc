@@ -35,9 +35,13 @@ core::Status LinkerOptions::Validate() const {
   if (!(gate_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.gate_sigma must be >= 0");
   }
-  if (gate_sigma > 0 && !(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
+  if ((gate_sigma > 0 || backward_sigma > 0) &&
+      !(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "link.min_search_radius_px must be in (0, search_radius_px]");
+  }
+  if (!(backward_sigma >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "link.backward_sigma must be >= 0");
   }
   if (max_component < 2) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.max_component must be >= 2");
@@ -340,7 +344,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       t.last_frame = frame;
       next.push_back(std::move(t));
     } else if (frame - t.last_frame > o_.max_gap) {
-      finished_.push_back(std::move(t.track));
+      Emit(std::move(t.track));
     } else {
       next.push_back(std::move(t));
     }
@@ -361,6 +365,64 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   }
 }
 
+namespace {
+
+double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
+  // Constant-acceleration prediction of point k from points k+1, k+2, k+3, in reversed time.
+  const TrackPoint &a = p[k + 1], &b = p[k + 2], &c = p[k + 3];
+  const double dt1 = b.frame - a.frame, dt2 = c.frame - b.frame;
+  const double v1x = (a.x - b.x) / dt1, v1y = (a.y - b.y) / dt1;
+  const double v2x = (b.x - c.x) / dt2, v2y = (b.y - c.y) / dt2;
+  const double ax = (v1x - v2x) / (0.5 * (dt1 + dt2)), ay = (v1y - v2y) / (0.5 * (dt1 + dt2));
+  const double vx = v1x + 0.5 * ax * dt1, vy = v1y + 0.5 * ay * dt1;
+  const double kk = a.frame - p[k].frame;
+  const double px = a.x + vx * kk + 0.5 * ax * kk * kk, py = a.y + vy * kk + 0.5 * ay * kk * kk;
+  return std::hypot(p[k].x - px, p[k].y - py) / kk;
+}
+
+}  // namespace
+
+void Linker::Emit(Track&& t) {
+  const std::vector<TrackPoint>& p = t.points;
+  if (!(o_.backward_sigma > 0) || p.size() < 6) {
+    finished_.push_back(std::move(t));
+    return;
+  }
+  // Forward-backward consistency: every link k -> k+1 was accepted by the forward prediction
+  // from the past; the backward prediction of point k from the three points after it must
+  // accept it too. Gate: backward_sigma x the track's own rms backward error (robust: from the
+  // median), between min_search_radius_px and search_radius_px. A failed link splits the track.
+  const size_t nl = p.size() - 3;  // links k -> k+1 with three points after k
+  std::vector<double> r(nl), sorted;
+  for (size_t k = 0; k < nl; ++k) r[k] = BackwardResidual(p, k);
+  sorted = r;
+  std::nth_element(sorted.begin(), sorted.begin() + nl / 2, sorted.end());
+  // For a 2D Gaussian error the rms of |e| is 1.20 x its median.
+  const double rms = 1.2011 * sorted[nl / 2];
+  const double gate =
+      std::clamp(o_.backward_sigma * rms, o_.min_search_radius_px, o_.search_radius_px);
+  size_t start = 0;
+  for (size_t k = 0; k < nl; ++k) {
+    // A switch between grains also spoils the backward predictions whose three points straddle
+    // it: of a run of failed links, the last one (its three points all after the switch) is cut.
+    if (r[k] <= gate || (k + 1 < nl && r[k + 1] > gate)) continue;
+    Track piece;
+    piece.id = start == 0 ? t.id : next_id_++;
+    piece.points.assign(p.begin() + start, p.begin() + k + 1);
+    finished_.push_back(std::move(piece));
+    ++stats_.backward_cuts;
+    start = k + 1;
+  }
+  if (start == 0) {
+    finished_.push_back(std::move(t));
+    return;
+  }
+  Track last;
+  last.id = next_id_++;
+  last.points.assign(p.begin() + start, p.end());
+  finished_.push_back(std::move(last));
+}
+
 std::vector<Track> Linker::TakeFinished() {
   std::vector<Track> out;
   out.swap(finished_);
@@ -368,7 +430,7 @@ std::vector<Track> Linker::TakeFinished() {
 }
 
 void Linker::Finish() {
-  for (Live& t : live_) finished_.push_back(std::move(t.track));
+  for (Live& t : live_) Emit(std::move(t.track));
   live_.clear();
 }
 

@@ -9,7 +9,9 @@
 // each frame pair is solved as a global sparse linear assignment problem: connected components of
 // the gated bipartite graph, each solved exactly by the Hungarian method with a "no link" cost
 // equal to the gate (components above `max_component` fall back to greedy by cost, counted). Tracks
-// survive up to `max_gap` missing frames. Not thread-safe.
+// survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
+// check (backward_sigma): a link the backward prediction from the following points rejects
+// splits the track. Not thread-safe.
 #pragma once
 
 #include <vector>
@@ -33,6 +35,11 @@ struct LinkerOptions {
   double prior_dx_px = 0, prior_dy_px = 0;  // initial mean-flow displacement per frame
   int max_component = 400;
   bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
+  // Forward-backward consistency of finished tracks: a link whose first point the backward
+  // prediction from the next three points misses by more than backward_sigma x the track's rms
+  // backward error (clamped to min_search_radius_px .. search_radius_px) splits the track
+  // there; 0: off.
+  double backward_sigma = 4;
   core::Status Validate() const;
 };
 
@@ -50,6 +57,7 @@ struct Track {
 struct LinkStats {
   long links = 0, gap_links = 0, tracks_started = 0, greedy_components = 0;
   long largest_component = 0;
+  long backward_cuts = 0;  // links removed by the forward-backward consistency check
 };
 
 class Linker {
@@ -84,6 +92,7 @@ class Linker {
     std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
+  void Emit(Track&& t);  // to finished_, split where forward and backward disagree
   LinkerOptions o_;
   Workspace ws_;
   double prior_dx_ = 0, prior_dy_ = 0;  // mean-flow prior of this frame

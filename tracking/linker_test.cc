@@ -159,6 +159,7 @@ TEST(LinkerTest, AdaptiveGateRejectsADistractorNearAQuietTrack) {
     o.prior_dx_px = 5;
     o.gate_sigma = gate_sigma;
     o.established_first = established_first;
+    o.backward_sigma = 0;  // the forward gate alone
     Linker linker(o);
     for (int f = 0; f < 10; ++f) {
       std::vector<Detection> ds;
@@ -212,6 +213,38 @@ TEST(LinkerTest, NonFiniteAndFarDetectionsDoNotBreakTheGrid) {
   size_t longest = 0;
   for (const Track& t : linker.TakeFinished()) longest = std::max(longest, t.points.size());
   EXPECT_EQ(longest, 6u);
+}
+
+// Forward-backward consistency: a track that follows grain A (velocity (5, 0) px/frame) to the
+// point X where grain B (velocity (5, 2)) crosses it, and then grain B (the only detection in
+// each frame; the forward prediction accepts every link). Predicting frame 4 backwards from X and
+// the next two points of B misses A's frame-4 position by 2 px, more than the gate: the track is
+// split into A's frames 0-4 and frames 5-11. A straight track is left whole.
+TEST(LinkerTest, BackwardPredictionSplitsATrackThatSwitchesGrains) {
+  auto run = [](double backward_sigma, bool switch_grain) {
+    LinkerOptions o;
+    o.prior_dx_px = 5;
+    o.gate_sigma = 0;  // the fixed 4 px forward gate accepts every link
+    o.backward_sigma = backward_sigma;
+    Linker linker(o);
+    for (int f = 0; f < 12; ++f) {
+      Detection d;
+      d.frame = f;
+      d.x = 10 + 5.0 * f;
+      d.y = 50 + (switch_grain && f > 5 ? 2.0 * (f - 5) : 0.0);
+      linker.AddFrame(f, {d});
+    }
+    linker.Finish();
+    std::vector<size_t> lengths;
+    for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
+    std::sort(lengths.begin(), lengths.end());
+    return std::make_pair(lengths, linker.stats().backward_cuts);
+  };
+  EXPECT_EQ(run(0, true).first, std::vector<size_t>({12}));
+  const auto split = run(4, true);
+  EXPECT_EQ(split.first, std::vector<size_t>({5, 7}));
+  EXPECT_EQ(split.second, 1);
+  EXPECT_EQ(run(4, false).first, std::vector<size_t>({12}));
 }
 
 }  // namespace
