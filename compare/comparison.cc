@@ -125,12 +125,13 @@ core::Result<Comparison> BuildComparison(const std::vector<ExperimentInput>& exp
         q.tracks = j.value("tracks", 0L);
         q.tracks_kept = j.value("tracks_kept", 0L);
         q.samples = j.value("samples", 0L);
-        q.flagged = j.value("flagged", 0L);
-        if (j.contains("link")) {
-          q.links = j["link"].value("links", 0L);
-          q.gap_links = j["link"].value("gap_links", 0L);
+        // Keys of docs/formats/track.md.
+        q.flagged = j.value("flagged_samples", 0L);
+        if (j.contains("links") && j["links"].is_object()) {
+          q.links = j["links"].value("links", 0L);
+          q.gap_links = j["links"].value("gap_links", 0L);
         }
-        auto ms = j.find("median_sigma_vz");
+        auto ms = j.find("median_sigma_vz_m_s");
         q.median_sigma_vz = ms != j.end() && ms->is_number() ? ms->get<double>() : NAN;
         q.available = true;
       } catch (const std::exception& ex) {

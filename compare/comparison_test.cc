@@ -11,6 +11,7 @@
 #include "compare/test_util.h"
 #include "core/samples.h"
 #include "sim/run_case.h"
+#include "tracking/track_pipeline.h"
 
 namespace splash::compare {
 namespace {
@@ -115,10 +116,34 @@ TEST(ComparisonTest, ExperimentAndDemOnOneAxisWithFlagsAndReport) {
     e.samples = r.samples;
     in.push_back(e);
   }
+  // The first run carries the summary.json that splash track writes.
+  tracking::TrackSummary ts;
+  ts.frames = 10;
+  ts.detections = 50;
+  ts.tracks = 12;
+  ts.tracks_kept = 9;
+  ts.samples = 100;
+  ts.flagged = 3;
+  ts.link.links = 120;
+  ts.link.gap_links = 7;
+  ts.median_sigma_vz = 0.0015;
+  Write(f.dir / "track_summary.json", ts.ToJson());
+  in[0].track_summary = f.dir / "track_summary.json";
   GammaOptions g;
   g.resamples = 1999;
   auto cmp = BuildComparison(in, c->dem_cases, g);
   ASSERT_TRUE(cmp) << cmp.error().message;
+  ASSERT_EQ(cmp->tracking.size(), 2u);
+  const TrackingQuality& tq = cmp->tracking[0];
+  EXPECT_TRUE(tq.available);
+  EXPECT_EQ(tq.frames, 10);
+  EXPECT_EQ(tq.detections, 50);
+  EXPECT_EQ(tq.tracks_kept, 9);
+  EXPECT_EQ(tq.samples, 100);
+  EXPECT_EQ(tq.flagged, 3);
+  EXPECT_EQ(tq.links, 120);
+  EXPECT_EQ(tq.gap_links, 7);
+  EXPECT_DOUBLE_EQ(tq.median_sigma_vz, 0.0015);
   ASSERT_EQ(cmp->points.size(), 4u);  // two runs, the DEM case mass- and number-weighted
   const ComparePoint& p = cmp->points[0];
   EXPECT_DOUBLE_EQ(p.theta_ratio, (0.3 / 0.2) * (0.3 / 0.2));
