@@ -21,6 +21,34 @@ double MedianOf(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Constant-acceleration extrapolation from point a to k frames beyond it, through the points b
+// and c that lie on the other side of a (earlier for a forward prediction, later for the
+// backward one; times are frame distances): the acceleration from the second difference of a, b,
+// c, or (0, ay0) without c; the velocity at a under that acceleration.
+void Extrapolate(const TrackPoint& a, const TrackPoint& b, const TrackPoint* c, double ay0,
+                 double k, double* px, double* py) {
+  const double dt1 = std::abs(a.frame - b.frame);
+  const double v1x = (a.x - b.x) / dt1, v1y = (a.y - b.y) / dt1;
+  double ax = 0, ay = ay0;
+  if (c) {
+    const double dt2 = std::abs(b.frame - c->frame);
+    const double v2x = (b.x - c->x) / dt2, v2y = (b.y - c->y) / dt2;
+    ax = (v1x - v2x) / (0.5 * (dt1 + dt2));
+    ay = (v1y - v2y) / (0.5 * (dt1 + dt2));
+  }
+  const double vx = v1x + 0.5 * ax * dt1, vy = v1y + 0.5 * ay * dt1;
+  *px = a.x + vx * k + 0.5 * ax * k * k;
+  *py = a.y + vy * k + 0.5 * ay * k * k;
+}
+
+// Backward prediction error of point k of a track from points k+1, k+2, k+3, per frame.
+double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
+  const double kk = p[k + 1].frame - p[k].frame;
+  double px, py;
+  Extrapolate(p[k + 1], p[k + 2], &p[k + 3], 0, kk, &px, &py);
+  return std::hypot(p[k].x - px, p[k].y - py) / kk;
+}
+
 }  // namespace
 
 core::Status LinkerOptions::Validate() const {
@@ -110,22 +138,8 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
     *gate = o_.new_track_radius_px + o_.gap_radius_growth_px * (k - 1);
     return;
   }
-  const TrackPoint& b = pts[pts.size() - 2];
-  const double dt1 = a.frame - b.frame;
-  double ax = 0, ay = o_.gravity_px;
-  if (pts.size() >= 3) {
-    const TrackPoint& c = pts[pts.size() - 3];
-    const double dt2 = b.frame - c.frame;
-    const double v1x = (a.x - b.x) / dt1, v1y = (a.y - b.y) / dt1;
-    const double v2x = (b.x - c.x) / dt2, v2y = (b.y - c.y) / dt2;
-    ax = (v1x - v2x) / (0.5 * (dt1 + dt2));
-    ay = (v1y - v2y) / (0.5 * (dt1 + dt2));
-  }
-  // Velocity at the last point under constant acceleration.
-  const double vx = (a.x - b.x) / dt1 + 0.5 * ax * dt1;
-  const double vy = (a.y - b.y) / dt1 + 0.5 * ay * dt1;
-  *px = a.x + vx * k + 0.5 * ax * k * k;
-  *py = a.y + vy * k + 0.5 * ay * k * k;
+  const TrackPoint* c = pts.size() >= 3 ? &pts[pts.size() - 3] : nullptr;
+  Extrapolate(a, pts[pts.size() - 2], c, o_.gravity_px, k, px, py);
   double base = o_.search_radius_px;
   if (o_.gate_sigma > 0 && t.innovations >= 2) {
     base = std::clamp(o_.gate_sigma * std::sqrt(t.innovation2), o_.min_search_radius_px,
@@ -364,23 +378,6 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     recent_dy_ = dys;
   }
 }
-
-namespace {
-
-double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
-  // Constant-acceleration prediction of point k from points k+1, k+2, k+3, in reversed time.
-  const TrackPoint &a = p[k + 1], &b = p[k + 2], &c = p[k + 3];
-  const double dt1 = b.frame - a.frame, dt2 = c.frame - b.frame;
-  const double v1x = (a.x - b.x) / dt1, v1y = (a.y - b.y) / dt1;
-  const double v2x = (b.x - c.x) / dt2, v2y = (b.y - c.y) / dt2;
-  const double ax = (v1x - v2x) / (0.5 * (dt1 + dt2)), ay = (v1y - v2y) / (0.5 * (dt1 + dt2));
-  const double vx = v1x + 0.5 * ax * dt1, vy = v1y + 0.5 * ay * dt1;
-  const double kk = a.frame - p[k].frame;
-  const double px = a.x + vx * kk + 0.5 * ax * kk * kk, py = a.y + vy * kk + 0.5 * ay * kk * kk;
-  return std::hypot(p[k].x - px, p[k].y - py) / kk;
-}
-
-}  // namespace
 
 void Linker::Emit(Track&& t) {
   const std::vector<TrackPoint>& p = t.points;
