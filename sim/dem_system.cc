@@ -132,11 +132,13 @@ DemSystem::DemSystem(std::vector<Particle> p, const DemOptions& o) : o_(o), p_(s
   inertia_.resize(n);
   inv_m_.resize(n);
   inv_i_.resize(n);
+  drag_coef_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     m_[i] = BodyMass(o_.shape, p_[i].d);
     inertia_[i] = BodyInertia(o_.shape, p_[i].d);
     inv_m_[i] = 1.0 / m_[i];
     inv_i_[i] = 1.0 / inertia_[i];
+    drag_coef_[i] = DragCoefficients::For(p_[i].d, o_.rho_f, o_.nu, o_.drag_law);
     if (!(p_[i].x >= 0 && p_[i].x < o_.length_x)) {  // wrap only when outside (exactness)
       p_[i].x = std::fmod(std::fmod(p_[i].x, o_.length_x) + o_.length_x, o_.length_x);
     }
@@ -158,70 +160,71 @@ double DemSystem::KineticEnergy() const {
 
 void DemSystem::BuildNeighbourList() {
   const size_t n = p_.size();
-  const double cs = dmax_ + o_.skin;
-  const long ncx = std::max(3L, static_cast<long>(std::floor(o_.length_x / cs)));
-  const double cw = o_.length_x / ncx;
-  double zmin = INFINITY;
-  for (const Particle& q : p_) zmin = std::min(zmin, q.z);
-  std::vector<std::pair<long long, int>> keyed(n);
+  const double L = o_.length_x;
+  const double cs = dmax_ + o_.skin;  // the largest reach: every pair is in one or two columns
+  const long ncx = std::max(3L, static_cast<long>(std::floor(L / cs)));
+  const double cw = L / ncx;
+  // Columns of width >= cs by a counting sort (stable in the index), each sorted by z; a
+  // sweep over every column and its right neighbour then finds all pairs in O(N) per rebuild.
+  col_start_.assign(ncx + 2, 0);
+  col_of_.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    const long cx = std::min(ncx - 1, static_cast<long>(p_[i].x / cw));
-    const long cz = static_cast<long>((p_[i].z - zmin) / cs);
-    keyed[i] = {static_cast<long long>(cz) * ncx + cx, static_cast<int>(i)};
+    col_of_[i] = static_cast<int32_t>(std::min(ncx - 1, static_cast<long>(p_[i].x / cw)));
+    ++col_start_[col_of_[i] + 2];
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<long long> cell_key;
-  std::vector<size_t> cell_start;
-  for (size_t a = 0; a < n; ++a) {
-    if (a == 0 || keyed[a].first != keyed[a - 1].first) {
-      cell_key.push_back(keyed[a].first);
-      cell_start.push_back(a);
-    }
+  for (long c = 0; c < ncx; ++c) col_start_[c + 2] += col_start_[c + 1];
+  col_order_.resize(n);
+  for (size_t i = 0; i < n; ++i) col_order_[col_start_[col_of_[i] + 1]++] = static_cast<int32_t>(i);
+  for (long c = 0; c < ncx; ++c) {  // col_start_[c] is now the start of column c
+    std::sort(
+        col_order_.begin() + col_start_[c], col_order_.begin() + col_start_[c + 1],
+        [&](int32_t u, int32_t v) { return p_[u].z < p_[v].z || (p_[u].z == p_[v].z && u < v); });
   }
-  cell_start.push_back(n);
-  const double reach_skin_pad = o_.skin;
-  std::vector<long long> pairs;
-  pairs.reserve(4 * n);
-  auto consider = [&](int i, int j) {
+  pair_buf_.clear();
+  auto consider = [&](int32_t i, int32_t j) {
     if (p_[i].fixed && p_[j].fixed) return;
     double rx = p_[i].x - p_[j].x;
-    if (rx > 0.5 * o_.length_x) rx -= o_.length_x;
-    if (rx < -0.5 * o_.length_x) rx += o_.length_x;
+    if (rx > 0.5 * L) rx -= L;
+    if (rx < -0.5 * L) rx += L;
     const double rz = p_[i].z - p_[j].z;
-    const double reach = 0.5 * (p_[i].d + p_[j].d) + reach_skin_pad;
+    const double reach = 0.5 * (p_[i].d + p_[j].d) + o_.skin;
     if (rx * rx + rz * rz >= reach * reach) return;
-    const long long a = std::min(i, j), b = std::max(i, j);
-    pairs.push_back(a * static_cast<long long>(n) + b);
+    pair_buf_.push_back({std::min(i, j), std::max(i, j)});
   };
-  for (size_t c = 0; c < cell_key.size(); ++c) {
-    const long cz = static_cast<long>(cell_key[c] / ncx);
-    const long cx = static_cast<long>(cell_key[c] % ncx);
-    for (size_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-      for (size_t b = a + 1; b < cell_start[c + 1]; ++b) consider(keyed[a].second, keyed[b].second);
-    }
-    const long nb[4][2] = {{cx + 1, cz}, {cx - 1, cz + 1}, {cx, cz + 1}, {cx + 1, cz + 1}};
-    for (const auto& q : nb) {
-      const long key = q[1] * ncx + ((q[0] % ncx) + ncx) % ncx;
-      const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), key);
-      if (it == cell_key.end() || *it != key) continue;
-      const size_t c2 = it - cell_key.begin();
-      for (size_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-        for (size_t b = cell_start[c2]; b < cell_start[c2 + 1]; ++b) {
-          consider(keyed[a].second, keyed[b].second);
-        }
-      }
+  for (long c = 0; c < ncx; ++c) {
+    const int32_t* a0 = col_order_.data() + col_start_[c];
+    const int32_t* a1 = col_order_.data() + col_start_[c + 1];
+    const long c2 = (c + 1) % ncx;
+    const int32_t* b0 = col_order_.data() + col_start_[c2];
+    const int32_t* b1 = col_order_.data() + col_start_[c2 + 1];
+    for (const int32_t* a = a0; a < a1; ++a) {
+      const double za = p_[*a].z;
+      for (const int32_t* b = a + 1; b < a1 && p_[*b].z - za < cs; ++b) consider(*a, *b);
+      while (b0 < b1 && p_[*b0].z <= za - cs) ++b0;  // za increases along the column
+      for (const int32_t* b = b0; b < b1 && p_[*b].z - za < cs; ++b) consider(*a, *b);
     }
   }
-  std::sort(pairs.begin(), pairs.end());
-  std::vector<int32_t> new_i(pairs.size()), new_j(pairs.size());
-  std::vector<Vec2> new_spring(pairs.size());
+  // Pairs sorted by (i, j): a counting sort by i, then each i's (short) list by j.
+  pair_start_.assign(n + 1, 0);
+  for (const auto& q : pair_buf_) ++pair_start_[q.first + 1];
+  for (size_t i = 0; i < n; ++i) pair_start_[i + 1] += pair_start_[i];
+  const size_t np = pair_buf_.size();
+  std::vector<int32_t> new_i(np), new_j(np);
+  {
+    std::vector<int32_t> fill(pair_start_.begin(), pair_start_.end() - 1);
+    for (const auto& q : pair_buf_) new_j[fill[q.first]++] = q.second;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    std::sort(new_j.begin() + pair_start_[i], new_j.begin() + pair_start_[i + 1]);
+    for (int32_t k = pair_start_[i]; k < pair_start_[i + 1]; ++k)
+      new_i[k] = static_cast<int32_t>(i);
+  }
+  // Carry the tangential springs over (both lists are sorted).
+  std::vector<Vec2> new_spring(np);
   size_t old = 0;
-  for (size_t k = 0; k < pairs.size(); ++k) {
-    new_i[k] = static_cast<int32_t>(pairs[k] / static_cast<long long>(n));
-    new_j[k] = static_cast<int32_t>(pairs[k] % static_cast<long long>(n));
-    // Carry the tangential springs over (both lists are sorted).
+  for (size_t k = 0; k < np; ++k) {
     while (old < pi_.size() &&
-           (static_cast<long long>(pi_[old]) * static_cast<long long>(n) + pj_[old]) < pairs[k]) {
+           (pi_[old] < new_i[k] || (pi_[old] == new_i[k] && pj_[old] < new_j[k]))) {
       ++old;
     }
     if (old < pi_.size() && pi_[old] == new_i[k] && pj_[old] == new_j[k]) {
@@ -232,6 +235,14 @@ void DemSystem::BuildNeighbourList() {
   pj_.swap(new_j);
   spring_.swap(new_spring);
   pair_out_.resize(pi_.size());
+  if (o_.contact.damping_alpha > 0) {  // per-pair damping alpha sqrt(m_eff k_n), fixed per pair
+    pair_nu_.resize(pi_.size());
+    for (size_t k = 0; k < pi_.size(); ++k) {
+      const double ma = m_[pi_[k]], mb = m_[pj_[k]];
+      const double meff = p_[pi_[k]].fixed ? mb : p_[pj_[k]].fixed ? ma : ma * mb / (ma + mb);
+      pair_nu_[k] = o_.contact.damping_alpha * std::sqrt(meff * o_.contact.k_n);
+    }
+  }
   pair_force_.resize(pi_.size());
   pair_r_.resize(pi_.size());
   x_ref_.resize(n);
@@ -260,17 +271,15 @@ void DemSystem::BuildNeighbourList() {
 core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid_u) {
   const long n = static_cast<long>(p_.size());
   if (!list_valid_) BuildNeighbourList();
-  const int nt = o_.threads > 0 ? o_.threads : omp_get_max_threads();
+  const int nt = threads();
   const bool with_drag = o_.drag && fluid_u;
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (long i = 0; i < n; ++i) {
-    f_[i] = {0, -m_[i] * o_.g_reduced};
-    torque_[i] = 0;
+  // Drag and body force into drag_[i]; then f_ and torque_ start from them in a second pass
+  // (reading drag_[i] right after the callback's two stores would defeat store forwarding).
+  auto body = [&](long i) {
     Vec2 fb{};
     if (!p_[i].fixed) {
       if (with_drag) {
-        fb = DragForce({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz}, p_[i].d, o_.rho_f, o_.nu,
-                       o_.drag_law);
+        fb = drag_coef_[i].Force({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz});
       }
       if (body_force_) {
         const Vec2 e = body_force_(i, p_[i]);
@@ -279,15 +288,18 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
       }
     }
     drag_[i] = fb;
-    f_[i].x += fb.x;
-    f_[i].z += fb.z;
-  }
+  };
+  auto start = [&](long i) {
+    f_[i] = {0 + drag_[i].x, -m_[i] * o_.g_reduced + drag_[i].z};
+    torque_[i] = 0;
+  };
   const long np = static_cast<long>(pi_.size());
   const double L = o_.length_x;
   const ContactOptions& co = o_.contact;
   const bool alpha = co.damping_alpha > 0;
   const bool observe = static_cast<bool>(observer_);
-  auto pair = [&](long k) -> double {
+  // Contact force of pair k into `cf`; false (and the spring reset) when the pair does not touch.
+  auto contact = [&](long k, ContactForce* cf) __attribute__((always_inline))->bool {
     const Particle& a = p_[pi_[k]];
     const Particle& b = p_[pj_[k]];
     double rx = a.x - b.x;
@@ -297,50 +309,79 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
     const double ra = 0.5 * a.d, rb = 0.5 * b.d;
     const double d2 = rx * rx + rz * rz;
     if (d2 >= (ra + rb) * (ra + rb) || d2 == 0) {
-      pair_out_[k] = {0, 0, 0, 0};
       spring_[k] = {};
       if (observe) pair_force_[k].overlap = 0;
-      return 0.0;
+      return false;
     }
-    double nu_n = co.nu_n;
-    if (alpha) {
-      const double ma = m_[pi_[k]], mb = m_[pj_[k]];
-      const double meff = a.fixed ? mb : b.fixed ? ma : ma * mb / (ma + mb);
-      nu_n = co.damping_alpha * std::sqrt(meff * co.k_n);
-    }
-    const ContactForce cf = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb},
-                                          {rx, rz}, std::sqrt(d2), co, nu_n, dt_, &spring_[k]);
-    pair_out_[k] = {cf.on_m.x, cf.on_m.z, cf.torque_m, cf.torque_n};
+    *cf = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb}, {rx, rz},
+                        std::sqrt(d2), co, alpha ? pair_nu_[k] : co.nu_n, dt_, &spring_[k]);
     if (observe) {
       pair_r_[k] = {rx, rz};
-      pair_force_[k] = cf;
+      pair_force_[k] = *cf;
     }
-    return cf.overlap;
+    return true;
   };
   double max_overlap = 0;
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_overlap)
-  for (long k = 0; k < np; ++k) max_overlap = std::max(max_overlap, pair(k));
-    // Each particle sums its pairs in pair order (the order a serial scatter would use), so the
-    // sums do not depend on the thread count. Pairs out of contact add exact zeros.
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (long i = 0; i < n; ++i) {
-    Vec2 f = f_[i];
-    double t = torque_[i];
-    for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
-      const int32_t code = csr_pair_[a];
-      const PairOut& q = pair_out_[code >> 1];
-      if (code & 1) {  // second member: the opposite force
-        f.x -= q.fx;
-        f.z -= q.fz;
-        t += q.tn;
-      } else {
-        f.x += q.fx;
-        f.z += q.fz;
-        t += q.tm;
+  if (nt == 1) {
+    // Serial: scatter each pair's force at once, in pair order. A particle's sum is then
+    // accumulated in the same order as the parallel gather below, so the results are the same
+    // bit for bit (pairs out of contact add exact zeros there, which change no sum here).
+    for (long i = 0; i < n; ++i) body(i);
+    for (long i = 0; i < n; ++i) start(i);
+    for (long k = 0; k < np; ++k) {
+      ContactForce cf;
+      if (!contact(k, &cf)) continue;
+      max_overlap = std::max(max_overlap, cf.overlap);
+      Vec2& fi = f_[pi_[k]];
+      Vec2& fj = f_[pj_[k]];
+      fi.x += cf.on_m.x;
+      fi.z += cf.on_m.z;
+      torque_[pi_[k]] += cf.torque_m;
+      fj.x -= cf.on_m.x;
+      fj.z -= cf.on_m.z;
+      torque_[pj_[k]] += cf.torque_n;
+    }
+  } else {
+#pragma omp parallel num_threads(nt)
+    {
+#pragma omp for schedule(static) nowait
+      for (long i = 0; i < n; ++i) {
+        body(i);
+        start(i);
+      }
+#pragma omp for schedule(static) reduction(max : max_overlap)
+      for (long k = 0; k < np; ++k) {
+        ContactForce cf;
+        if (contact(k, &cf)) {
+          pair_out_[k] = {cf.on_m.x, cf.on_m.z, cf.torque_m, cf.torque_n};
+          max_overlap = std::max(max_overlap, cf.overlap);
+        } else {
+          pair_out_[k] = {0, 0, 0, 0};
+        }
+      }
+      // Each particle sums its pairs in pair order (the order of the serial scatter), so the
+      // sums do not depend on the thread count.
+#pragma omp for schedule(static)
+      for (long i = 0; i < n; ++i) {
+        Vec2 f = f_[i];
+        double t = torque_[i];
+        for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
+          const int32_t code = csr_pair_[a];
+          const PairOut& q = pair_out_[code >> 1];
+          if (code & 1) {  // second member: the opposite force
+            f.x -= q.fx;
+            f.z -= q.fz;
+            t += q.tn;
+          } else {
+            f.x += q.fx;
+            f.z += q.fz;
+            t += q.tm;
+          }
+        }
+        f_[i] = f;
+        torque_[i] = t;
       }
     }
-    f_[i] = f;
-    torque_[i] = t;
   }
   if (max_overlap > o_.max_overlap) {
     for (long k = 0; k < np; ++k) {
@@ -369,9 +410,15 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
 core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   const double h = 0.5 * dt_;
   const double L = o_.length_x;
-  const size_t n = p_.size();
+  const long n = static_cast<long>(p_.size());
+  const int nt = threads();
   double max_disp2 = 0;
-  for (size_t i = 0; i < n; ++i) {
+  long bad = n;  // the first particle that is not finite or escaped
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1) reduction(max          \
+                                                                                : max_disp2) \
+    reduction(min                                                                            \
+              : bad)
+  for (long i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
     q.vx += h * f_[i].x * inv_m_[i];
@@ -389,19 +436,25 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
       const double dz = q.z - z_ref_[i];
       max_disp2 = std::max(max_disp2, dx * dx + dz * dz);
     }
-    if (!std::isfinite(q.z) || !std::isfinite(q.vx) || !std::isfinite(q.vz) ||
-        !std::isfinite(q.omega)) {
-      return core::Fail(core::ErrorCode::kRuntime, "step {}: particle {} is not finite", step_, i);
+    // One test for all four (a sum of finite values is finite short of overflow).
+    if (!std::isfinite(q.z + q.vx + q.vz + q.omega) || q.z > o_.escape_height) {
+      bad = std::min(bad, i);
     }
-    if (q.z > o_.escape_height) {
-      return core::Fail(core::ErrorCode::kRuntime,
-                        "step {}: particle {} at ({:.4g}, {:.4g}) escaped above z = {} d", step_, i,
-                        q.x, q.z, o_.escape_height);
+  }
+  if (bad < n) {
+    const Particle& q = p_[bad];
+    if (!std::isfinite(q.z + q.vx + q.vz + q.omega)) {
+      return core::Fail(core::ErrorCode::kRuntime, "step {}: particle {} is not finite", step_,
+                        bad);
     }
+    return core::Fail(core::ErrorCode::kRuntime,
+                      "step {}: particle {} at ({:.4g}, {:.4g}) escaped above z = {} d", step_, bad,
+                      q.x, q.z, o_.escape_height);
   }
   if (!(4 * max_disp2 < o_.skin * o_.skin)) list_valid_ = false;
   SPLASH_RETURN_IF_ERROR(ComputeForces(fluid_u));
-  for (size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1)
+  for (long i = 0; i < n; ++i) {
     Particle& q = p_[i];
     if (q.fixed) continue;
     q.vx += h * f_[i].x * inv_m_[i];
@@ -412,6 +465,8 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   ++step_;
   return core::Ok();
 }
+
+int DemSystem::threads() const { return o_.threads > 0 ? o_.threads : omp_get_max_threads(); }
 
 core::Status DemSystem::Run(long steps, const std::function<double(double)>& fluid_u) {
   for (long k = 0; k < steps; ++k) SPLASH_RETURN_IF_ERROR(Step(fluid_u));

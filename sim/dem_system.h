@@ -5,10 +5,12 @@
 //
 // Neighbour search: a Verlet pair list with a skin, built from a sorted cell list (cells >= the
 // largest diameter + skin) and rebuilt when a particle has moved more than skin/2. Pairs are kept
-// sorted by (i, j), so the forces do not depend on when the list was rebuilt. Forces: each pair's
-// contact force is computed in parallel (OpenMP), then added to the particles serially in pair
-// order, so results are bit-identical for any thread count. Body forces: gravity + buoyancy
-// -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h) and/or a body-force callback.
+// sorted by (i, j), so the forces do not depend on when the list was rebuilt. Forces: on one
+// thread each pair's force is added to its two particles at once, in pair order; on several
+// (OpenMP) each pair's force is computed in parallel, then every particle sums its pairs in pair
+// order, so results are bit-identical for any thread count. Integration is parallel per particle.
+// Body forces: gravity + buoyancy -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h)
+// and/or a body-force callback.
 //
 // Observers: a callback sees every active contact of every step (pair, branch vector, force), so
 // the fluctuation-energy diagnostics can accumulate contact terms without copying the loop; the
@@ -96,7 +98,8 @@ class DemSystem {
   }
   void set_body_force(BodyForce f) { body_force_ = std::move(f); }
   const std::vector<Particle>& particles() const { return p_; }
-  // Changing positions by more than skin/2 or diameters requires invalidate_neighbours().
+  // Changing positions by more than skin/2 requires invalidate_neighbours(); diameters (and so
+  // masses and drag constants) are fixed at creation.
   std::vector<Particle>& mutable_particles() { return p_; }
   void invalidate_neighbours() { list_valid_ = false; }
   double dt() const { return dt_; }
@@ -115,9 +118,11 @@ class DemSystem {
   DemSystem(std::vector<Particle> p, const DemOptions& o);
   core::Status ComputeForces(const std::function<double(double)>& fluid_u);
   void BuildNeighbourList();
+  int threads() const;
   DemOptions o_;
   std::vector<Particle> p_;
   std::vector<double> m_, inertia_, inv_m_, inv_i_;
+  std::vector<DragCoefficients> drag_coef_;  // per particle (diameters are fixed)
   std::vector<Vec2> f_, drag_;
   std::vector<double> torque_;
   // Verlet list: pairs (i < j) sorted, with their tangential springs and per-pair results.
@@ -126,11 +131,15 @@ class DemSystem {
   struct PairOut {
     double fx, fz, tm, tn;  // force on i, torques on i and j
   };
-  std::vector<PairOut> pair_out_;
+  std::vector<PairOut> pair_out_;              // parallel path only
+  std::vector<double> pair_nu_;                // per-pair normal damping (damping_alpha > 0)
   std::vector<int32_t> csr_start_, csr_pair_;  // per particle: 2k (+1 if second member)
   std::vector<ContactForce> pair_force_;       // full results, kept only while observed
   std::vector<Vec2> pair_r_;
   std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
+  // Rebuild scratch: columns (counting sort), candidate pairs, pair counts per first member.
+  std::vector<int32_t> col_start_, col_of_, col_order_, pair_start_;
+  std::vector<std::pair<int32_t, int32_t>> pair_buf_;
   bool list_valid_ = false;
   long rebuilds_ = 0;
   double dmax_ = 1, dmin_ = 1;

@@ -259,5 +259,48 @@ TEST(DemSystemTest, SavedStateContinuesBitForBit) {
   }
 }
 
+TEST(DemSystemTest, OneAndTwoThreadsGiveTheSameStateBitForBit) {
+  // The serial path scatters each pair's force at once; the parallel one gathers per particle.
+  // Both add in pair order: a dense sheared pile with springs, per-pair damping and drag.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Particle> ps;
+  for (int i = 0; i < 30; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
+  for (int i = 0; i < 240; ++i) {
+    ps.push_back({std::fmod(0.5 + 1.05 * i, 30.0), 1.2 + 1.1 * (i / 28), 0.3 * u(rng), 0.1 * u(rng),
+                  0, 0.8 + 0.4 * u(rng), false});
+  }
+  DemOptions o = Options(1.0 / 2000, 30);
+  o.contact.tangential = TangentialLaw::kCundallStrack;
+  o.contact.damping_alpha = 0.067;
+  o.drag = true;
+  auto run = [&](int threads) {
+    o.threads = threads;
+    auto s = DemSystem::Create(ps, o);
+    EXPECT_TRUE(s) << s.error().message;
+    s->set_body_force([](size_t, const Particle& p) -> Vec2 { return {p.z > 8 ? 1e-4 : 0, 0}; });
+    auto st = s->Run(4000, [](double z) { return 0.05 * z; });
+    EXPECT_TRUE(st) << st.error().message;
+    return s->SaveState();
+  };
+  const DemState a = run(1), b = run(2);
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  double moved = 0;
+  for (size_t i = 0; i < a.particles.size(); ++i) {
+    EXPECT_EQ(a.particles[i].x, b.particles[i].x) << i;
+    EXPECT_EQ(a.particles[i].z, b.particles[i].z) << i;
+    EXPECT_EQ(a.particles[i].vx, b.particles[i].vx) << i;
+    EXPECT_EQ(a.particles[i].omega, b.particles[i].omega) << i;
+    EXPECT_EQ(a.force[i].x, b.force[i].x) << i;
+    EXPECT_EQ(a.torque[i], b.torque[i]) << i;
+    moved = std::max(moved, std::abs(a.particles[i].x - ps[i].x));
+  }
+  EXPECT_GT(moved, 0.01);  // the pile did move
+  ASSERT_EQ(a.springs.size(), b.springs.size());
+  EXPECT_GT(a.springs.size(), 100u);
+  for (size_t k = 0; k < a.springs.size(); ++k)
+    EXPECT_EQ(a.springs[k].spring.x, b.springs[k].spring.x);
+}
+
 }  // namespace
 }  // namespace splash::sim

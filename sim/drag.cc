@@ -25,10 +25,7 @@ double DragMagnitude(double u, double d_p, double rho_f, double nu, const DragOp
 }
 
 Vec2 DragForce(Vec2 u_rel, double d_p, double rho_f, double nu, const DragOptions& o) {
-  const double u = std::sqrt(u_rel.x * u_rel.x + u_rel.z * u_rel.z);  // no hypot: hot, no overflow
-  if (u == 0) return {};
-  const double f = DragMagnitude(u, d_p, rho_f, nu, o) / u;
-  return {f * u_rel.x, f * u_rel.z};
+  return DragCoefficients::For(d_p, rho_f, nu, o).Force(u_rel);
 }
 
 core::Result<double> SettlingVelocity(double d_p, const FlowParameters& flow,

@@ -5,6 +5,8 @@
 // Units: the DEM's (docs/model.md 1.4). Pure functions, thread-safe.
 #pragma once
 
+#include <cmath>
+
 #include "core/error.h"
 #include "sim/units.h"
 
@@ -19,6 +21,25 @@ struct DragOptions {
 struct Vec2 {
   double x = 0;
   double z = 0;
+};
+
+// The law for one sphere with its constants taken out: F_d = c (sqrt(C_inf) sqrt|u_r| + s)^2 u_r,
+// c = (pi/8) rho_f d_p^2, s = sqrt(A nu / d_p) (|F_d|/|u_r| = c C_d |u_r|, written without a
+// division, finite at u_r = 0). The DEM's inner loop: two dependent square roots per call.
+struct DragCoefficients {
+  double c = 0, s = 0, root_c_inf = 0;
+  static DragCoefficients For(double d_p, double rho_f, double nu, const DragOptions& o) {
+    return {M_PI / 8.0 * rho_f * d_p * d_p, std::sqrt(o.a * nu / d_p), std::sqrt(o.c_inf)};
+  }
+  // |F_d| / |u_r| for relative speed squared `u2`.
+  double PerSpeed(double u2) const {
+    const double root = root_c_inf * std::sqrt(std::sqrt(u2)) + s;
+    return c * root * root;
+  }
+  Vec2 Force(Vec2 u_rel) const {
+    const double f = PerSpeed(u_rel.x * u_rel.x + u_rel.z * u_rel.z);
+    return {f * u_rel.x, f * u_rel.z};
+  }
 };
 
 // Drag force on the particle for relative velocity `u_rel` (fluid minus particle).

@@ -49,6 +49,25 @@ TEST(DragTest, ForceIsAlongRelativeVelocity) {
   EXPECT_EQ(zero.x, 0);
 }
 
+TEST(DragTest, CoefficientFormIsTheLawToRounding) {
+  // DragCoefficients (the DEM's form) against the magnitude of core/drag_law.h, from the Stokes
+  // to the Newton regime, and exactly zero at rest.
+  DragOptions o;
+  o.c_inf = 0.7;
+  o.a = 20;
+  for (const double d : {0.8, 1.0, 1.2}) {
+    const DragCoefficients k = DragCoefficients::For(d, 0.5, 0.1, o);
+    for (double u = 1e-9; u < 1e6; u *= 3.7) {
+      const Vec2 f = k.Force({0.6 * u, -0.8 * u});
+      EXPECT_NEAR(std::hypot(f.x, f.z) / DragMagnitude(u, d, 0.5, 0.1, o), 1.0, 1e-13) << u;
+      EXPECT_NEAR(f.x / f.z, -0.75, 1e-14);
+    }
+    const Vec2 zero = k.Force({0, 0});
+    EXPECT_EQ(zero.x, 0);
+    EXPECT_EQ(zero.z, 0);
+  }
+}
+
 TEST(DragTest, ImpossibleParametersAreRejected) {
   auto v = SettlingVelocity(1.0, FlowParameters{1.0, 10, 0.01}, DragOptions{});
   ASSERT_FALSE(v);
