@@ -84,9 +84,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", sys.error().message.c_str());
     return 1;
   }
-  sys->set_body_force([](size_t, const Particle& p) -> Vec2 {
-    if (p.z <= 17.0) return {};
-    return {1.0 * (3.0 - p.vx), -1.0 * p.vz};
+  sys->set_body_force([](size_t, const Particle& p, Vec2* f) {
+    *f = p.z <= 17.0 ? Vec2{} : Vec2{1.0 * (3.0 - p.vx), -1.0 * p.vz};
   });
   if (auto st = sys->Run(warmup); !st) {
     std::fprintf(stderr, "%s\n", st.error().message.c_str());

@@ -273,21 +273,19 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   if (!list_valid_) BuildNeighbourList();
   const int nt = threads();
   const bool with_drag = o_.drag && fluid_u;
-  // Drag and body force into drag_[i]; then f_ and torque_ start from them in a second pass
-  // (reading drag_[i] right after the callback's two stores would defeat store forwarding).
+  // Drag and body force into drag_[i]; then f_ and torque_ start from them in a second pass.
+  // (The callback writes to memory: a Vec2 returned in two registers gets packed through the
+  // stack into one vector register, a failed store forwarding per particle.)
   auto body = [&](long i) {
-    Vec2 fb{};
-    if (!p_[i].fixed) {
-      if (with_drag) {
-        fb = drag_coef_[i].Force({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz});
-      }
-      if (body_force_) {
-        const Vec2 e = body_force_(i, p_[i]);
-        fb.x += e.x;
-        fb.z += e.z;
-      }
+    Vec2& out = drag_[i];
+    out = {};
+    if (p_[i].fixed) return;
+    if (body_force_) body_force_(i, p_[i], &out);
+    if (with_drag) {
+      const Vec2 fd = drag_coef_[i].Force({fluid_u(p_[i].z) - p_[i].vx, -p_[i].vz});
+      out.x = fd.x + out.x;
+      out.z = fd.z + out.z;
     }
-    drag_[i] = fb;
   };
   auto start = [&](long i) {
     f_[i] = {0 + drag_[i].x, -m_[i] * o_.g_reduced + drag_[i].z};

@@ -80,8 +80,9 @@ struct DemState {
 
 class DemSystem {
  public:
-  // Body force on mobile particle i (added to gravity and drag, reported in drag_force()).
-  using BodyForce = std::function<Vec2(size_t i, const Particle& p)>;
+  // Body force on mobile particle i, written to *f (added to gravity and drag, reported in
+  // drag_force()).
+  using BodyForce = std::function<void(size_t i, const Particle& p, Vec2* f)>;
 
   // Validates options against the particles (kInvalidArgument naming the field).
   static core::Result<DemSystem> Create(std::vector<Particle> particles, const DemOptions& o);

@@ -278,7 +278,7 @@ TEST(DemSystemTest, OneAndTwoThreadsGiveTheSameStateBitForBit) {
     o.threads = threads;
     auto s = DemSystem::Create(ps, o);
     EXPECT_TRUE(s) << s.error().message;
-    s->set_body_force([](size_t, const Particle& p) -> Vec2 { return {p.z > 8 ? 1e-4 : 0, 0}; });
+    s->set_body_force([](size_t, const Particle& p, Vec2* f) { *f = {p.z > 8 ? 1e-4 : 0, 0}; });
     auto st = s->Run(4000, [](double z) { return 0.05 * z; });
     EXPECT_TRUE(st) << st.error().message;
     return s->SaveState();
