@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+
 #include <algorithm>
 #include <map>
+#include "core/toml_file.h"
 
 namespace splash::compare {
 namespace {
@@ -15,13 +17,9 @@ using core::ErrorCode;
 }  // namespace
 
 core::Result<Campaign> LoadCampaign(const fs::path& path) {
-  toml::table t;
-  try {
-    t = toml::parse_file(path.string());
-  } catch (const toml::parse_error& e) {
-    return core::Fail(ErrorCode::kConfig, "{}:{}:{}: {}", path.string(), e.source().begin.line,
-                      e.source().begin.column, e.description());
-  }
+  auto parsed = core::ReadTomlFile(path);
+  if (!parsed) return tl::unexpected(parsed.error());
+  toml::table& t = *parsed;
   const fs::path base = path.parent_path();
   auto where = [&](const toml::node& n) {
     return fmt::format("{}:{}", path.string(), n.source().begin.line);

@@ -2,7 +2,7 @@
 
 #include <set>
 
-#include <toml++/toml.h>
+#include "core/toml_file.h"
 
 namespace splash::core {
 
@@ -17,30 +17,21 @@ ConfigFile::ConfigFile(ConfigFile&&) noexcept = default;
 ConfigFile& ConfigFile::operator=(ConfigFile&&) noexcept = default;
 
 Result<ConfigFile> ConfigFile::Parse(const std::string& text, const std::string& source_name) {
+  auto table = ParseToml(text, source_name);
+  if (!table) return tl::unexpected(table.error());
   ConfigFile cf;
-  try {
-    cf.impl_->table = toml::parse(text, source_name);
-  } catch (const toml::parse_error& err) {
-    return Fail(ErrorCode::kConfig, "{}:{}:{}: {}", source_name, err.source().begin.line,
-                err.source().begin.column, err.description());
-  }
+  cf.impl_->table = std::move(*table);
   cf.source_ = source_name;
   return cf;
 }
 
 Result<ConfigFile> ConfigFile::Load(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return Fail(ErrorCode::kConfig, "{}: configuration file not found", path.string());
-  }
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return Fail(ErrorCode::kConfig, "{}: cannot open configuration file", path.string());
-  std::string text;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
-  std::fclose(f);
-  return Parse(text, path.string());
+  auto table = ReadTomlFile(path);
+  if (!table) return tl::unexpected(table.error());
+  ConfigFile cf;
+  cf.impl_->table = std::move(*table);
+  cf.source_ = path.string();
+  return cf;
 }
 
 bool ConfigFile::Has(const std::string& key) const {

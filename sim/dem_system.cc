@@ -411,17 +411,20 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   const long n = static_cast<long>(p_.size());
   const int nt = threads();
   double max_disp2 = 0;
-  long bad = n;  // the first particle that is not finite or escaped
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1) reduction(max          \
-                                                                                : max_disp2) \
-    reduction(min                                                                            \
-              : bad)
-  for (long i = 0; i < n; ++i) {
-    Particle& q = p_[i];
-    if (q.fixed) continue;
+  long bad = n;                           // the first particle that is not finite or escaped
+  auto kick = [&](Particle& q, long i) {  // half a step of velocity
     q.vx += h * f_[i].x * inv_m_[i];
     q.vz += h * f_[i].z * inv_m_[i];
     q.omega += h * torque_[i] * inv_i_[i];
+  };
+  // clang-format off
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1) \
+    reduction(max : max_disp2) reduction(min : bad)
+  // clang-format on
+  for (long i = 0; i < n; ++i) {
+    Particle& q = p_[i];
+    if (q.fixed) continue;
+    kick(q, i);
     q.x += dt_ * q.vx;
     q.z += dt_ * q.vz;
     if (q.x >= L) q.x -= L;
@@ -453,11 +456,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   SPLASH_RETURN_IF_ERROR(ComputeForces(fluid_u));
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1)
   for (long i = 0; i < n; ++i) {
-    Particle& q = p_[i];
-    if (q.fixed) continue;
-    q.vx += h * f_[i].x * inv_m_[i];
-    q.vz += h * f_[i].z * inv_m_[i];
-    q.omega += h * torque_[i] * inv_i_[i];
+    if (!p_[i].fixed) kick(p_[i], i);
   }
   time_ += dt_;
   ++step_;

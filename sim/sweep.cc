@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+
 #include <algorithm>
 #include <set>
+#include "core/toml_file.h"
 
 namespace splash::sim {
 namespace {
@@ -60,13 +62,9 @@ std::string Where(const std::filesystem::path& p, const toml::node& n) {
 }  // namespace
 
 core::Result<SweepSpec> LoadSweep(const std::filesystem::path& path) {
-  toml::table t;
-  try {
-    t = toml::parse_file(path.string());
-  } catch (const toml::parse_error& e) {
-    return core::Fail(ErrorCode::kConfig, "{}:{}:{}: {}", path.string(), e.source().begin.line,
-                      e.source().begin.column, e.description());
-  }
+  auto parsed = core::ReadTomlFile(path);
+  if (!parsed) return tl::unexpected(parsed.error());
+  toml::table& t = *parsed;
   SweepSpec spec;
   spec.source = path;
   for (auto&& [k, v] : t) {
