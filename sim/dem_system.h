@@ -53,7 +53,8 @@ struct DemOptions {
   double skin = 0.2;           // Verlet-list skin, d
   double max_overlap = 0.5;    // d: physics guard
   double escape_height = 1e6;  // d: a grain above this stops the run
-  int threads = 0;             // OpenMP threads for the force loop; 0: OpenMP's default
+  int threads =
+      0;  // OpenMP threads; 0: one per kParticlesPerThread particles, at most OpenMP's default
   core::Status Validate(double min_diameter) const;
 };
 
@@ -80,6 +81,7 @@ struct DemState {
 
 class DemSystem {
  public:
+  static constexpr long kParticlesPerThread = 2500;  // automatic thread count (threads = 0)
   // Body force on mobile particle i, written to *f (added to gravity and drag, reported in
   // drag_force()).
   using BodyForce = std::function<void(size_t i, const Particle& p, Vec2* f)>;

@@ -78,7 +78,8 @@ void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
   b.Add("output.profile_height", "", &o.profile_height, "profile top, d (0: auto)");
   b.Add("output.plane_dz", "", &o.plane_dz, "method-of-planes spacing, d");
   b.Add("seed", f("--seed"), &o.seed, "random seed (placement, diameters)");
-  b.Add("threads", f("--threads"), &o.threads, "OpenMP threads (0: all)");
+  b.Add("threads", f("--threads"), &o.threads,
+        "OpenMP threads (0: automatic, one per 2 500 grains up to all cores)");
 }
 
 class DemCommand : public Command {
