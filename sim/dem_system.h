@@ -116,12 +116,13 @@ class DemSystem {
   Vec2 drag_force(size_t i) const { return drag_[i]; }
   long neighbour_rebuilds() const { return rebuilds_; }
   size_t num_pairs() const { return pi_.size(); }
+  // The OpenMP threads the system uses (DemOptions::threads resolved).
+  int threads() const;
 
  private:
   DemSystem(std::vector<Particle> p, const DemOptions& o);
   core::Status ComputeForces(const std::function<double(double)>& fluid_u);
   void BuildNeighbourList();
-  int threads() const;
   DemOptions o_;
   std::vector<Particle> p_;
   std::vector<double> m_, inertia_, inv_m_, inv_i_;

@@ -46,12 +46,16 @@ void EnergyBalance::AddKineticSample(const DemSystem& sys) {
   ++kinetic_samples_;
 }
 
-void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<Particle>& p) {
+void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<Particle>& p,
+                               int own_lo, int own_hi) {
   const Particle& a = p[m];
   const Particle& b = p[n];
   if (a.fixed || b.fixed) return;
-  const int km = static_cast<int>(std::floor(a.z / dz_)),
-            kn = static_cast<int>(std::floor(b.z / dz_));
+  const int km = SubBinOf(a.z), kn = SubBinOf(b.z);
+  // Every row written lies between km and kn (line bins, both ends, the band rows).
+  if (std::max(km, kn) < own_lo || std::min(km, kn) >= own_hi) return;
+  const int lo_own = std::max(own_lo, 0), hi_own = std::min(own_hi, bins_);
+  auto own = [&](int k) { return k >= lo_own && k < hi_own; };
   const int width = 2 * band_ + 1;
   // Per-contact products; the delta-line weights w_k of the branch segment spread them over the
   // line bins k (model.md 6.3).
@@ -61,7 +65,7 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
   // when the ends are (branch vectors are shorter than 1.5 d).
   const bool banded = std::abs(km - kn) <= band_;
   auto add_line = [&](int k, double w) {
-    if (k < 0 || k >= bins_) return;
+    if (!own(k)) return;
     double* c = &con_[static_cast<size_t>(k) * kContact];
     c[kPcxx] += w * pxx;
     c[kPczx] += w * pzx;
@@ -74,15 +78,15 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
     if (km >= 0 && km < bins_) h[km] += half;
     if (kn >= 0 && kn < bins_) h[kn] += half;
   };
-  if (km >= 0 && km < bins_ && kn >= 0 && kn < bins_ && banded) {
+  if (own(km) && kn >= 0 && kn < bins_ && banded) {
     fx_band_[static_cast<size_t>(km) * width + (kn - km + band_)] += f.x;
   }
   const double lo = std::min(a.z, b.z), hi = std::max(a.z, b.z);
   if (hi - lo < 1e-12) {
-    add_line(static_cast<int>(std::floor(0.5 * (lo + hi) / dz_)), 1.0);
+    add_line(SubBinOf(0.5 * (lo + hi)), 1.0);
   } else {
-    const int k0 = std::max(0, static_cast<int>(std::floor(lo / dz_)));
-    const int k1 = std::min(bins_ - 1, static_cast<int>(std::floor(hi / dz_)));
+    const int k0 = std::max(lo_own, SubBinOf(lo));
+    const int k1 = std::min(hi_own - 1, SubBinOf(hi));
     const double inv = 1.0 / (hi - lo);
     for (int k = k0; k <= k1; ++k) {
       const double top = std::min(hi, (k + 1) * dz_), bot = std::max(lo, k * dz_);
@@ -92,7 +96,7 @@ void EnergyBalance::AddContact(int m, int n, Vec2 r, Vec2 f, const std::vector<P
   // Collisional dissipation with the full velocities, half to each grain's bin.
   const double gx = -0.5 * f.x * (a.vx - b.vx), gz = -0.5 * f.z * (a.vz - b.vz);
   for (const int k : {km, kn}) {
-    if (k < 0 || k >= bins_) continue;
+    if (!own(k)) continue;
     con_[static_cast<size_t>(k) * kContact + kGxx] += gx;
     con_[static_cast<size_t>(k) * kContact + kGzz] += gz;
   }

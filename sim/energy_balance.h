@@ -17,6 +17,9 @@
 // Code units (model.md 1.4). Not thread-safe per object.
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 #include <span>
 #include <vector>
 
@@ -36,8 +39,14 @@ class EnergyBalance {
   EnergyBalance(double dz, int bins, double area, int refine = 1);
 
   void AddKineticSample(const DemSystem& sys);
-  // One contact (indices into `p`), with the velocities at the end of the step.
-  void AddContact(int m, int n, Vec2 r, Vec2 force, const std::vector<Particle>& p);
+  // One contact (indices into `p`), with the velocities at the end of the step. Only the sums of
+  // sub-bins in [own_lo, own_hi) are touched: threads that own disjoint ranges can add the same
+  // contacts in the same order at once, and every sum is the same as on one thread.
+  void AddContact(int m, int n, Vec2 r, Vec2 force, const std::vector<Particle>& p, int own_lo = 0,
+                  int own_hi = std::numeric_limits<int>::max());
+  // The sub-bin of height z (may lie outside [0, sub_bins())).
+  int SubBinOf(double z) const { return static_cast<int>(std::floor(z / dz_)); }
+  int sub_bins() const { return bins_; }
   // Marks the end of one DEM step of contact accumulation.
   void EndContactStep() { ++contact_steps_; }
 

@@ -1,5 +1,6 @@
 #include "sim/plane_stress.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace splash::sim {
@@ -14,12 +15,14 @@ PlaneStress::PlaneStress(double z_first, double dz, int count, double area)
   tau_f_.assign(count, 0.0);
 }
 
-void PlaneStress::AddContact(const ContactEvent& e, const std::vector<Particle>& p) {
+void PlaneStress::AddContact(const ContactEvent& e, const std::vector<Particle>& p, int own_lo,
+                             int own_hi) {
   if (p[e.m].fixed || p[e.n].fixed || count_ == 0) return;
   const double zm = p[e.m].z, zn = p[e.n].z;
   const double lo = std::min(zm, zn), hi = std::max(zm, zn);
-  const int k0 = std::max(0, static_cast<int>(std::ceil((lo - z_first_) / dz_)));
-  const int k1 = std::min(count_ - 1, static_cast<int>(std::floor((hi - z_first_) / dz_)));
+  const int k0 = std::max({0, own_lo, static_cast<int>(std::ceil((lo - z_first_) / dz_))});
+  const int k1 =
+      std::min({count_ - 1, own_hi - 1, static_cast<int>(std::floor((hi - z_first_) / dz_))});
   if (k0 > k1) return;
   const double sign = zm > zn ? 1.0 : -1.0;
   for (int k = k0; k <= k1; ++k) {

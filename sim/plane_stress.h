@@ -9,6 +9,9 @@
 // Not thread-safe per object (call from the DEM's serial observer and step loop).
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 #include <vector>
 
 #include "sim/dem_system.h"
@@ -20,8 +23,12 @@ class PlaneStress {
   PlaneStress() = default;
   PlaneStress(double z_first, double dz, int count, double area);
 
-  // One contact (from DemSystem's observer) given the particle positions.
-  void AddContact(const ContactEvent& e, const std::vector<Particle>& p);
+  // One contact (from DemSystem's observer) given the particle positions. Only the planes in
+  // [own_lo, own_hi) are touched (threads owning disjoint ranges give the one-thread sums).
+  void AddContact(const ContactEvent& e, const std::vector<Particle>& p, int own_lo = 0,
+                  int own_hi = std::numeric_limits<int>::max());
+  // The index of the first plane at or above height z (may lie outside [0, count)).
+  int PlaneAtOrAbove(double z) const { return static_cast<int>(std::ceil((z - z_first_) / dz_)); }
   // After a step: `z_before` the centre heights before the step.
   void AddStep(const DemSystem& sys, const std::vector<double>& z_before, double g_reduced);
   // Fluid stress at the planes (one sample per call).

@@ -1,5 +1,7 @@
 #include "sim/transport_run.h"
 
+#include <omp.h>
+
 #include "core/check.h"
 
 #include <gsl/gsl_rng.h>
@@ -430,6 +432,44 @@ void TransportRun::TakeSnapshot() {
   snapshots_.push_back(std::move(s));
 }
 
+void TransportRun::AddContactTerms() {
+  const auto& p = sys_->particles();
+  const size_t nc = contact_buffer_.size();
+  const int nt = static_cast<int>(std::min<size_t>(sys_->threads(), nc / kContactsPerThread + 1));
+  if (nt <= 1) {
+    for (const ContactEvent& e : contact_buffer_) {
+      planes_.AddContact(e, p);
+      energy_.AddContact(e.m, e.n, e.r, e.force.on_m, p);
+    }
+    return;
+  }
+  // Each thread owns a height range, cut at quantiles of the contacts' lower ends (for balance),
+  // and adds every contact's share in its range, in contact order: each sum gets the same terms
+  // in the same order as on one thread, so the results do not depend on the thread count.
+  contact_z_.resize(nc);
+  for (size_t k = 0; k < nc; ++k) {
+    contact_z_[k] = std::min(p[contact_buffer_[k].m].z, p[contact_buffer_[k].n].z);
+  }
+  std::vector<double> cut(nt + 1);
+  for (int t = 1; t < nt; ++t) {
+    const auto at = contact_z_.begin() + static_cast<long>(t * nc / nt);
+    std::nth_element(contact_z_.begin(), at, contact_z_.end());
+    cut[t] = *at;
+  }
+  constexpr int kAll = std::numeric_limits<int>::max();
+#pragma omp parallel num_threads(nt)
+  for (int t = omp_get_thread_num(); t < nt; t += omp_get_num_threads()) {
+    const int e_lo = t == 0 ? -kAll : energy_.SubBinOf(cut[t]);
+    const int e_hi = t == nt - 1 ? kAll : energy_.SubBinOf(cut[t + 1]);
+    const int p_lo = t == 0 ? -kAll : planes_.PlaneAtOrAbove(cut[t]);
+    const int p_hi = t == nt - 1 ? kAll : planes_.PlaneAtOrAbove(cut[t + 1]);
+    for (const ContactEvent& e : contact_buffer_) {
+      planes_.AddContact(e, p, p_lo, p_hi);
+      energy_.AddContact(e.m, e.n, e.r, e.force.on_m, p, e_lo, e_hi);
+    }
+  }
+}
+
 core::Status TransportRun::Advance(long max_steps,
                                    const std::function<void(const TransportRun&)>& on_progress) {
   const long flow_on = settle_steps_;
@@ -447,10 +487,7 @@ core::Status TransportRun::Advance(long max_steps,
     const bool flowing = step_ >= flow_on;
     const bool averaging = step_ >= avg_on;
     if (averaging && !observing) {
-      sys_->set_contact_observer([this](const ContactEvent& e) {
-        planes_.AddContact(e, sys_->particles());
-        contact_buffer_.push_back(e);
-      });
+      sys_->set_contact_observer([this](const ContactEvent& e) { contact_buffer_.push_back(e); });
       observing = true;
     }
     if (averaging) {
@@ -465,10 +502,7 @@ core::Status TransportRun::Advance(long max_steps,
     ++step_;
     if (averaging) {
       planes_.AddStep(*sys_, z_before, flow_.g_reduced());
-      // Contact terms with the velocities at the end of the step.
-      for (const ContactEvent& e : contact_buffer_) {
-        energy_.AddContact(e.m, e.n, e.r, e.force.on_m, sys_->particles());
-      }
+      AddContactTerms();  // with the velocities at the end of the step
       energy_.EndContactStep();
     }
     contact_buffer_.clear();

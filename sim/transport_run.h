@@ -172,6 +172,9 @@ class TransportRun {
   // remainder), each block's own accumulation: block means and their spread give the error bars
   // (SE = sd over blocks / sqrt(blocks)). Only the blocks completed so far.
   static constexpr int kErrorBlocks = 10;
+  // The contact terms of a step go parallel (each thread a height range) from this many
+  // contacts per thread.
+  static constexpr size_t kContactsPerThread = 128;
   std::vector<EnergyBalance> EnergyBlocks() const;
   // Lowest analysed height: glued top + 1.2 d_max (model.md A9), DEM coordinates.
   double exclusion_top() const { return 0.5 + 1.2 * o_.d_max; }
@@ -191,6 +194,7 @@ class TransportRun {
   void UpdateFluid(double alpha = -1);  // < 0: from drag_average_time
   core::Status SolveFluid(bool steady);
   void RecordSeries();
+  void AddContactTerms();  // the buffered contacts of the step to the energy balance and planes
   void SampleProfiles();
   void TakeSnapshot();
   double CurrentBedHeight() const;
@@ -213,6 +217,7 @@ class TransportRun {
   EnergyBalance energy_;
   std::vector<std::vector<double>> energy_marks_;  // energy_ serialised at each block end
   std::vector<ContactEvent> contact_buffer_;
+  std::vector<double> contact_z_;  // scratch: the lower ends of the buffered contacts
   // Profile accumulators (centre binning) and fluid-grid accumulators.
   std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;
   long profile_samples_ = 0, fluid_samples_ = 0;

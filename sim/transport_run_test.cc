@@ -167,6 +167,34 @@ TEST(TransportRunTest, DeterministicAndIndependentOfTheThreadCount) {
   ExpectSameState(*a, *b);
 }
 
+TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
+  // Enough contacts per step for two threads to split the energy-balance and plane sums by
+  // height: every sum must be the one-thread sum, bit for bit.
+  TransportOptions o = SmallBedload();
+  o.length_x = 48;
+  o.spinup_time = 5;
+  o.averaging_time = 3;
+  o.threads = 1;
+  auto a = TransportRun::Create(o);
+  o.threads = 2;
+  auto b = TransportRun::Create(o);
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE(a->Advance(a->total_steps(), nullptr));
+  ASSERT_TRUE(b->Advance(b->total_steps(), nullptr));
+  ExpectSameState(*a, *b);
+  const auto& p = a->system().particles();
+  size_t touching = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    for (size_t j = i + 1; j < p.size(); ++j) {
+      if (p[i].fixed && p[j].fixed) continue;
+      double dx = std::fabs(p[i].x - p[j].x);
+      dx = std::min(dx, o.length_x - dx);
+      touching += std::hypot(dx, p[i].z - p[j].z) < 0.5 * (p[i].d + p[j].d);
+    }
+  }
+  EXPECT_GT(touching, 2 * TransportRun::kContactsPerThread) << "the parallel split was not used";
+}
+
 TEST(TransportRunTest, CorruptedCheckpointIsDetectedNotLoaded) {
   auto run = TransportRun::Create(Tiny());
   ASSERT_TRUE(run);
