@@ -19,6 +19,7 @@
 // the run with the step, particle ids and positions (kRuntime). Not thread-safe per object.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -116,8 +117,10 @@ class DemSystem {
   Vec2 drag_force(size_t i) const { return drag_[i]; }
   long neighbour_rebuilds() const { return rebuilds_; }
   size_t num_pairs() const { return pi_.size(); }
-  // The OpenMP threads the system uses (DemOptions::threads resolved).
+  // The OpenMP threads the system uses (DemOptions::threads resolved). The thread count may be
+  // changed at any time: the results do not depend on it.
   int threads() const;
+  void set_threads(int threads) { o_.threads = std::max(threads, 0); }
 
  private:
   DemSystem(std::vector<Particle> p, const DemOptions& o);

@@ -106,9 +106,10 @@ core::Result<CaseOutcome> ResumeCase(const CaseOptions& options) {
   const fs::path& dir = options.dir;
   auto run = TransportRun::LoadCheckpoint(CheckpointPath(dir));
   if (!run) return tl::unexpected(run.error());
-  spdlog::info("{}: resuming {} at step {} of {} ({})",
+  if (options.threads >= 0) run->set_threads(options.threads);
+  spdlog::info("{}: resuming {} at step {} of {} ({}), {} thread(s)",
                options.log_name.empty() ? "dem" : options.log_name, dir.string(), run->step(),
-               run->total_steps(), run->phase());
+               run->total_steps(), run->phase(), run->system().threads());
   return Drive(*run, options, core::ReadWholeFile(dir / "config.toml").value_or(""));
 }
 

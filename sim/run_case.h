@@ -31,6 +31,7 @@ struct CaseOptions {
   bool paraview = true;      // write dem.pvd + snapshots at the end
   bool figures = true;       // write figures/fig1-4 (sim/dem_figures.h) at the end
   std::string log_name;      // prefix of progress log lines ("dem" by default)
+  int threads = -1;          // ResumeCase: >= 0 overrides the run's thread count (0: automatic)
 };
 
 struct CaseOutcome {

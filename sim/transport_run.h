@@ -160,6 +160,12 @@ class TransportRun {
   core::Result<TransportSummary> Summarise() const;
 
   const TransportOptions& options() const { return o_; }
+  // Changes the thread count (0: automatic) of a run, e.g. one resumed on another machine; the
+  // results do not depend on it (tested bit for bit).
+  void set_threads(int threads) {
+    o_.threads = std::max(threads, 0);
+    sys_->set_threads(o_.threads);
+  }
   const DemSystem& system() const { return *sys_; }
   const FluidColumn& fluid() const { return column_; }
   const Series& series() const { return series_; }

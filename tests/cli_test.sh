@@ -132,12 +132,12 @@ for f in dem.h5 summary.json dem.pvd checkpoint.bin config.toml; do
 done
 expect_rc 0 "dem run: stop early with a checkpoint" "$SPLASH" -q dem run "${quick[@]}" --output-dir "$tmp/d2" --max-steps 20000
 expect_text "$tmp/out" "resume" "an interrupted run says how to resume"
-expect_rc 0 "dem run --resume" "$SPLASH" -q dem run --resume "$tmp/d2"
+expect_rc 0 "dem run --resume (on two threads)" "$SPLASH" -q dem run --resume "$tmp/d2" --threads 2
 if ! diff <(grep -v -E '"(created_utc|command_line|host)"' "$tmp/d1/summary.json") \
           <(grep -v -E '"(created_utc|command_line|host)"' "$tmp/d2/summary.json") >/dev/null; then
   echo "FAIL: resumed dem run differs from the uninterrupted one"; fail=1
 else
-  echo "ok: resumed dem run equals the uninterrupted one"
+  echo "ok: resumed dem run (two threads) equals the uninterrupted one (one)"
 fi
 expect_rc 2 "dem run: existing run needs --resume" "$SPLASH" -q dem run "${quick[@]}" --output-dir "$tmp/d1"
 expect_rc 2 "dem run: s <= 1" "$SPLASH" -q dem run "${quick[@]}" --s 1 --output-dir "$tmp/d3"

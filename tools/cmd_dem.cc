@@ -90,7 +90,9 @@ class DemCommand : public Command {
     binder_ = std::make_unique<OptionBinder>(run_);
     run_->add_option("--config", config_, "TOML configuration file (see data_samples/dem/)");
     run_->add_option("--output-dir", output_dir_, "directory for dem.h5, checkpoints, ParaView");
-    run_->add_option("--resume", resume_, "continue the run in this directory");
+    run_->add_option("--resume", resume_,
+                     "continue the run in this directory (with --threads: on that many threads; "
+                     "the results do not depend on it)");
     run_->add_option("--max-steps", max_steps_,
                      "stop (with a checkpoint) after this many steps in this invocation");
     BindTransport(*binder_, o_, true);
@@ -160,6 +162,7 @@ class DemCommand : public Command {
       co.command_line = global_.command_line;
       co.max_steps = max_steps_;
       co.paraview = ReadParaviewFlag(co.dir);
+      if (run_->count("--threads") > 0) co.threads = o_.threads;  // results do not depend on it
       return Report(sim::ResumeCase(co), co.dir);
     }
     if (output_dir_.empty()) {
