@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "core/error.h"
@@ -100,6 +101,16 @@ class DemSystem {
   void set_contact_observer(std::function<void(const ContactEvent&)> f) {
     observer_ = std::move(f);
   }
+  // Recording: every force evaluation keeps its pair slots, read in place (no per-contact call
+  // or copy): slot k is the pair (i[k] < j[k]) with branch vector r[k] and force[k], which
+  // touched when force[k].overlap > 0. Slots are in pair order (the observer's order).
+  struct ContactSlots {
+    std::span<const int32_t> i, j;
+    std::span<const Vec2> r;
+    std::span<const ContactForce> force;
+  };
+  void set_record_contacts(bool on) { record_contacts_ = on; }
+  ContactSlots contact_slots() const { return {pi_, pj_, pair_r_, pair_force_}; }
   void set_body_force(BodyForce f) { body_force_ = std::move(f); }
   const std::vector<Particle>& particles() const { return p_; }
   // Changing positions by more than skin/2 requires invalidate_neighbours(); diameters (and so
@@ -151,6 +162,7 @@ class DemSystem {
   long rebuilds_ = 0;
   double dmax_ = 1, dmin_ = 1;
   std::function<void(const ContactEvent&)> observer_;
+  bool record_contacts_ = false;
   BodyForce body_force_;
   double dt_ = 0, time_ = 0;
   long step_ = 0;

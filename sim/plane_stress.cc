@@ -15,10 +15,10 @@ PlaneStress::PlaneStress(double z_first, double dz, int count, double area)
   tau_f_.assign(count, 0.0);
 }
 
-void PlaneStress::AddContact(const ContactEvent& e, const std::vector<Particle>& p, int own_lo,
-                             int own_hi) {
-  if (p[e.m].fixed || p[e.n].fixed || count_ == 0) return;
-  const double zm = p[e.m].z, zn = p[e.n].z;
+void PlaneStress::AddContact(int m, int n, Vec2 force_on_m, const std::vector<Particle>& p,
+                             int own_lo, int own_hi) {
+  if (p[m].fixed || p[n].fixed || count_ == 0) return;
+  const double zm = p[m].z, zn = p[n].z;
   const double lo = std::min(zm, zn), hi = std::max(zm, zn);
   const int k0 = std::max({0, own_lo, static_cast<int>(std::ceil((lo - z_first_) / dz_))});
   const int k1 =
@@ -28,8 +28,8 @@ void PlaneStress::AddContact(const ContactEvent& e, const std::vector<Particle>&
   for (int k = k0; k <= k1; ++k) {
     const double ze = z_first_ + k * dz_;
     if (!(lo < ze && ze < hi)) continue;
-    contact_[0][k] += sign * e.force.on_m.x;
-    contact_[1][k] += sign * e.force.on_m.z;
+    contact_[0][k] += sign * force_on_m.x;
+    contact_[1][k] += sign * force_on_m.z;
   }
 }
 

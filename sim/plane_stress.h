@@ -25,7 +25,7 @@ class PlaneStress {
 
   // One contact (from DemSystem's observer) given the particle positions. Only the planes in
   // [own_lo, own_hi) are touched (threads owning disjoint ranges give the one-thread sums).
-  void AddContact(const ContactEvent& e, const std::vector<Particle>& p, int own_lo = 0,
+  void AddContact(int m, int n, Vec2 force_on_m, const std::vector<Particle>& p, int own_lo = 0,
                   int own_hi = std::numeric_limits<int>::max());
   // The index of the first plane at or above height z (may lie outside [0, count)).
   int PlaneAtOrAbove(double z) const { return static_cast<int>(std::ceil((z - z_first_) / dz_)); }

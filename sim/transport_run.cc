@@ -434,21 +434,29 @@ void TransportRun::TakeSnapshot() {
 
 void TransportRun::AddContactTerms() {
   const auto& p = sys_->particles();
-  const size_t nc = contact_buffer_.size();
+  const DemSystem::ContactSlots c = sys_->contact_slots();
+  // The touching slots, in pair order.
+  touching_.clear();
+  for (size_t k = 0; k < c.force.size(); ++k) {
+    if (c.force[k].overlap > 0) touching_.push_back(static_cast<int32_t>(k));
+  }
+  const size_t nc = touching_.size();
+  auto add = [&](int32_t k, int p_lo, int p_hi, int e_lo, int e_hi) {
+    planes_.AddContact(c.i[k], c.j[k], c.force[k].on_m, p, p_lo, p_hi);
+    energy_.AddContact(c.i[k], c.j[k], c.r[k], c.force[k].on_m, p, e_lo, e_hi);
+  };
+  constexpr int kAll = std::numeric_limits<int>::max();
   const int nt = static_cast<int>(std::min<size_t>(sys_->threads(), nc / kContactsPerThread + 1));
   if (nt <= 1) {
-    for (const ContactEvent& e : contact_buffer_) {
-      planes_.AddContact(e, p);
-      energy_.AddContact(e.m, e.n, e.r, e.force.on_m, p);
-    }
+    for (const int32_t k : touching_) add(k, -kAll, kAll, -kAll, kAll);
     return;
   }
   // Each thread owns a height range, cut at quantiles of the contacts' lower ends (for balance),
   // and adds every contact's share in its range, in contact order: each sum gets the same terms
   // in the same order as on one thread, so the results do not depend on the thread count.
   contact_z_.resize(nc);
-  for (size_t k = 0; k < nc; ++k) {
-    contact_z_[k] = std::min(p[contact_buffer_[k].m].z, p[contact_buffer_[k].n].z);
+  for (size_t a = 0; a < nc; ++a) {
+    contact_z_[a] = std::min(p[c.i[touching_[a]]].z, p[c.j[touching_[a]]].z);
   }
   std::vector<double> cut(nt + 1);
   for (int t = 1; t < nt; ++t) {
@@ -456,17 +464,13 @@ void TransportRun::AddContactTerms() {
     std::nth_element(contact_z_.begin(), at, contact_z_.end());
     cut[t] = *at;
   }
-  constexpr int kAll = std::numeric_limits<int>::max();
 #pragma omp parallel num_threads(nt)
   for (int t = omp_get_thread_num(); t < nt; t += omp_get_num_threads()) {
     const int e_lo = t == 0 ? -kAll : energy_.SubBinOf(cut[t]);
     const int e_hi = t == nt - 1 ? kAll : energy_.SubBinOf(cut[t + 1]);
     const int p_lo = t == 0 ? -kAll : planes_.PlaneAtOrAbove(cut[t]);
     const int p_hi = t == nt - 1 ? kAll : planes_.PlaneAtOrAbove(cut[t + 1]);
-    for (const ContactEvent& e : contact_buffer_) {
-      planes_.AddContact(e, p, p_lo, p_hi);
-      energy_.AddContact(e.m, e.n, e.r, e.force.on_m, p, e_lo, e_hi);
-    }
+    for (const int32_t k : touching_) add(k, p_lo, p_hi, e_lo, e_hi);
   }
 }
 
@@ -487,7 +491,7 @@ core::Status TransportRun::Advance(long max_steps,
     const bool flowing = step_ >= flow_on;
     const bool averaging = step_ >= avg_on;
     if (averaging && !observing) {
-      sys_->set_contact_observer([this](const ContactEvent& e) { contact_buffer_.push_back(e); });
+      sys_->set_record_contacts(true);
       observing = true;
     }
     if (averaging) {
@@ -496,7 +500,7 @@ core::Status TransportRun::Advance(long max_steps,
     }
     auto st = sys_->Step(flowing ? std::function<double(double)>(fluid_u) : nullptr);
     if (!st) {
-      sys_->set_contact_observer(nullptr);
+      sys_->set_record_contacts(false);
       return st;
     }
     ++step_;
@@ -505,12 +509,11 @@ core::Status TransportRun::Advance(long max_steps,
       AddContactTerms();  // with the velocities at the end of the step
       energy_.EndContactStep();
     }
-    contact_buffer_.clear();
     if (flowing && (step_ - flow_on) % o_.fluid_every == 0) {
       UpdateFluid();
       auto fs = SolveFluid(false);
       if (!fs) {
-        sys_->set_contact_observer(nullptr);
+        sys_->set_record_contacts(false);
         return core::Fail(core::ErrorCode::kRuntime, "step {}: fluid solve failed: {}", step_,
                           fs.error().message);
       }
@@ -540,7 +543,7 @@ core::Status TransportRun::Advance(long max_steps,
     if (flowing && (step_ - flow_on) % snapshot_every_ == 0) TakeSnapshot();
     if (on_progress && step_ % progress_every == 0) on_progress(*this);
   }
-  sys_->set_contact_observer(nullptr);
+  sys_->set_record_contacts(false);
   return core::Ok();
 }
 

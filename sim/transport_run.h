@@ -222,7 +222,7 @@ class TransportRun {
   PlaneStress planes_;
   EnergyBalance energy_;
   std::vector<std::vector<double>> energy_marks_;  // energy_ serialised at each block end
-  std::vector<ContactEvent> contact_buffer_;
+  std::vector<int32_t> touching_;  // scratch: the touching contact slots of the step
   std::vector<double> contact_z_;  // scratch: the lower ends of the buffered contacts
   // Profile accumulators (centre binning) and fluid-grid accumulators.
   std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;
