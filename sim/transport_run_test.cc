@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "sim/dem_output.h"
 #include "sim/test_cases.h"
@@ -155,16 +156,22 @@ TEST(TransportRunTest, RestartIsBitIdenticalWithTheTransientFluid) {
   std::filesystem::remove(path);
 }
 
-TEST(TransportRunTest, DeterministicAndIndependentOfTheThreadCount) {
-  TransportOptions o = Tiny();
+// Runs `o` on one and on two threads, expects the same state bit for bit; returns the first.
+std::optional<TransportRun> RunOnOneAndTwoThreads(TransportOptions o) {
   o.threads = 1;
   auto a = TransportRun::Create(o);
   o.threads = 2;
   auto b = TransportRun::Create(o);
-  ASSERT_TRUE(a && b);
-  ASSERT_TRUE(a->Advance(a->total_steps(), nullptr));
-  ASSERT_TRUE(b->Advance(b->total_steps(), nullptr));
+  EXPECT_TRUE(a && b);
+  if (!a || !b) return std::nullopt;
+  EXPECT_TRUE(a->Advance(a->total_steps(), nullptr));
+  EXPECT_TRUE(b->Advance(b->total_steps(), nullptr));
   ExpectSameState(*a, *b);
+  return std::move(*a);
+}
+
+TEST(TransportRunTest, DeterministicAndIndependentOfTheThreadCount) {
+  EXPECT_TRUE(RunOnOneAndTwoThreads(Tiny()));
 }
 
 TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
@@ -174,14 +181,8 @@ TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
   o.length_x = 48;
   o.spinup_time = 5;
   o.averaging_time = 3;
-  o.threads = 1;
-  auto a = TransportRun::Create(o);
-  o.threads = 2;
-  auto b = TransportRun::Create(o);
-  ASSERT_TRUE(a && b);
-  ASSERT_TRUE(a->Advance(a->total_steps(), nullptr));
-  ASSERT_TRUE(b->Advance(b->total_steps(), nullptr));
-  ExpectSameState(*a, *b);
+  const auto a = RunOnOneAndTwoThreads(o);
+  ASSERT_TRUE(a);
   const auto& p = a->system().particles();
   size_t touching = 0;
   for (size_t i = 0; i < p.size(); ++i) {
