@@ -295,7 +295,7 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   const double L = o_.length_x;
   const ContactOptions& co = o_.contact;
   const bool alpha = co.damping_alpha > 0;
-  const bool observe = observer_ || record_contacts_;  // keep every pair's result
+  const bool observe = record_contacts_;  // keep every pair's result
   // Contact force of pair k into `cf`; false (and the spring reset) when the pair does not touch.
   auto contact = [&](long k, ContactForce* cf) __attribute__((always_inline))->bool {
     const Particle& a = p_[pi_[k]];
@@ -394,12 +394,6 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
                           "and {} at ({:.4g}, {:.4g}) exceeds max_overlap {}",
                           step_, overlap, i, p_[i].x, p_[i].z, j, p_[j].x, p_[j].z, o_.max_overlap);
       }
-    }
-  }
-  if (observer_) {
-    for (long k = 0; k < np; ++k) {
-      if (!(pair_force_[k].overlap > 0)) continue;
-      observer_({pi_[k], pj_[k], pair_r_[k], pair_force_[k]});
     }
   }
   return core::Ok();

@@ -3,8 +3,9 @@
 // open top, optional fixed (glued) particles. Velocity Verlet (kick-drift-kick): forces at step
 // n+1 use the new positions and the half-step velocities. Code units of model.md 1.4.
 //
-// Neighbour search: a Verlet pair list with a skin, built from a sorted cell list (cells >= the
-// largest diameter + skin) and rebuilt when a particle has moved more than skin/2. Pairs are kept
+// Neighbour search: a Verlet pair list with a skin, built in O(N) from columns one reach (the
+// largest diameter + skin) wide, each sorted by height, and rebuilt when a particle has moved
+// more than skin/2. Pairs are kept
 // sorted by (i, j), so the forces do not depend on when the list was rebuilt. Forces: on one
 // thread each pair's force is added to its two particles at once, in pair order; on several
 // (OpenMP) each pair's force is computed in parallel, then every particle sums its pairs in pair
@@ -12,9 +13,10 @@
 // Body forces: gravity + buoyancy -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h)
 // and/or a body-force callback.
 //
-// Observers: a callback sees every active contact of every step (pair, branch vector, force), so
-// the fluctuation-energy diagnostics can accumulate contact terms without copying the loop; the
-// per-particle drag of the last step is visible through drag_force().
+// Observing: with recording on, every active contact of the last step (pair, branch vector, force)
+// is readable in place through contact_slots(), so the fluctuation-energy diagnostics accumulate
+// contact terms without copying the loop; the per-particle drag of the last step is visible
+// through drag_force().
 // Physics guards: a NaN, an overlap beyond `max_overlap` or a grain above `escape_height` stops
 // the run with the step, particle ids and positions (kRuntime). Not thread-safe per object.
 #pragma once
@@ -55,15 +57,9 @@ struct DemOptions {
   double skin = 0.2;           // Verlet-list skin, d
   double max_overlap = 0.5;    // d: physics guard
   double escape_height = 1e6;  // d: a grain above this stops the run
-  int threads =
-      0;  // OpenMP threads; 0: one per kParticlesPerThread particles, at most OpenMP's default
+  // OpenMP threads; 0: one per DemSystem::kParticlesPerThread particles, at most OpenMP's default.
+  int threads = 0;
   core::Status Validate(double min_diameter) const;
-};
-
-struct ContactEvent {
-  int m, n;            // particle indices (n may be fixed), m < n
-  Vec2 r;              // x_m - x_n (minimum image)
-  ContactForce force;  // on m
 };
 
 // Everything that determines the future of a system: with the same options, a system restored
@@ -98,12 +94,10 @@ class DemSystem {
   core::Status Step(const std::function<double(double)>& fluid_u = nullptr);
   core::Status Run(long steps, const std::function<double(double)>& fluid_u = nullptr);
 
-  void set_contact_observer(std::function<void(const ContactEvent&)> f) {
-    observer_ = std::move(f);
-  }
   // Recording: every force evaluation keeps its pair slots, read in place (no per-contact call
-  // or copy): slot k is the pair (i[k] < j[k]) with branch vector r[k] and force[k], which
-  // touched when force[k].overlap > 0. Slots are in pair order (the observer's order).
+  // or copy): slot k is the pair (i[k] < j[k], j may be fixed) with branch vector r[k] =
+  // x_i - x_j (minimum image) and force[k] on i, which touched when force[k].overlap > 0. Slots
+  // are in pair order.
   struct ContactSlots {
     std::span<const int32_t> i, j;
     std::span<const Vec2> r;
@@ -152,7 +146,7 @@ class DemSystem {
   std::vector<PairOut> pair_out_;              // parallel path only
   std::vector<double> pair_nu_;                // per-pair normal damping (damping_alpha > 0)
   std::vector<int32_t> csr_start_, csr_pair_;  // per particle: 2k (+1 if second member)
-  std::vector<ContactForce> pair_force_;       // full results, kept only while observed
+  std::vector<ContactForce> pair_force_;       // full results, kept only while recording
   std::vector<Vec2> pair_r_;
   std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
   // Rebuild scratch: columns (counting sort), candidate pairs, pair counts per first member.
@@ -161,7 +155,6 @@ class DemSystem {
   bool list_valid_ = false;
   long rebuilds_ = 0;
   double dmax_ = 1, dmin_ = 1;
-  std::function<void(const ContactEvent&)> observer_;
   bool record_contacts_ = false;
   BodyForce body_force_;
   double dt_ = 0, time_ = 0;

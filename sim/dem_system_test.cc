@@ -80,9 +80,12 @@ TEST(DemSystemTest, GasConservesMomentumExactly) {
   };
   const auto [px0, pz0] = momentum();
   long contacts = 0;
-  s->set_contact_observer([&](const ContactEvent&) { ++contacts; });
+  s->set_record_contacts(true);
   const double e0 = s->KineticEnergy();
-  ASSERT_TRUE(s->Run(4000));
+  for (int step = 0; step < 4000; ++step) {
+    ASSERT_TRUE(s->Step());
+    for (const ContactForce& f : s->contact_slots().force) contacts += f.overlap > 0;
+  }
   const auto [px1, pz1] = momentum();
   EXPECT_GT(contacts, 0);
   EXPECT_NEAR(px1, px0, 1e-12);

@@ -6,7 +6,7 @@
 //   external part (1/A) sum over mobile grains above z_e of the external force (drag - m g~ z^),
 // with A = L_x W. P_zi = contact + kinetic (positive in compression); in steady state the
 // identity T1 reads P_zi(z_e) = -external_i(z_e), and T3: tau_f(z_e) - P_zx(z_e) = tau.
-// Not thread-safe per object (call from the DEM's serial observer and step loop).
+// Not thread-safe per object, except AddContact on disjoint plane ranges.
 #pragma once
 
 #include <cmath>
@@ -23,8 +23,8 @@ class PlaneStress {
   PlaneStress() = default;
   PlaneStress(double z_first, double dz, int count, double area);
 
-  // One contact (from DemSystem's observer) given the particle positions. Only the planes in
-  // [own_lo, own_hi) are touched (threads owning disjoint ranges give the one-thread sums).
+  // One contact (a recorded DemSystem contact slot) given the particle positions. Only the planes
+  // in [own_lo, own_hi) are touched (threads owning disjoint ranges give the one-thread sums).
   void AddContact(int m, int n, Vec2 force_on_m, const std::vector<Particle>& p, int own_lo = 0,
                   int own_hi = std::numeric_limits<int>::max());
   // The index of the first plane at or above height z (may lie outside [0, count)).

@@ -200,7 +200,7 @@ class TransportRun {
   void UpdateFluid(double alpha = -1);  // < 0: from drag_average_time
   core::Status SolveFluid(bool steady);
   void RecordSeries();
-  void AddContactTerms();  // the buffered contacts of the step to the energy balance and planes
+  void AddContactTerms();  // the contacts of the step to the energy balance and planes
   void SampleProfiles();
   void TakeSnapshot();
   double CurrentBedHeight() const;
@@ -223,7 +223,7 @@ class TransportRun {
   EnergyBalance energy_;
   std::vector<std::vector<double>> energy_marks_;  // energy_ serialised at each block end
   std::vector<int32_t> touching_;  // scratch: the touching contact slots of the step
-  std::vector<double> contact_z_;  // scratch: the lower ends of the buffered contacts
+  std::vector<double> contact_z_;  // scratch: the lower ends of the touching contacts
   // Profile accumulators (centre binning) and fluid-grid accumulators.
   std::vector<double> acc_mass_, acc_mvx_, acc_phi_, acc_u_;
   long profile_samples_ = 0, fluid_samples_ = 0;
