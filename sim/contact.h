@@ -86,40 +86,40 @@ inline ContactForce ContactKernel(const Body& m, const Body& n, Vec2 r, double d
   const double delta_dot = -(dv.x * nh.x + dv.z * nh.z);
   double fn = o.k_n * delta + nu_n * delta_dot;
   if (o.clamp_normal && fn < 0) fn = 0;
-  // Tangential relative velocity at the contact point (model.md 2.4).
+  // Tangential relative velocity at the contact point (model.md 2.4): with the tangent
+  // t^ = (n_z, -n_x), v_c = dv - spin t^, so its tangential part is (dv . t^ - spin) t^.
   const double spin = m.omega * m.radius + n.omega * n.radius;
-  const Vec2 vc{dv.x - spin * nh.z, dv.z + spin * nh.x};
-  const double vcn = vc.x * nh.x + vc.z * nh.z;
-  const Vec2 vt{vc.x - vcn * nh.x, vc.z - vcn * nh.z};
+  const Vec2 th{nh.z, -nh.x};
+  const double vts = dv.x * th.x + dv.z * th.z - spin;
   const double fmax = o.mu * (fn > 0 ? fn : 0.0);
-  Vec2 ft;
+  double fts;  // F_t = fts t^
   if (o.tangential == TangentialLaw::kRegularisedCoulomb) {
-    const double vt2 = vt.x * vt.x + vt.z * vt.z;
-    if (vt2 > 0) {
-      const double vt_abs = std::sqrt(vt2);
-      const double f = std::min(o.nu_t * vt_abs, fmax);
-      ft = {-f * vt.x / vt_abs, -f * vt.z / vt_abs};
-    }
+    // -min(nu_t |v_t|, mu F_n) sign(v_t), in 2D a clamp of the scalar: no square root.
+    fts = -o.nu_t * vts;
+    fts = fts > fmax ? fmax : (fts < -fmax ? -fmax : fts);
   } else {
     Vec2& s = *spring;
     // Keep the spring in the current tangent plane, then integrate the slip.
     const double sn = s.x * nh.x + s.z * nh.z;
-    s = {s.x - sn * nh.x + vt.x * dt, s.z - sn * nh.z + vt.z * dt};
-    ft = {-o.k_t * s.x, -o.k_t * s.z};
+    s = {s.x - sn * nh.x + vts * th.x * dt, s.z - sn * nh.z + vts * th.z * dt};
+    Vec2 ft{-o.k_t * s.x, -o.k_t * s.z};
     const double f2 = ft.x * ft.x + ft.z * ft.z;
     if (f2 > fmax * fmax) {  // sliding: cap the force and the spring (Cundall & Strack 1979)
       const double scale = f2 > 0 ? fmax / std::sqrt(f2) : 0.0;
       ft = {ft.x * scale, ft.z * scale};
       s = {-ft.x / o.k_t, -ft.z / o.k_t};
     }
+    fts = ft.x * th.x + ft.z * th.z;  // the spring lies in the tangent plane
   }
+  const Vec2 ft{fts * th.x, fts * th.z};
   out.normal = fn;
   out.tangential = ft;
   out.overlap = delta;
   out.on_m = {fn * nh.x + ft.x, fn * nh.z + ft.z};
-  const double lever = nh.z * ft.x - nh.x * ft.z;
-  out.torque_m = -m.radius * lever;
-  out.torque_n = -n.radius * lever;
+  // Torque of F_t about each centre: (-r n^) x F_t for m, whose y component is -r_m fts; the
+  // same for n (its contact point is at +r_n n^, its force -F_t).
+  out.torque_m = -m.radius * fts;
+  out.torque_n = -n.radius * fts;
   return out;
 }
 

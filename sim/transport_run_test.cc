@@ -52,7 +52,12 @@ void ExpectSameState(const TransportRun& a, const TransportRun& b) {
 TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   // s = 2 at Theta = 2 Theta_t: transport is sustained, the method-of-planes identity T1 holds
   // and fluid + granular shear stress equals the imposed stress above the bed (T3).
-  auto run = TransportRun::Create(SmallBedload());
+  // 120 d/U of averaging: with 60 the raw E2 / E2c residuals scatter 0.015-0.11 / up to 0.17
+  // over seeds 7-12 (within 3 se, but above the 0.15 held below for seed 7); with 120, E2 is
+  // 0.02-0.05 over seeds 7-10.
+  TransportOptions o = SmallBedload();
+  o.averaging_time = 120;
+  auto run = TransportRun::Create(o);
   ASSERT_TRUE(run) << run.error().message;
   ASSERT_TRUE(run->Advance(run->total_steps(), nullptr));
   auto s = run->Summarise();
@@ -76,7 +81,8 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   EXPECT_EQ(s->energy_blocks, TransportRun::kErrorBlocks);
   // Energy closures on this short run, relaxed tolerances (the full 5 % in the validation runs):
   // both exact pairings of model.md 6.5 close, each with its own contact heat flux. The raw E1
-  // residual of a 60 d/U run is mostly noise (6-42 % over seeds 7-10, all within 3 se), so E1 is
+  // residual of a short run is mostly noise (6-42 % over seeds 7-10 at 60 d/U, 9-39 % at 120, all
+  // within 3 se), so E1 is
   // held to its excess beyond 3 se.
   EXPECT_LE(s->e1_excess, 0.05);
   EXPECT_LT(s->e2_residual, 0.15);
