@@ -8,6 +8,8 @@
 #include <cmath>
 #include <limits>
 
+#include "tracking/spot_models.h"
+
 namespace splash::tracking {
 namespace {
 
@@ -17,57 +19,6 @@ double Median(std::vector<float>& v) {
   std::nth_element(v.begin(), v.begin() + mid, v.end());
   return v[mid];
 }
-
-// Residuals of a Gaussian spot A exp(-r^2/(2 s^2)) + b over a w x h window, for Ceres'
-// TinySolver (a small dense Levenberg-Marquardt without the set-up cost of ceres::Solve: the fit
-// of one spot takes a few microseconds); parameters p = (x0, y0, A, s, b); the Jacobian is
-// column-major, as TinySolver expects.
-struct GaussianSpotCost {
-  using Scalar = double;
-  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 5 };
-  GaussianSpotCost(const cv::Mat* image, int col0, int row0, int width, int height,
-                   const std::vector<unsigned char>* use = nullptr)
-      : img(image), c0(col0), r0(row0), w(width), h(height), mask(use), ex(width), ey(height) {}
-  const cv::Mat* img;
-  int c0, r0, w, h;
-  const std::vector<unsigned char>* mask;  // w x h, 0: pixel left out (a neighbour's); null: all
-  mutable std::vector<double> ex, ey;      // the separable factors exp(-dx^2/2s^2), exp(-dy^2/2s^2)
-  int NumResiduals() const { return w * h; }
-  bool operator()(const double* p, double* residuals, double* jacobian) const {
-    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
-    const double inv = 1.0 / (2 * s * s), inv_s2 = 1.0 / (s * s);
-    for (int c = 0; c < w; ++c) ex[c] = std::exp(-(c0 + c - x0) * (c0 + c - x0) * inv);
-    for (int r = 0; r < h; ++r) ey[r] = std::exp(-(r0 + r - y0) * (r0 + r - y0) * inv);
-    const int n = w * h;
-    int k = 0;
-    for (int r = 0; r < h; ++r) {
-      const float* row = img->ptr<float>(r0 + r);
-      const double dy = r0 + r - y0;
-      for (int c = 0; c < w; ++c, ++k) {
-        const double dx = c0 + c - x0;
-        const double r2 = dx * dx + dy * dy;
-        const double e = ex[c] * ey[r];
-        if (mask && !(*mask)[k]) {
-          residuals[k] = 0;
-          if (jacobian) {
-            for (int q = 0; q < 5; ++q) jacobian[q * n + k] = 0;
-          }
-          continue;
-        }
-        residuals[k] = a * e + b - row[c0 + c];
-        if (jacobian) {
-          const double ae = a * e * inv_s2;
-          jacobian[k] = ae * dx;
-          jacobian[n + k] = ae * dy;
-          jacobian[2 * n + k] = e;
-          jacobian[3 * n + k] = ae * r2 / s;
-          jacobian[4 * n + k] = 1;
-        }
-      }
-    }
-    return true;
-  }
-};
 
 // Fits p = (x0, y0, A, s, b) in place with a stopping rule relative to `scale` (the sum of
 // squared pixel values: TinySolver's function tolerance is absolute); returns the final cost
@@ -80,6 +31,19 @@ double FitSpot(const GaussianSpotCost& cost, double scale, double* p) {
   Eigen::Matrix<double, 5, 1> pv(p);
   const auto& sum = solver.Solve(cost, &pv);
   for (int i = 0; i < 5; ++i) p[i] = pv[i];
+  return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Fits p = (x0, y0, A, s, L, theta, b) in place (stopping rule as FitSpot); returns the final
+// cost, NaN when the solution is not finite.
+double FitStreak(const GaussianStreakCost& cost, double scale, double* p) {
+  thread_local ceres::TinySolver<GaussianStreakCost> solver;
+  solver.options.max_num_iterations = 30;
+  solver.options.function_tolerance = 1e-10 * std::max(scale, 1e-30);
+  solver.options.gradient_tolerance = 1e-14 * std::max(scale, 1e-30);
+  Eigen::Matrix<double, 7, 1> pv(p);
+  const auto& sum = solver.Solve(cost, &pv);
+  for (int i = 0; i < 7; ++i) p[i] = pv[i];
   return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -375,6 +339,50 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         y = p[1];
         det.amplitude = p[2];
         det.sigma_fit = p[3];
+        det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
+      }
+    } else if (o.gaussian_fit && det.streak_length > 0) {
+      // A streak: least-squares fit of the Gaussian streak, started from the moments, over the
+      // pixels within 3 spot sigmas (+1 px) of the segment.
+      const double len = det.streak_length, th = det.streak_angle * M_PI / 180;
+      const double ct = std::cos(th), st = std::sin(th);
+      const int half = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
+      const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
+      const int c0 = std::max(0, ccx - half), c1 = std::min(sub.cols - 1, ccx + half);
+      const int r0 = std::max(0, ccy - half), r1 = std::min(sub.rows - 1, ccy + half);
+      const int w = c1 - c0 + 1, h = r1 - r0 + 1;
+      const double reach = 3 * o.spot_sigma_px + 1;
+      thread_local std::vector<unsigned char> use;
+      use.assign(static_cast<size_t>(w) * h, 0);
+      double data2 = 0, peak = 0;
+      int used = 0;
+      for (int rr = 0; rr < h; ++rr) {
+        const float* row = sub.ptr<float>(r0 + rr);
+        for (int cc = 0; cc < w; ++cc) {
+          const double dx = c0 + cc - x, dy = r0 + rr - y;
+          const double l = std::clamp(dx * ct + dy * st, -0.5 * len, 0.5 * len);
+          if (std::hypot(dx - l * ct, dy - l * st) > reach || !mine(r0 + rr, c0 + cc)) continue;
+          use[rr * w + cc] = 1;
+          data2 += row[c0 + cc] * row[c0 + cc];
+          peak = std::max(peak, static_cast<double>(row[c0 + cc]));
+          ++used;
+        }
+      }
+      double q[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+      const double final_cost = FitStreak(GaussianStreakCost(&sub, c0, r0, w, h, &use), data2, q);
+      const bool sane = std::isfinite(final_cost) &&
+                        std::hypot(q[0] - x, q[1] - y) < 0.5 * len + 1.5 && q[2] > 0 &&
+                        q[3] > 0.2 && q[3] < 3 * radius && std::fabs(q[4]) < 2 * len + 2 * half;
+      if (sane) {
+        x = q[0];
+        y = q[1];
+        det.amplitude = q[2];
+        det.sigma_fit = q[3];
+        det.streak_length = std::fabs(q[4]);
+        double deg = std::fmod(q[5] * 180 / M_PI, 180.0);  // a segment's angle is modulo 180
+        if (deg > 90) deg -= 180;
+        if (deg <= -90) deg += 180;
+        det.streak_angle = deg;
         det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
     }

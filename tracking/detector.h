@@ -2,11 +2,13 @@
 // Gaussian smoothing matched to the spot width, candidates at local maxima above a noise-based
 // threshold (median + threshold_sigma * MAD of the smoothed image), touching grains split where
 // the smoothed image dips between two maxima (each grain then uses only the pixels nearer to it),
-// iterative intensity centroid, then a least-squares Gaussian spot fit (Ceres TinySolver, analytic
-// Jacobian) that removes the centroid's pixel locking. Second moments give size, eccentricity and,
-// for elongated images, the streak length sqrt(12 (l1 - l2)) and angle. Units: pixels; image origin
-// at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers, reused across
-// calls).
+// iterative intensity centroid, then a least-squares fit (Ceres TinySolver, analytic Jacobians,
+// tracking/spot_models.h): a Gaussian spot for round images (it removes the centroid's pixel
+// locking) or, for elongated ones (eccentricity > 0.3), a Gaussian streak started from the second
+// moments (length sqrt(12 (l1 - l2)), angle), which gives centre, length, angle, width and
+// amplitude; where a fit fails its sanity checks the centroid and moments are kept. Units: pixels;
+// image origin at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers,
+// reused across calls).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -29,7 +31,7 @@ struct DetectorOptions {
   // Touching grains are split when the smoothed image between two maxima dips below this
   // fraction of the lower one (0: never split).
   double split_saddle = 0.7;
-  bool gaussian_fit = true;
+  bool gaussian_fit = true;  // false: centroid and moments only
   double min_mass = 0;  // filters (full-scale units * px^2)
   double max_size_px = 6.0;
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)
@@ -45,7 +47,7 @@ struct Detection {
   double signal = 0;         // peak of the smoothed image
   double raw_mass = 0;       // integrated raw intensity
   double ep = 0;             // static position error estimate, px
-  double amplitude = 0;      // fitted peak
+  double amplitude = 0;      // fitted peak (of a streak: of its middle part)
   double sigma_fit = 0;      // fitted width, px
   double streak_length = 0;  // px (0 for round images)
   double streak_angle = 0;   // deg, from +x towards +y (image)

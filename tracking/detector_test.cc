@@ -4,6 +4,7 @@
 
 #include <omp.h>
 #include <algorithm>
+#include <array>
 #include <cstdio>
 
 #include <cmath>
@@ -44,31 +45,106 @@ TEST(DetectorTest, IsolatedSpotsAtSnr50AreWithinThreeHundredthsOfAPixel) {
   EXPECT_NEAR(r.locking, 0.5, 0.04);
 }
 
-TEST(DetectorTest, StreakLengthAndAngleFromMoments) {
-  SceneOptions o = SpotScene(20, false);
-  o.sand.drag = false;
-  o.sand.g = 1e-9;  // a straight streak
-  o.camera.exposure_s = 400e-6;
-  Renderer r(o);
-  FlightModel m(o);
-  const double speed = 3.0, angle = 30.0 * M_PI / 180;  // 20 px streak
+// A straight streak (drag and gravity off) of `length_px` at `angle_deg` (image angle from +x
+// towards +y, down) centred on (x, y) px.
+Grain StreakGrain(const SceneOptions& o, double x, double y, double length_px, double angle_deg) {
+  const double speed = length_px * o.camera.pixel_size_m / o.camera.exposure_s;
   Grain g;
   g.d_p = 230e-6;
-  g.state.x = 200.3 * o.camera.pixel_size_m;
-  g.state.z = (o.camera.bed_row_px - 180.6) * o.camera.pixel_size_m;
-  g.state.vx = speed * std::cos(angle);
-  g.state.vz = speed * std::sin(angle);
-  cv::Mat frame = r.RenderSignal({g}, m);
+  g.state.x = x * o.camera.pixel_size_m;
+  g.state.z = (o.camera.bed_row_px - y) * o.camera.pixel_size_m;
+  g.state.vx = speed * std::cos(angle_deg * M_PI / 180);
+  g.state.vz = -speed * std::sin(angle_deg * M_PI / 180);  // z up, image y down
+  return g;
+}
+
+SceneOptions StreakScene(bool noise) {
+  SceneOptions o = SpotScene(20, noise);
+  o.sand.drag = false;
+  o.sand.g = 1e-9;  // straight streaks
+  o.camera.exposure_s = 400e-6;
+  return o;
+}
+
+// Noise-free: the Gaussian-streak fit gives the centre, length, angle and width exactly (the
+// renderer sums point spots 0.25 sigma apart along the path, close to the model's integral).
+TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
+  const SceneOptions o = StreakScene(false);
+  Renderer r(o);
+  FlightModel m(o);
   DetectorOptions d;
   d.spot_sigma_px = 1.3;
-  auto dets = DetectGrains(frame, r.background(), 0, d);
+  const auto dets = DetectGrains(r.RenderSignal({StreakGrain(o, 200.3, 180.6, 20.0, -30.0)}, m),
+                                 r.background(), 0, d);
   ASSERT_EQ(dets.size(), 1u) << "one detection per streak";
-  const double length = speed * o.camera.exposure_s / o.camera.pixel_size_m;
-  EXPECT_NEAR(dets[0].streak_length / length, 1.0, 0.05);
-  // Image angle from +x towards +y (down): -30 degrees.
-  EXPECT_NEAR(dets[0].streak_angle, -30.0, 2.0);
-  EXPECT_NEAR(dets[0].x, 200.3, 0.1);
-  EXPECT_NEAR(dets[0].y, 180.6, 0.1);
+  EXPECT_NEAR(dets[0].x, 200.3, 0.005);
+  EXPECT_NEAR(dets[0].y, 180.6, 0.005);
+  EXPECT_NEAR(dets[0].streak_length / 20.0, 1.0, 0.002);
+  EXPECT_NEAR(dets[0].streak_angle, -30.0, 0.05);
+  EXPECT_NEAR(dets[0].sigma_fit, r.SpotSigmaPx(230e-6), 0.01);
+}
+
+// Streaks at SNR 20 of their own peak: 8-24 px at random angles and sub-pixel centres (a
+// streak's peak is ~3 sigma_spot / L of the round spot's, so the noise is set for SNR 160 of a
+// round spot: 20-60 for these streaks). Length within 5 % and angle within 2 degrees (issue 4)
+// for each streak, and the centre's rms error below the moments' (which weigh the noisy tails),
+// 0.1 px at most.
+TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
+  SceneOptions o = StreakScene(true);
+  o.noise.snr = 160;
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  DetectorOptions fit, moments;
+  fit.spot_sigma_px = moments.spot_sigma_px = 1.3;
+  moments.gaussian_fit = false;
+  double se_fit = 0, se_mom = 0, worst_len = 0, worst_angle = 0;
+  int n = 0;
+  for (int f = 0; f < 6; ++f) {
+    std::vector<Grain> grains;
+    std::vector<std::array<double, 4>> truth;
+    for (int k = 0; k < 36; ++k) {
+      const double x = 40 + 60 * (k % 6) + u(rng), y = 40 + 60 * (k / 6) + u(rng);
+      const double len = 8 + 16 * u(rng), ang = -90 + 180 * u(rng);
+      grains.push_back(StreakGrain(o, x, y, len, ang));
+      truth.push_back({x, y, len, ang});
+    }
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    const auto a = DetectGrains(frame, r.background(), f, fit);
+    const auto b = DetectGrains(frame, r.background(), f, moments);
+    auto nearest = [](const std::vector<Detection>& ds, double x, double y) {
+      const Detection* best = nullptr;
+      for (const Detection& d : ds) {
+        if (std::hypot(d.x - x, d.y - y) < 3 &&
+            (!best || std::hypot(d.x - x, d.y - y) < std::hypot(best->x - x, best->y - y)))
+          best = &d;
+      }
+      return best;
+    };
+    for (const auto& [x, y, len, ang] : truth) {
+      const Detection* da = nearest(a, x, y);
+      const Detection* db = nearest(b, x, y);
+      ASSERT_TRUE(da && db) << "streak at " << x << ", " << y << " not found (fit " << !!da
+                            << ", moments " << !!db << ")";
+      se_fit += std::pow(da->x - x, 2) + std::pow(da->y - y, 2);
+      se_mom += std::pow(db->x - x, 2) + std::pow(db->y - y, 2);
+      worst_len = std::max(worst_len, std::fabs(da->streak_length / len - 1));
+      double dang = std::fmod(std::fabs(da->streak_angle - ang), 180.0);
+      worst_angle = std::max(worst_angle, std::min(dang, 180 - dang));
+      ++n;
+    }
+  }
+  const double rms_fit = std::sqrt(se_fit / n), rms_mom = std::sqrt(se_mom / n);
+  std::printf(
+      "%d streaks (peak SNR 20-60): centre rms %.4f px (moments %.4f px), worst length error %.2f "
+      "%%, "
+      "worst angle error %.2f deg\n",
+      n, rms_fit, rms_mom, 100 * worst_len, worst_angle);
+  EXPECT_LT(worst_len, 0.05);
+  EXPECT_LT(worst_angle, 2.0);
+  EXPECT_LT(rms_fit, std::min(0.1, rms_mom));
 }
 
 TEST(DetectorTest, NoiseFreeSpotIsExact) {

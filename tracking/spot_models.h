@@ -1,0 +1,127 @@
+// Image models of one grain for the detector's least-squares fits (Ceres TinySolver cost
+// functors with analytic Jacobians): a Gaussian spot and a Gaussian streak (a spot integrated
+// along a segment, the image of a grain moving during the exposure). Pixel (col, row) has its
+// centre at (col, row); y down. Residuals are model - image over a w x h window whose top-left
+// pixel is (c0, r0); the Jacobian is column-major (TinySolver's layout). Thread-safe when each
+// thread has its own functor.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace splash::tracking {
+
+// Residuals of a Gaussian spot A exp(-r^2/(2 s^2)) + b over a w x h window, for Ceres'
+// TinySolver (a small dense Levenberg-Marquardt without the set-up cost of ceres::Solve: the fit
+// of one spot takes a few microseconds); parameters p = (x0, y0, A, s, b); the Jacobian is
+// column-major, as TinySolver expects.
+struct GaussianSpotCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 5 };
+  GaussianSpotCost(const cv::Mat* image, int col0, int row0, int width, int height,
+                   const std::vector<unsigned char>* use = nullptr)
+      : img(image), c0(col0), r0(row0), w(width), h(height), mask(use), ex(width), ey(height) {}
+  const cv::Mat* img;
+  int c0, r0, w, h;
+  const std::vector<unsigned char>* mask;  // w x h, 0: pixel left out (a neighbour's); null: all
+  mutable std::vector<double> ex, ey;      // the separable factors exp(-dx^2/2s^2), exp(-dy^2/2s^2)
+  int NumResiduals() const { return w * h; }
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
+    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
+    const double inv = 1.0 / (2 * s * s), inv_s2 = 1.0 / (s * s);
+    for (int c = 0; c < w; ++c) ex[c] = std::exp(-(c0 + c - x0) * (c0 + c - x0) * inv);
+    for (int r = 0; r < h; ++r) ey[r] = std::exp(-(r0 + r - y0) * (r0 + r - y0) * inv);
+    const int n = w * h;
+    int k = 0;
+    for (int r = 0; r < h; ++r) {
+      const float* row = img->ptr<float>(r0 + r);
+      const double dy = r0 + r - y0;
+      for (int c = 0; c < w; ++c, ++k) {
+        const double dx = c0 + c - x0;
+        const double r2 = dx * dx + dy * dy;
+        const double e = ex[c] * ey[r];
+        if (mask && !(*mask)[k]) {
+          residuals[k] = 0;
+          if (jacobian) {
+            for (int q = 0; q < 5; ++q) jacobian[q * n + k] = 0;
+          }
+          continue;
+        }
+        residuals[k] = a * e + b - row[c0 + c];
+        if (jacobian) {
+          const double ae = a * e * inv_s2;
+          jacobian[k] = ae * dx;
+          jacobian[n + k] = ae * dy;
+          jacobian[2 * n + k] = e;
+          jacobian[3 * n + k] = ae * r2 / s;
+          jacobian[4 * n + k] = 1;
+        }
+      }
+    }
+    return true;
+  }
+};
+
+// Residuals of a Gaussian streak, a spot of width s integrated along a segment of length L at
+// angle theta (image coordinates, from +x towards +y) centred on (x0, y0):
+//   I = A exp(-q^2 / (2 s^2)) [erf((l + L/2) / (sqrt(2) s)) - erf((l - L/2) / (sqrt(2) s))] / 2 + b
+// with l, q the pixel's offsets along and across the segment; A is the peak of a long streak.
+// Parameters p = (x0, y0, A, s, L, theta, b); analytic Jacobian, column-major. Pixels farther
+// than `reach` from the segment (or masked) are left out (zero residual and gradient).
+struct GaussianStreakCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 7 };
+  GaussianStreakCost(const cv::Mat* image, int col0, int row0, int width, int height,
+                     const std::vector<unsigned char>* use)
+      : img(image), c0(col0), r0(row0), w(width), h(height), mask(use) {}
+  const cv::Mat* img;
+  int c0, r0, w, h;
+  const std::vector<unsigned char>* mask;  // w x h, 0: pixel left out
+  int NumResiduals() const { return w * h; }
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
+    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), len = p[4], b = p[6];
+    const double ct = std::cos(p[5]), st = std::sin(p[5]);
+    const double inv2s2 = 1.0 / (2 * s * s), is2 = 1.0 / (s * s), isq2s = 1.0 / (M_SQRT2 * s);
+    const double k = 1.0 / (std::sqrt(2 * M_PI) * s);  // d erf((l +- L/2)/(sqrt2 s))/dl / 2
+    const int n = w * h;
+    for (int r = 0, i = 0; r < h; ++r) {
+      const float* row = img->ptr<float>(r0 + r);
+      const double dy = r0 + r - y0;
+      for (int c = 0; c < w; ++c, ++i) {
+        if (!(*mask)[i]) {
+          residuals[i] = 0;
+          if (jacobian) {
+            for (int q = 0; q < 7; ++q) jacobian[q * n + i] = 0;
+          }
+          continue;
+        }
+        const double dx = c0 + c - x0;
+        const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
+        const double g = std::exp(-q * q * inv2s2);
+        const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
+        const double hh = 0.5 * (std::erf(ap) - std::erf(am));
+        residuals[i] = a * g * hh + b - row[c0 + c];
+        if (jacobian) {
+          const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
+          const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
+          const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
+          const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;
+          jacobian[i] = a * (dg_dq * st * hh - g * dh_dl * ct);
+          jacobian[n + i] = a * (-dg_dq * ct * hh - g * dh_dl * st);
+          jacobian[2 * n + i] = g * hh;
+          jacobian[3 * n + i] = a * (dg_ds * hh + g * dh_ds);
+          jacobian[4 * n + i] = a * g * dh_dlen;
+          jacobian[5 * n + i] = a * (-dg_dq * l * hh + g * dh_dl * q);
+          jacobian[6 * n + i] = 1;
+        }
+      }
+    }
+    return true;
+  }
+};
+
+}  // namespace splash::tracking

@@ -1,0 +1,80 @@
+#include "tracking/spot_models.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace splash::tracking {
+namespace {
+
+// Central differences of the residuals against the analytic Jacobian, at every pixel and
+// parameter; the image is arbitrary (the Jacobian does not depend on it).
+template <typename Cost>
+void ExpectJacobianMatchesDifferences(const Cost& cost, std::vector<double> p, double tol) {
+  const int n = cost.NumResiduals(), np = static_cast<int>(p.size());
+  std::vector<double> r(n), jac(static_cast<size_t>(n) * np), rp(n), rm(n);
+  ASSERT_TRUE(cost(p.data(), r.data(), jac.data()));
+  double worst = 0;
+  for (int q = 0; q < np; ++q) {
+    const double h = 1e-6 * std::max(1.0, std::fabs(p[q]));
+    std::vector<double> a = p, b = p;
+    a[q] += h;
+    b[q] -= h;
+    ASSERT_TRUE(cost(a.data(), rp.data(), nullptr));
+    ASSERT_TRUE(cost(b.data(), rm.data(), nullptr));
+    for (int i = 0; i < n; ++i) {
+      const double fd = (rp[i] - rm[i]) / (2 * h);
+      worst = std::max(worst, std::fabs(fd - jac[static_cast<size_t>(q) * n + i]));
+    }
+  }
+  EXPECT_LT(worst, tol);
+}
+
+TEST(SpotModelsTest, SpotJacobianIsTheDerivative) {
+  cv::Mat img(15, 15, CV_32F, cv::Scalar(0.1));
+  ExpectJacobianMatchesDifferences(GaussianSpotCost(&img, 0, 0, 15, 15), {7.3, 6.8, 0.6, 1.4, 0.02},
+                                   1e-7);
+}
+
+TEST(SpotModelsTest, StreakJacobianIsTheDerivative) {
+  cv::Mat img(31, 31, CV_32F, cv::Scalar(0.1));
+  std::vector<unsigned char> use(31 * 31, 1);
+  use[100] = 0;  // a masked pixel has zero residual and gradient
+  for (double theta : {0.0, 0.52, -1.3, 2.9}) {
+    ExpectJacobianMatchesDifferences(GaussianStreakCost(&img, 0, 0, 31, 31, &use),
+                                     {15.4, 14.7, 0.5, 1.6, 11.0, theta, 0.01}, 1e-7);
+  }
+}
+
+// The streak model against its definition: a spot integrated along the segment (numerically,
+// 4000 points), and its long-streak peak A + b at the centre.
+TEST(SpotModelsTest, StreakIsTheIntegratedSpot) {
+  const double x0 = 20.3, y0 = 18.9, a = 0.7, s = 1.3, len = 14.0, th = 0.4, b = 0.05;
+  cv::Mat img(40, 40, CV_32F, cv::Scalar(0));
+  std::vector<unsigned char> use(40 * 40, 1);
+  GaussianStreakCost cost(&img, 0, 0, 40, 40, &use);
+  const double p[7] = {x0, y0, a, s, len, th, b};
+  std::vector<double> r(40 * 40);
+  ASSERT_TRUE(cost(p, r.data(), nullptr));
+  double worst = 0;
+  for (int row = 0; row < 40; ++row) {
+    for (int col = 0; col < 40; ++col) {
+      double sum = 0;
+      const int k = 4000;
+      for (int j = 0; j < k; ++j) {
+        const double t = len * ((j + 0.5) / k - 0.5);
+        const double dx = col - (x0 + t * std::cos(th)), dy = row - (y0 + t * std::sin(th));
+        sum += std::exp(-(dx * dx + dy * dy) / (2 * s * s));
+      }
+      // A spot of unit peak integrated along L, per unit length, has peak 1 / (sqrt(2 pi) s).
+      const double expect = a * sum * (len / k) / (std::sqrt(2 * M_PI) * s) + b;
+      worst = std::max(worst, std::fabs(r[row * 40 + col] - expect));
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_NEAR(r[std::lround(y0) * 40 + std::lround(x0)], a + b, 0.05);  // near the centre pixel
+}
+
+}  // namespace
+}  // namespace splash::tracking
