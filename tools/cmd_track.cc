@@ -36,7 +36,7 @@ class TrackCommand : public Command {
     binder_->Add("background.window", "--bg-window", &o.background_window, "median window");
     binder_->Add("background.update", "", &o.background_update, "recompute every n frames");
     binder_->Add("detect.spot_sigma_px", "--spot-sigma", &o.detect.spot_sigma_px,
-                 "expected spot sigma, px");
+                 "expected spot sigma, px (0: measured from the first frames)");
     binder_->Add("detect.threshold_sigma", "--threshold", &o.detect.threshold_sigma,
                  "threshold in noise MADs");
     binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
@@ -107,12 +107,14 @@ class TrackCommand : public Command {
     for (const std::string& w : s->warnings) spdlog::warn("{}", w);
     fmt::print(
         "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames), "
-        "{} samples ({} flagged)\nbed line: row {:.2f} + {:.5f} x{}; median sigma_vz = {:.3g} "
-        "m/s\nwrote {}/track.h5 and {}/summary.json\n",
+        "{} samples ({} flagged)\nbed line: row {:.2f} + {:.5f} x{}; spot sigma {:.2f} px{}; "
+        "median "
+        "sigma_vz = {:.3g} m/s\nwrote {}/track.h5 and {}/summary.json\n",
         s->frames, s->skipped_frames, s->detections,
         s->frames > 0 ? static_cast<double>(s->detections) / s->frames : 0.0, s->tracks,
         s->tracks_kept, o_.min_track_length, s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
-        s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz, output_dir_, output_dir_);
+        s->bed_estimated ? " (estimated)" : "", s->spot_sigma_px,
+        s->spot_sigma_estimated ? " (measured)" : "", s->median_sigma_vz, output_dir_, output_dir_);
     return 0;
   }
 

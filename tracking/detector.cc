@@ -108,7 +108,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   if (noise_out) *noise_out = {med, sigma_n};
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
-      o.radius_px > 0 ? o.radius_px : static_cast<int>(std::ceil(2.5 * o.spot_sigma_px)) + 1;
+      o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
   // Candidates: pixels above the threshold that are a maximum of their 3 x 3 neighbourhood (a
   // grey dilation tested only where the threshold is passed), in raster order, then refined
   // independently (in parallel: the result does not depend on the thread count).

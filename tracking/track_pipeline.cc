@@ -74,7 +74,9 @@ const std::vector<core::ExtendibleTable::ColumnSpec>& DetectionSpecs() {
 
 core::Status TrackOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(input.Validate());
-  SPLASH_RETURN_IF_ERROR(detect.Validate());
+  DetectorOptions d = detect;
+  if (d.spot_sigma_px == 0) d.spot_sigma_px = kStartSpotSigmaPx;  // 0: measured
+  SPLASH_RETURN_IF_ERROR(d.Validate());
   SPLASH_RETURN_IF_ERROR(link.Validate());
   SPLASH_RETURN_IF_ERROR(velocity.Validate());
   if (background_window < 3) {
@@ -117,6 +119,7 @@ std::string TrackSummary::ToJson() const {
   j["median_sigma_vz_m_s"] = median_sigma_vz;
   j["median_detector_noise"] = median_noise;
   j["bed_line"] = {{"row_px", bed_row_px}, {"tilt", bed_tilt}, {"estimated", bed_estimated}};
+  j["spot_sigma_px"] = {{"value", spot_sigma_px}, {"estimated", spot_sigma_estimated}};
   j["warnings"] = warnings;
   return j.dump(2);
 }
@@ -192,6 +195,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
   DetectorSuggestion out;
   DetectorOptions loose = options.detect;
+  if (loose.spot_sigma_px == 0) loose.spot_sigma_px = TrackOptions::kStartSpotSigmaPx;
   loose.threshold_sigma = 4;
   std::vector<double> sigmas, signals, noises;
   const int start = std::max(0, static_cast<int>(kept.size()) - frames);
@@ -199,7 +203,8 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
     FrameNoise noise;
     for (const Detection& d : DetectGrains(kept[k], background.Current(), k, loose, &noise)) {
       signals.push_back((d.signal - noise.median) / noise.sigma);
-      if (d.signal > noise.median + 12 * noise.sigma && d.ecc < 0.3) sigmas.push_back(d.sigma_fit);
+      const bool described = d.ecc < 0.1 || d.streak_length > 0;  // a round spot or a streak
+      if (d.signal > noise.median + 12 * noise.sigma && described) sigmas.push_back(d.sigma_fit);
     }
     noises.push_back(noise.sigma);
     ++out.frames;
@@ -210,7 +215,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
     return v[v.size() / 2];
   };
   out.noise = median(noises);
-  out.spot_sigma_px = sigmas.empty() ? options.detect.spot_sigma_px : median(sigmas);
+  out.spot_sigma_px = sigmas.empty() ? loose.spot_sigma_px : median(sigmas);
   std::vector<double> strong;
   for (double s : signals) {
     if (s > 12) strong.push_back(s);
@@ -239,6 +244,14 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   }
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
+  DetectorOptions detect = options.detect;
+  if (detect.spot_sigma_px == 0) {  // measured from the first frames
+    auto sg = SuggestDetector(input, options);
+    if (!sg) return tl::unexpected(sg.error());
+    detect.spot_sigma_px = std::clamp(sg->spot_sigma_px, 0.3, 20.0);
+    summary.spot_sigma_estimated = true;
+  }
+  summary.spot_sigma_px = detect.spot_sigma_px;
   CameraCalibration cal = calibration;
   const core::Calibration samples_cal = cal.ToSamplesCalibration();
   const double g_red = samples_cal.g_reduced();
@@ -349,7 +362,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
     const cv::Mat& bg = background.Current();
     FrameNoise noise;
-    std::vector<Detection> dets = DetectGrains(frame, bg, index, options.detect, &noise);
+    std::vector<Detection> dets = DetectGrains(frame, bg, index, detect, &noise);
     noise_levels.push_back(noise.sigma);
     summary.detections += static_cast<long>(dets.size());
     ++summary.frames;

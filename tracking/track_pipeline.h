@@ -25,7 +25,9 @@ namespace splash::tracking {
 
 struct TrackOptions {
   FrameSourceOptions input;
-  DetectorOptions detect;
+  // detect.spot_sigma_px = 0 (the default here): measured from the first frames as `--suggest`
+  // does (SuggestDetector, starting from kStartSpotSigmaPx), reported in the summary.
+  DetectorOptions detect = AutoSpotSigma();
   LinkerOptions link;  // gravity_px is filled from the calibration
   VelocityFitOptions velocity;
   int background_window = 15;    // frames in the median
@@ -39,6 +41,13 @@ struct TrackOptions {
   bool write_csv = false;
   int overlay_frames = 0;  // draw detections and tracks on the first N frames
   core::Status Validate() const;
+
+  static constexpr double kStartSpotSigmaPx = 1.2;  // the guess the measurement starts from
+  static DetectorOptions AutoSpotSigma() {
+    DetectorOptions d;
+    d.spot_sigma_px = 0;
+    return d;
+  }
 };
 
 struct TrackSummary {
@@ -50,6 +59,8 @@ struct TrackSummary {
   double median_noise = 0;             // detector noise (full scale)
   double bed_row_px = 0, bed_tilt = 0;
   bool bed_estimated = false;
+  double spot_sigma_px = 0;  // used by the detector
+  bool spot_sigma_estimated = false;
   std::vector<std::string> warnings;
   std::string ToJson() const;
 };
@@ -70,7 +81,9 @@ struct DetectorSuggestion {
 
 // `--suggest`: looks at up to `frames` frames (after a background window) and proposes the spot
 // size and threshold: the median fitted width of the detections that stand well above the
-// noise (> 12 noise sd), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
+// noise (> 12 noise sd): round ones (eccentricity < 0.1) and streaks (the streak fit's width
+// across; short streaks of eccentricity 0.1-0.3, fit as round spots widened by the blur, are
+// left out), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
 // third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
                                                  const TrackOptions& options, int frames = 10);

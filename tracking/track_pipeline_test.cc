@@ -122,6 +122,34 @@ TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
   EXPECT_GT(sg->detections, 0);
 }
 
+// The default spot sigma (0) is measured from the first frames and reported; coarse grains with
+// long exposures (sigma 1.4-2.0 px, streaks) are measured within their rendered range, where
+// the fixed 1.2 px start value is not; an explicit value is used as given.
+TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
+  SceneOptions o = FineSmall(25);
+  o.sand.d_m = 630e-6;  // rendered sigma sqrt((0.25 d_p / px)^2 + 0.7^2), d_p 0.8-1.2 d
+  o.camera.pixel_size_m = 100e-6;
+  o.camera.exposure_s = 300e-6;
+  o.wind.u_star = 0.6;
+  o.frames = 40;
+  auto dir = TempDir("auto_sigma");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
+  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(cal);
+  auto sum = RunTracking(dir / "rec" / "frames", *cal, TrackOptions{}, dir / "auto", p);
+  ASSERT_TRUE(sum) << sum.error().message;
+  EXPECT_TRUE(sum->spot_sigma_estimated);
+  EXPECT_GT(sum->spot_sigma_px, 1.4);
+  EXPECT_LT(sum->spot_sigma_px, 2.0);
+  TrackOptions fixed;
+  fixed.detect.spot_sigma_px = 1.5;
+  sum = RunTracking(dir / "rec" / "frames", *cal, fixed, dir / "fixed", p);
+  ASSERT_TRUE(sum) << sum.error().message;
+  EXPECT_FALSE(sum->spot_sigma_estimated);
+  EXPECT_EQ(sum->spot_sigma_px, 1.5);
+}
+
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
   SceneOptions o = FineSmall(22);
   o.frames = 20;
