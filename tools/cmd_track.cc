@@ -40,7 +40,13 @@ class TrackCommand : public Command {
     binder_->Add("detect.threshold_sigma", "--threshold", &o.detect.threshold_sigma,
                  "threshold in noise MADs");
     binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
-    binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit, "Gaussian spot fit");
+    binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit,
+                 "least-squares fit of a Gaussian spot or streak (false: centroid and moments)");
+    binder_->Add("detect.streak_ecc", "", &o.detect.streak_ecc,
+                 "eccentricity above which an image is measured again as a possible streak (< 0: "
+                 "from the first frames)");
+    binder_->Add("detect.min_streak_sigmas", "", &o.detect.min_streak_sigmas,
+                 "shortest streak, in spot sigmas");
     binder_->Add("detect.edge_margin_px", "", &o.detect.edge_margin_px,
                  "candidates this far from the frame edge, px (-1: the fit radius)");
     binder_->Add("detect.split_saddle", "", &o.detect.split_saddle,
@@ -94,11 +100,16 @@ class TrackCommand : public Command {
       auto sg = tracking::SuggestDetector(input_, o_);
       if (!sg) return ReportError(sg.error());
       fmt::print(
-          "looked at {} frames: noise {:.3g} (smoothed), {} detections at the suggestion\n"
+          "looked at {} frames: noise {:.3g} (smoothed), {} detections at the suggestion, {:.0f} % "
+          "of the strong ones streaks\n"
           "suggested: --spot-sigma {:.2f} --threshold {:.1f}\n"
-          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f})\n",
-          sg->frames, sg->noise, sg->detections, sg->spot_sigma_px, sg->threshold_sigma,
-          sg->spot_sigma_px, sg->threshold_sigma);
+          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
+          "{:.2f})\n",
+          sg->frames, sg->noise, sg->detections, 100 * sg->streak_fraction, sg->spot_sigma_px,
+          sg->threshold_sigma, sg->spot_sigma_px, sg->threshold_sigma,
+          sg->streak_fraction >= tracking::TrackOptions::kStreakyFraction
+              ? tracking::TrackOptions::kStreakyEcc
+              : tracking::TrackOptions::kRoundEcc);
       return 0;
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());

@@ -78,6 +78,13 @@ core::Status DetectorOptions::Validate() const {
                       "detect.edge_margin_px must be >= 0 (or -1: the fit radius), got {}",
                       edge_margin_px);
   }
+  if (!(streak_ecc >= 0 && streak_ecc < 1)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.streak_ecc must be in [0, 1), got {}",
+                      streak_ecc);
+  }
+  if (!(min_streak_sigmas >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.min_streak_sigmas must be >= 0");
+  }
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
@@ -262,9 +269,12 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     det.raw_mass = raw;
     det.size = std::sqrt(std::max(0.0, tr / 2));
     det.ecc = tr > 0 ? dif / tr : 0;
-    if (det.ecc > 0.3) {
-      // A streak: grow the window to cover it and recompute centroid and moments, using only
-      // pixels clearly above the noise (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma).
+    if (det.ecc > o.streak_ecc) {
+      // Perhaps a streak (one longer than the window looks round in it): grow the window to
+      // cover it and recompute centroid and moments, using only pixels clearly above the noise
+      // (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma). A streak when it is at least
+      // min_streak_sigmas spot sigmas long; otherwise the round-window values stand.
+      const double x_round = x, y_round = y, ecc_round = det.ecc, size_round = det.size;
       const double floor_v = 2.0 * sigma_n * 2 * std::sqrt(M_PI) * o.spot_sigma_px;
       double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
       for (int it = 0; it < 6; ++it) {
@@ -310,10 +320,18 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         len = new_len;
         if (converged) break;
       }
-      det.streak_length = len;
+      if (len >= o.min_streak_sigmas * o.spot_sigma_px) {
+        det.streak_length = len;
+      } else {
+        x = x_round;
+        y = y_round;
+        det.ecc = ecc_round;
+        det.size = size_round;
+        det.streak_angle = 0;
+      }
     }
     double p[5] = {x, y, std::max<double>(s[c], 1e-6) * 2, o.spot_sigma_px, 0.0};
-    if (o.gaussian_fit && det.ecc <= 0.3) {
+    if (o.gaussian_fit && det.streak_length == 0) {
       const int w = wc1 - wc0 + 1, h = wr1 - wr0 + 1, c0 = cx + wc0, r0 = cy + wr0;
       thread_local std::vector<unsigned char> use;
       use.assign(static_cast<size_t>(w) * h, 1);

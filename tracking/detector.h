@@ -4,7 +4,7 @@
 // the smoothed image dips between two maxima (each grain then uses only the pixels nearer to it),
 // iterative intensity centroid, then a least-squares fit (Ceres TinySolver, analytic Jacobians,
 // tracking/spot_models.h): a Gaussian spot for round images (it removes the centroid's pixel
-// locking) or, for elongated ones (eccentricity > 0.3), a Gaussian streak started from the second
+// locking) or, for elongated ones (see streak_ecc), a Gaussian streak started from the second
 // moments (length sqrt(12 (l1 - l2)), angle), which gives centre, length, angle, width and
 // amplitude; where a fit fails its sanity checks the centroid and moments are kept. Units: pixels;
 // image origin at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers,
@@ -32,6 +32,10 @@ struct DetectorOptions {
   // fraction of the lower one (0: never split).
   double split_saddle = 0.7;
   bool gaussian_fit = true;  // false: centroid and moments only
+  // Images more eccentric than streak_ecc in the fit window are measured again on a window
+  // grown along them; at least min_streak_sigmas spot sigmas long, they are streaks.
+  double streak_ecc = 0.15;
+  double min_streak_sigmas = 2.0;
   double min_mass = 0;  // filters (full-scale units * px^2)
   double max_size_px = 6.0;
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)

@@ -74,9 +74,7 @@ const std::vector<core::ExtendibleTable::ColumnSpec>& DetectionSpecs() {
 
 core::Status TrackOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(input.Validate());
-  DetectorOptions d = detect;
-  if (d.spot_sigma_px == 0) d.spot_sigma_px = kStartSpotSigmaPx;  // 0: measured
-  SPLASH_RETURN_IF_ERROR(d.Validate());
+  SPLASH_RETURN_IF_ERROR(StartDetector().Validate());
   SPLASH_RETURN_IF_ERROR(link.Validate());
   SPLASH_RETURN_IF_ERROR(velocity.Validate());
   if (background_window < 3) {
@@ -96,6 +94,13 @@ core::Status TrackOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument, "overlay_frames must be >= 0");
   }
   return core::Ok();
+}
+
+DetectorOptions TrackOptions::StartDetector() const {
+  DetectorOptions d = detect;
+  if (d.spot_sigma_px == 0) d.spot_sigma_px = kStartSpotSigmaPx;
+  if (d.streak_ecc < 0) d.streak_ecc = kRoundEcc;
+  return d;
 }
 
 std::string TrackSummary::ToJson() const {
@@ -120,6 +125,10 @@ std::string TrackSummary::ToJson() const {
   j["median_detector_noise"] = median_noise;
   j["bed_line"] = {{"row_px", bed_row_px}, {"tilt", bed_tilt}, {"estimated", bed_estimated}};
   j["spot_sigma_px"] = {{"value", spot_sigma_px}, {"estimated", spot_sigma_estimated}};
+  j["streaks"] = {
+      {"streak_ecc", streak_ecc},
+      {"fraction_of_strong_detections",
+       streak_fraction >= 0 ? nlohmann::json(streak_fraction) : nlohmann::json(nullptr)}};
   j["warnings"] = warnings;
   return j.dump(2);
 }
@@ -194,17 +203,21 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   }
   if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
   DetectorSuggestion out;
-  DetectorOptions loose = options.detect;
-  if (loose.spot_sigma_px == 0) loose.spot_sigma_px = TrackOptions::kStartSpotSigmaPx;
+  DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
   std::vector<double> sigmas, signals, noises;
+  long n_strong = 0, n_streaks = 0;
   const int start = std::max(0, static_cast<int>(kept.size()) - frames);
   for (int k = start; k < static_cast<int>(kept.size()); ++k) {
     FrameNoise noise;
     for (const Detection& d : DetectGrains(kept[k], background.Current(), k, loose, &noise)) {
       signals.push_back((d.signal - noise.median) / noise.sigma);
-      const bool described = d.ecc < 0.1 || d.streak_length > 0;  // a round spot or a streak
-      if (d.signal > noise.median + 12 * noise.sigma && described) sigmas.push_back(d.sigma_fit);
+      if (d.signal > noise.median + 12 * noise.sigma) {
+        ++n_strong;
+        n_streaks += d.streak_length > 0;
+        const bool described = d.ecc < 0.1 || d.streak_length > 0;  // a round spot or a streak
+        if (described) sigmas.push_back(d.sigma_fit);
+      }
     }
     noises.push_back(noise.sigma);
     ++out.frames;
@@ -216,6 +229,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   };
   out.noise = median(noises);
   out.spot_sigma_px = sigmas.empty() ? loose.spot_sigma_px : median(sigmas);
+  out.streak_fraction = n_strong > 0 ? static_cast<double>(n_streaks) / n_strong : 0.0;
   std::vector<double> strong;
   for (double s : signals) {
     if (s > 12) strong.push_back(s);
@@ -245,13 +259,22 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
   DetectorOptions detect = options.detect;
-  if (detect.spot_sigma_px == 0) {  // measured from the first frames
+  if (detect.spot_sigma_px == 0 || detect.streak_ecc < 0) {  // measured from the first frames
     auto sg = SuggestDetector(input, options);
     if (!sg) return tl::unexpected(sg.error());
-    detect.spot_sigma_px = std::clamp(sg->spot_sigma_px, 0.3, 20.0);
-    summary.spot_sigma_estimated = true;
+    if (detect.spot_sigma_px == 0) {
+      detect.spot_sigma_px = std::clamp(sg->spot_sigma_px, 0.3, 20.0);
+      summary.spot_sigma_estimated = true;
+    }
+    if (detect.streak_ecc < 0) {
+      detect.streak_ecc = sg->streak_fraction >= TrackOptions::kStreakyFraction
+                              ? TrackOptions::kStreakyEcc
+                              : TrackOptions::kRoundEcc;
+    }
+    summary.streak_fraction = sg->streak_fraction;
   }
   summary.spot_sigma_px = detect.spot_sigma_px;
+  summary.streak_ecc = detect.streak_ecc;
   CameraCalibration cal = calibration;
   const core::Calibration samples_cal = cal.ToSamplesCalibration();
   const double g_red = samples_cal.g_reduced();

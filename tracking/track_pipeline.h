@@ -25,9 +25,11 @@ namespace splash::tracking {
 
 struct TrackOptions {
   FrameSourceOptions input;
-  // detect.spot_sigma_px = 0 (the default here): measured from the first frames as `--suggest`
-  // does (SuggestDetector, starting from kStartSpotSigmaPx), reported in the summary.
-  DetectorOptions detect = AutoSpotSigma();
+  // Measured from the first frames as `--suggest` does (SuggestDetector), reported in the
+  // summary, unless given: detect.spot_sigma_px = 0 (the default here; the measurement starts
+  // from kStartSpotSigmaPx) and detect.streak_ecc < 0 (the default here: kStreakyEcc where at
+  // least kStreakyFraction of the strong detections are streaks, else kRoundEcc).
+  DetectorOptions detect = AutoDetector();
   LinkerOptions link;  // gravity_px is filled from the calibration
   VelocityFitOptions velocity;
   int background_window = 15;    // frames in the median
@@ -43,11 +45,19 @@ struct TrackOptions {
   core::Status Validate() const;
 
   static constexpr double kStartSpotSigmaPx = 1.2;  // the guess the measurement starts from
-  static DetectorOptions AutoSpotSigma() {
+  // A streak longer than the fit window looks round in it; in recordings with streaks, images
+  // of lower eccentricity are measured again on a grown window. In recordings without, that
+  // second look turns touching grains into short "streaks", so it is kept for the clearly
+  // elongated ones.
+  static constexpr double kStreakyFraction = 0.25, kStreakyEcc = 0.15, kRoundEcc = 0.3;
+  static DetectorOptions AutoDetector() {
     DetectorOptions d;
     d.spot_sigma_px = 0;
+    d.streak_ecc = -1;
     return d;
   }
+  // detect with the automatic values replaced by the measurement's starting values.
+  DetectorOptions StartDetector() const;
 };
 
 struct TrackSummary {
@@ -61,6 +71,8 @@ struct TrackSummary {
   bool bed_estimated = false;
   double spot_sigma_px = 0;  // used by the detector
   bool spot_sigma_estimated = false;
+  double streak_ecc = 0;        // used by the detector
+  double streak_fraction = -1;  // of the strong detections in the first frames (-1: not measured)
   std::vector<std::string> warnings;
   std::string ToJson() const;
 };
@@ -73,6 +85,7 @@ core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* ti
 
 struct DetectorSuggestion {
   double spot_sigma_px = 0;    // median fitted sigma of the brighter detections
+  double streak_fraction = 0;  // of the brighter detections: fitted streaks
   double threshold_sigma = 0;  // a threshold that keeps the dimmest real grains
   double noise = 0;            // median noise of the smoothed, background-subtracted frames
   long detections = 0;         // at the suggested settings, over the frames looked at

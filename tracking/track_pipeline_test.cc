@@ -124,13 +124,17 @@ TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
 
 // The default spot sigma (0) is measured from the first frames and reported; coarse grains with
 // long exposures (sigma 1.4-2.0 px, streaks) are measured within their rendered range, where
-// the fixed 1.2 px start value is not; an explicit value is used as given.
+// the fixed 1.2 px start value is not; an explicit value is used as given. The streak test's
+// eccentricity follows from the share of streaks among the strong detections.
 TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
   SceneOptions o = FineSmall(25);
   o.sand.d_m = 630e-6;  // rendered sigma sqrt((0.25 d_p / px)^2 + 0.7^2), d_p 0.8-1.2 d
   o.camera.pixel_size_m = 100e-6;
-  o.camera.exposure_s = 300e-6;
-  o.wind.u_star = 0.6;
+  o.camera.frame_rate_hz = 1000;  // the fast preset's camera and launches: 10 px streaks
+  o.camera.exposure_s = 500e-6;
+  o.wind.u_star = 0.7;
+  o.launch.speed_mean = 1.2;
+  o.launch.angle_mean_deg = 40;
   o.frames = 40;
   auto dir = TempDir("auto_sigma");
   core::Provenance p = core::Provenance::Current("test", "");
@@ -142,12 +146,24 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
   EXPECT_TRUE(sum->spot_sigma_estimated);
   EXPECT_GT(sum->spot_sigma_px, 1.4);
   EXPECT_LT(sum->spot_sigma_px, 2.0);
+  // A streaky recording: images of lower eccentricity get the second look as streaks.
+  EXPECT_GE(sum->streak_fraction, TrackOptions::kStreakyFraction);
+  EXPECT_EQ(sum->streak_ecc, TrackOptions::kStreakyEcc);
   TrackOptions fixed;
   fixed.detect.spot_sigma_px = 1.5;
   sum = RunTracking(dir / "rec" / "frames", *cal, fixed, dir / "fixed", p);
   ASSERT_TRUE(sum) << sum.error().message;
   EXPECT_FALSE(sum->spot_sigma_estimated);
   EXPECT_EQ(sum->spot_sigma_px, 1.5);
+  // Fine sand with a 50 us exposure: round images.
+  auto fine_dir = TempDir("auto_sigma_fine");
+  ASSERT_TRUE(RunSynth(FineSmall(26), fine_dir / "rec", p));
+  auto fine_cal = ReadCalibrationFile(fine_dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(fine_cal);
+  sum = RunTracking(fine_dir / "rec" / "frames", *fine_cal, TrackOptions{}, fine_dir / "trk", p);
+  ASSERT_TRUE(sum) << sum.error().message;
+  EXPECT_LT(sum->streak_fraction, TrackOptions::kStreakyFraction);
+  EXPECT_EQ(sum->streak_ecc, TrackOptions::kRoundEcc);
 }
 
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
