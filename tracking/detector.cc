@@ -34,12 +34,14 @@ double FitSpot(const GaussianSpotCost& cost, double scale, double* p) {
   return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Fits p = (x0, y0, A, s, L, theta, b) in place (stopping rule as FitSpot); returns the final
-// cost, NaN when the solution is not finite.
+// Fits p = (x0, y0, A, s, L, theta, b) in place; stops at a relative cost change of 1e-7 (the
+// centre is then settled far below its noise: 0.06 px rms at SNR 20, the same as at 1e-10);
+// returns the final cost, NaN when the solution is not finite.
+
 double FitStreak(const GaussianStreakCost& cost, double scale, double* p) {
   thread_local ceres::TinySolver<GaussianStreakCost> solver;
   solver.options.max_num_iterations = 30;
-  solver.options.function_tolerance = 1e-10 * std::max(scale, 1e-30);
+  solver.options.function_tolerance = 1e-7 * std::max(scale, 1e-30);
   solver.options.gradient_tolerance = 1e-14 * std::max(scale, 1e-30);
   Eigen::Matrix<double, 7, 1> pv(p);
   const auto& sum = solver.Solve(cost, &pv);
@@ -368,26 +370,24 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
       const int c0 = std::max(0, ccx - half), c1 = std::min(sub.cols - 1, ccx + half);
       const int r0 = std::max(0, ccy - half), r1 = std::min(sub.rows - 1, ccy + half);
-      const int w = c1 - c0 + 1, h = r1 - r0 + 1;
       const double reach = 3 * o.spot_sigma_px + 1;
-      thread_local std::vector<unsigned char> use;
-      use.assign(static_cast<size_t>(w) * h, 0);
+      thread_local std::vector<StreakPixel> pixels;
+      pixels.clear();
       double data2 = 0, peak = 0;
-      int used = 0;
-      for (int rr = 0; rr < h; ++rr) {
-        const float* row = sub.ptr<float>(r0 + rr);
-        for (int cc = 0; cc < w; ++cc) {
-          const double dx = c0 + cc - x, dy = r0 + rr - y;
+      for (int rr = r0; rr <= r1; ++rr) {
+        const float* row = sub.ptr<float>(rr);
+        for (int cc = c0; cc <= c1; ++cc) {
+          const double dx = cc - x, dy = rr - y;
           const double l = std::clamp(dx * ct + dy * st, -0.5 * len, 0.5 * len);
-          if (std::hypot(dx - l * ct, dy - l * st) > reach || !mine(r0 + rr, c0 + cc)) continue;
-          use[rr * w + cc] = 1;
-          data2 += row[c0 + cc] * row[c0 + cc];
-          peak = std::max(peak, static_cast<double>(row[c0 + cc]));
-          ++used;
+          if (std::hypot(dx - l * ct, dy - l * st) > reach || !mine(rr, cc)) continue;
+          pixels.push_back({static_cast<double>(cc), static_cast<double>(rr), row[cc]});
+          data2 += row[cc] * row[cc];
+          peak = std::max(peak, static_cast<double>(row[cc]));
         }
       }
+      const int used = static_cast<int>(pixels.size());
       double q[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
-      const double final_cost = FitStreak(GaussianStreakCost(&sub, c0, r0, w, h, &use), data2, q);
+      const double final_cost = FitStreak(GaussianStreakCost(&pixels), data2, q);
       const bool sane = std::isfinite(final_cost) &&
                         std::hypot(q[0] - x, q[1] - y) < 0.5 * len + 1.5 && q[2] > 0 &&
                         q[3] > 0.2 && q[3] < 3 * radius && std::fabs(q[4]) < 2 * len + 2 * half;

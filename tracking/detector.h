@@ -34,7 +34,7 @@ struct DetectorOptions {
   bool gaussian_fit = true;  // false: centroid and moments only
   // Images more eccentric than streak_ecc in the fit window are measured again on a window
   // grown along them; at least min_streak_sigmas spot sigmas long, they are streaks.
-  double streak_ecc = 0.15;
+  double streak_ecc = 0.3;
   double min_streak_sigmas = 2.0;
   double min_mass = 0;  // filters (full-scale units * px^2)
   double max_size_px = 6.0;

@@ -70,54 +70,45 @@ struct GaussianSpotCost {
 // angle theta (image coordinates, from +x towards +y) centred on (x0, y0):
 //   I = A exp(-q^2 / (2 s^2)) [erf((l + L/2) / (sqrt(2) s)) - erf((l - L/2) / (sqrt(2) s))] / 2 + b
 // with l, q the pixel's offsets along and across the segment; A is the peak of a long streak.
-// Parameters p = (x0, y0, A, s, L, theta, b); analytic Jacobian, column-major. Pixels farther
-// than `reach` from the segment (or masked) are left out (zero residual and gradient).
+// Parameters p = (x0, y0, A, s, L, theta, b); analytic Jacobian, column-major. The residuals are
+// over a list of pixels (the detector passes those near the segment, not a whole window).
+struct StreakPixel {
+  double x, y;  // pixel centre, px
+  double v;     // image value
+};
+
 struct GaussianStreakCost {
   using Scalar = double;
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 7 };
-  GaussianStreakCost(const cv::Mat* image, int col0, int row0, int width, int height,
-                     const std::vector<unsigned char>* use)
-      : img(image), c0(col0), r0(row0), w(width), h(height), mask(use) {}
-  const cv::Mat* img;
-  int c0, r0, w, h;
-  const std::vector<unsigned char>* mask;  // w x h, 0: pixel left out
-  int NumResiduals() const { return w * h; }
+  explicit GaussianStreakCost(const std::vector<StreakPixel>* pixels) : px(pixels) {}
+  const std::vector<StreakPixel>* px;
+  int NumResiduals() const { return static_cast<int>(px->size()); }
   bool operator()(const double* p, double* residuals, double* jacobian) const {
     const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), len = p[4], b = p[6];
     const double ct = std::cos(p[5]), st = std::sin(p[5]);
     const double inv2s2 = 1.0 / (2 * s * s), is2 = 1.0 / (s * s), isq2s = 1.0 / (M_SQRT2 * s);
     const double k = 1.0 / (std::sqrt(2 * M_PI) * s);  // d erf((l +- L/2)/(sqrt2 s))/dl / 2
-    const int n = w * h;
-    for (int r = 0, i = 0; r < h; ++r) {
-      const float* row = img->ptr<float>(r0 + r);
-      const double dy = r0 + r - y0;
-      for (int c = 0; c < w; ++c, ++i) {
-        if (!(*mask)[i]) {
-          residuals[i] = 0;
-          if (jacobian) {
-            for (int q = 0; q < 7; ++q) jacobian[q * n + i] = 0;
-          }
-          continue;
-        }
-        const double dx = c0 + c - x0;
-        const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
-        const double g = std::exp(-q * q * inv2s2);
-        const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
-        const double hh = 0.5 * (std::erf(ap) - std::erf(am));
-        residuals[i] = a * g * hh + b - row[c0 + c];
-        if (jacobian) {
-          const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
-          const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
-          const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
-          const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;
-          jacobian[i] = a * (dg_dq * st * hh - g * dh_dl * ct);
-          jacobian[n + i] = a * (-dg_dq * ct * hh - g * dh_dl * st);
-          jacobian[2 * n + i] = g * hh;
-          jacobian[3 * n + i] = a * (dg_ds * hh + g * dh_ds);
-          jacobian[4 * n + i] = a * g * dh_dlen;
-          jacobian[5 * n + i] = a * (-dg_dq * l * hh + g * dh_dl * q);
-          jacobian[6 * n + i] = 1;
-        }
+    const int n = NumResiduals();
+    for (int i = 0; i < n; ++i) {
+      const StreakPixel& e = (*px)[i];
+      const double dx = e.x - x0, dy = e.y - y0;
+      const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
+      const double g = std::exp(-q * q * inv2s2);
+      const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
+      const double hh = 0.5 * (std::erf(ap) - std::erf(am));
+      residuals[i] = a * g * hh + b - e.v;
+      if (jacobian) {
+        const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
+        const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
+        const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
+        const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;
+        jacobian[i] = a * (dg_dq * st * hh - g * dh_dl * ct);
+        jacobian[n + i] = a * (-dg_dq * ct * hh - g * dh_dl * st);
+        jacobian[2 * n + i] = g * hh;
+        jacobian[3 * n + i] = a * (dg_ds * hh + g * dh_ds);
+        jacobian[4 * n + i] = a * g * dh_dlen;
+        jacobian[5 * n + i] = a * (-dg_dq * l * hh + g * dh_dl * q);
+        jacobian[6 * n + i] = 1;
       }
     }
     return true;

@@ -37,12 +37,19 @@ TEST(SpotModelsTest, SpotJacobianIsTheDerivative) {
                                    1e-7);
 }
 
+std::vector<StreakPixel> Pixels(int w, int h, double value) {
+  std::vector<StreakPixel> px;
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c)
+      px.push_back({static_cast<double>(c), static_cast<double>(r), value});
+  }
+  return px;
+}
+
 TEST(SpotModelsTest, StreakJacobianIsTheDerivative) {
-  cv::Mat img(31, 31, CV_32F, cv::Scalar(0.1));
-  std::vector<unsigned char> use(31 * 31, 1);
-  use[100] = 0;  // a masked pixel has zero residual and gradient
+  const std::vector<StreakPixel> px = Pixels(31, 31, 0.1);
   for (double theta : {0.0, 0.52, -1.3, 2.9}) {
-    ExpectJacobianMatchesDifferences(GaussianStreakCost(&img, 0, 0, 31, 31, &use),
+    ExpectJacobianMatchesDifferences(GaussianStreakCost(&px),
                                      {15.4, 14.7, 0.5, 1.6, 11.0, theta, 0.01}, 1e-7);
   }
 }
@@ -51,26 +58,23 @@ TEST(SpotModelsTest, StreakJacobianIsTheDerivative) {
 // 4000 points), and its long-streak peak A + b at the centre.
 TEST(SpotModelsTest, StreakIsTheIntegratedSpot) {
   const double x0 = 20.3, y0 = 18.9, a = 0.7, s = 1.3, len = 14.0, th = 0.4, b = 0.05;
-  cv::Mat img(40, 40, CV_32F, cv::Scalar(0));
-  std::vector<unsigned char> use(40 * 40, 1);
-  GaussianStreakCost cost(&img, 0, 0, 40, 40, &use);
+  const std::vector<StreakPixel> px = Pixels(40, 40, 0.0);
+  GaussianStreakCost cost(&px);
   const double p[7] = {x0, y0, a, s, len, th, b};
-  std::vector<double> r(40 * 40);
+  std::vector<double> r(px.size());
   ASSERT_TRUE(cost(p, r.data(), nullptr));
   double worst = 0;
-  for (int row = 0; row < 40; ++row) {
-    for (int col = 0; col < 40; ++col) {
-      double sum = 0;
-      const int k = 4000;
-      for (int j = 0; j < k; ++j) {
-        const double t = len * ((j + 0.5) / k - 0.5);
-        const double dx = col - (x0 + t * std::cos(th)), dy = row - (y0 + t * std::sin(th));
-        sum += std::exp(-(dx * dx + dy * dy) / (2 * s * s));
-      }
-      // A spot of unit peak integrated along L, per unit length, has peak 1 / (sqrt(2 pi) s).
-      const double expect = a * sum * (len / k) / (std::sqrt(2 * M_PI) * s) + b;
-      worst = std::max(worst, std::fabs(r[row * 40 + col] - expect));
+  for (size_t i = 0; i < px.size(); ++i) {
+    double sum = 0;
+    const int k = 4000;
+    for (int j = 0; j < k; ++j) {
+      const double t = len * ((j + 0.5) / k - 0.5);
+      const double dx = px[i].x - (x0 + t * std::cos(th)), dy = px[i].y - (y0 + t * std::sin(th));
+      sum += std::exp(-(dx * dx + dy * dy) / (2 * s * s));
     }
+    // A spot of unit peak integrated along L, per unit length, has peak 1 / (sqrt(2 pi) s).
+    const double expect = a * sum * (len / k) / (std::sqrt(2 * M_PI) * s) + b;
+    worst = std::max(worst, std::fabs(r[i] - expect));
   }
   EXPECT_LT(worst, 1e-6);
   EXPECT_NEAR(r[std::lround(y0) * 40 + std::lround(x0)], a + b, 0.05);  // near the centre pixel
