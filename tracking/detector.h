@@ -23,10 +23,13 @@ namespace splash::tracking {
 struct DetectorOptions {
   double spot_sigma_px = 1.2;    // expected image sigma (smoothing and fit start)
   double threshold_sigma = 6.0;  // candidates above median + this many MADs (smoothed image)
-  int radius_px = 0;             // half-size of the fit window; 0: ceil(2.5 sigma) + 1
+  int radius_px = 0;             // half-size of the fit window; 0: round(2.5 sigma) + 1
   // Candidates this far from the frame edge (px); -1: the fit radius (whole windows). Smaller
-  // margins find grains cut by the edge (clipped windows) at some cost in link purity there.
-  int edge_margin_px = -1;
+  // margins find grains cut by the edge (clipped windows) at some cost in link purity there:
+  // 2 px found 1 point more of the presets' bright grain-frames than the fit radius at the same
+  // purity (fine 91.8 % against 90.9 %, fast 77.7 % against 76.6 %); 0 px cost 0.2-0.6 points of
+  // purity.
+  int edge_margin_px = 2;
   int centroid_iterations = 10;
   // Touching grains are split when the smoothed image between two maxima dips below this
   // fraction of the lower one (0: never split).
