@@ -20,32 +20,21 @@ double Median(std::vector<float>& v) {
   return v[mid];
 }
 
-// Fits p = (x0, y0, A, s, b) in place with a stopping rule relative to `scale` (the sum of
-// squared pixel values: TinySolver's function tolerance is absolute); returns the final cost
-// 1/2 sum r^2, NaN when the solution is not finite.
-double FitSpot(const GaussianSpotCost& cost, double scale, double* p) {
-  thread_local ceres::TinySolver<GaussianSpotCost> solver;
-  solver.options.max_num_iterations = 25;
-  solver.options.function_tolerance = 1e-10 * std::max(scale, 1e-30);
+// Fits the cost's parameters p in place (Levenberg-Marquardt, at most `iterations` steps) until
+// the cost changes by less than `rel_tol` x `scale` (the sum of squared pixel values:
+// TinySolver's function tolerance is absolute); returns the final cost 1/2 sum r^2, NaN when the
+// solution is not finite. Spots use rel_tol 1e-10 (positions at the Cramer-Rao bound); streaks
+// 1e-7 (the centre is then settled far below its noise: 0.06 px rms at SNR 20, as at 1e-10).
+template <typename Cost>
+double Fit(const Cost& cost, double scale, double rel_tol, int iterations, double* p) {
+  constexpr int kN = Cost::NUM_PARAMETERS;
+  thread_local ceres::TinySolver<Cost> solver;
+  solver.options.max_num_iterations = iterations;
+  solver.options.function_tolerance = rel_tol * std::max(scale, 1e-30);
   solver.options.gradient_tolerance = 1e-14 * std::max(scale, 1e-30);
-  Eigen::Matrix<double, 5, 1> pv(p);
+  Eigen::Matrix<double, kN, 1> pv(p);
   const auto& sum = solver.Solve(cost, &pv);
-  for (int i = 0; i < 5; ++i) p[i] = pv[i];
-  return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
-}
-
-// Fits p = (x0, y0, A, s, L, theta, b) in place; stops at a relative cost change of 1e-7 (the
-// centre is then settled far below its noise: 0.06 px rms at SNR 20, the same as at 1e-10);
-// returns the final cost, NaN when the solution is not finite.
-
-double FitStreak(const GaussianStreakCost& cost, double scale, double* p) {
-  thread_local ceres::TinySolver<GaussianStreakCost> solver;
-  solver.options.max_num_iterations = 30;
-  solver.options.function_tolerance = 1e-7 * std::max(scale, 1e-30);
-  solver.options.gradient_tolerance = 1e-14 * std::max(scale, 1e-30);
-  Eigen::Matrix<double, 7, 1> pv(p);
-  const auto& sum = solver.Solve(cost, &pv);
-  for (int i = 0; i < 7; ++i) p[i] = pv[i];
+  for (int i = 0; i < kN; ++i) p[i] = pv[i];
   return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -351,7 +340,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         }
       }
       const double final_cost =
-          FitSpot(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, p);
+          Fit(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, 1e-10,
+              25, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
       if (sane) {
@@ -387,7 +377,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       }
       const int used = static_cast<int>(pixels.size());
       double q[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
-      const double final_cost = FitStreak(GaussianStreakCost(&pixels), data2, q);
+      const double final_cost = Fit(GaussianStreakCost(&pixels), data2, 1e-7, 30, q);
       const bool sane = std::isfinite(final_cost) &&
                         std::hypot(q[0] - x, q[1] - y) < 0.5 * len + 1.5 && q[2] > 0 &&
                         q[3] > 0.2 && q[3] < 3 * radius && std::fabs(q[4]) < 2 * len + 2 * half;
