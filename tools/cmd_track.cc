@@ -82,6 +82,8 @@ class TrackCommand : public Command {
     binder_->Add("write_csv", "--csv", &o.write_csv, "also write CSV copies of the tables");
     binder_->Add("overlay_frames", "--overlay", &o.overlay_frames,
                  "draw detections on the first N frames");
+    binder_->Add("overlay_video", "--overlay-video", &o.overlay_video,
+                 "write the overlay as overlay.avi (MJPG, 25 frames/s) instead of PNG frames");
   }
 
   int Run(const GlobalFlags& global) override {

@@ -3,10 +3,12 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
@@ -381,7 +383,36 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   };
 
   int frames_read = 0;
-  std::vector<cv::Mat> overlays;
+  // Overlays are written as they are drawn: PNGs one by one, or frames of one video whose
+  // temporary is renamed at the end.
+  int overlays = 0;
+  std::optional<core::AtomicOutput> video_out;
+  cv::VideoWriter video;
+  if (options.overlay_frames > 0) {
+    if (options.overlay_video) {
+      video_out.emplace(output_dir / "overlay.avi");
+    } else {
+      std::filesystem::create_directories(output_dir / "overlay", ec);
+    }
+  }
+  auto write_overlay = [&](const cv::Mat& o8) -> core::Status {
+    if (!options.overlay_video) {
+      const auto path = output_dir / "overlay" / fmt::format("overlay_{:06d}.png", overlays);
+      return core::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
+        return cv::imwrite(tmp.string(), o8)
+                   ? core::Ok()
+                   : core::Fail(ErrorCode::kIo, "{}: cannot write", path.string());
+      });
+    }
+    if (!video.isOpened() &&
+        !video.open(video_out->temp_path().string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                    25.0, o8.size(), true)) {
+      return core::Fail(ErrorCode::kIo, "{}: cannot open a video writer",
+                        video_out->final_path().string());
+    }
+    video.write(o8);
+    return core::Ok();
+  };
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
     const cv::Mat& bg = background.Current();
     FrameNoise noise;
@@ -394,12 +425,19 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     for (const core::Column& c : dt.columns()) cols.push_back(c.values);
     SPLASH_RETURN_IF_ERROR(det_table->Append(cols));
     linker.AddFrame(index, dets);
-    if (static_cast<int>(overlays.size()) < options.overlay_frames) {
+    if (overlays < options.overlay_frames) {
       cv::Mat o8;
       frame.convertTo(o8, CV_8U, 255.0);
       cv::cvtColor(o8, o8, cv::COLOR_GRAY2BGR);
+      // Detections in red: round ones circled, streaks as their fitted segment.
       for (const Detection& d : dets) {
-        cv::circle(o8, cv::Point2d(d.x, d.y), 4, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+        if (d.streak_length > 0) {
+          const double a = d.streak_angle * M_PI / 180, h = 0.5 * d.streak_length;
+          const cv::Point2d u(h * std::cos(a), h * std::sin(a)), c(d.x, d.y);
+          cv::line(o8, c - u, c + u, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+        } else {
+          cv::circle(o8, cv::Point2d(d.x, d.y), 4, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+        }
       }
       // The last 15 points of every live track, in green.
       linker.ForEachLive([&](const Track& t) {
@@ -410,7 +448,8 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                    cv::LINE_AA);
         }
       });
-      overlays.push_back(o8);
+      SPLASH_RETURN_IF_ERROR(write_overlay(o8));
+      ++overlays;
     }
     return flush_tracks(linker.TakeFinished());
   };
@@ -501,16 +540,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                             provenance.ToCsvComments()));
     }
   }
-  if (!overlays.empty()) {
-    std::filesystem::create_directories(output_dir / "overlay", ec);
-    for (size_t k = 0; k < overlays.size(); ++k) {
-      const auto path = output_dir / "overlay" / fmt::format("overlay_{:06d}.png", k);
-      SPLASH_RETURN_IF_ERROR(core::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
-        return cv::imwrite(tmp.string(), overlays[k])
-                   ? core::Ok()
-                   : core::Fail(ErrorCode::kIo, "{}: cannot write", path.string());
-      }));
-    }
+  if (video.isOpened()) {
+    video.release();
+    SPLASH_RETURN_IF_ERROR(video_out->Commit());
   }
   return summary;
 }

@@ -41,7 +41,8 @@ struct TrackOptions {
   double max_residual_px = 0.3;  // flag samples whose local fit leaves a larger rms residual
                                  // (a mis-link or an overlap inside the window)
   bool write_csv = false;
-  int overlay_frames = 0;  // draw detections and tracks on the first N frames
+  int overlay_frames = 0;      // draw detections and tracks on the first N frames
+  bool overlay_video = false;  // write them as overlay.avi (MJPG, 25 frames/s) instead of PNGs
   core::Status Validate() const;
 
   static constexpr double kStartSpotSigmaPx = 1.2;  // the guess the measurement starts from

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <fstream>
 
@@ -164,6 +165,36 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
   ASSERT_TRUE(sum) << sum.error().message;
   EXPECT_LT(sum->streak_fraction, TrackOptions::kStreakyFraction);
   EXPECT_EQ(sum->streak_ecc, TrackOptions::kRoundEcc);
+}
+
+// The overlay as a video: one MJPG file with the requested frames at the frame size, written
+// through a temporary (no other file left beside it), and no PNG folder.
+TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
+  SceneOptions o = FineSmall(27);
+  o.frames = 30;
+  auto dir = TempDir("overlay_video");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
+  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(cal);
+  TrackOptions to;
+  to.overlay_frames = 4;
+  to.overlay_video = true;
+  ASSERT_TRUE(RunTracking(dir / "rec" / "frames", *cal, to, dir / "trk", p));
+  EXPECT_FALSE(std::filesystem::exists(dir / "trk" / "overlay"));
+  cv::VideoCapture cap((dir / "trk" / "overlay.avi").string());
+  ASSERT_TRUE(cap.isOpened());
+  int n = 0;
+  cv::Mat f;
+  while (cap.read(f)) {
+    EXPECT_EQ(f.cols, o.camera.width_px);
+    EXPECT_EQ(f.rows, o.camera.height_px);
+    ++n;
+  }
+  EXPECT_EQ(n, 4);
+  for (const auto& e : std::filesystem::directory_iterator(dir / "trk")) {
+    EXPECT_NE(e.path().filename().string().rfind(".tmp", 0), 0u) << e.path();
+  }
 }
 
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
