@@ -75,8 +75,8 @@ class TrackCommand : public Command {
     binder_->Add("min_track_length", "--min-length", &o.min_track_length,
                  "shortest track giving samples");
     binder_->Add("max_accel", "", &o.max_accel, "flag |a_z + g~| above this many g~");
-    binder_->Add("keep_track_ends", "--keep-track-ends", &o.keep_track_ends,
-                 "also put track-end samples (shifted fit window) into /samples");
+    binder_->Add("end_points_dropped", "--drop-end-points", &o.end_points_dropped,
+                 "first and last points of each track left out of /samples (0: none)");
     binder_->Add("max_residual_px", "--max-residual", &o.max_residual_px,
                  "flag samples whose fit residual exceeds this, px");
     binder_->Add("write_csv", "--csv", &o.write_csv, "also write CSV copies of the tables");

@@ -92,6 +92,9 @@ core::Status TrackOptions::Validate() const {
   if (!(max_residual_px > 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "max_residual_px must be > 0");
   }
+  if (end_points_dropped < 0) {
+    return core::Fail(ErrorCode::kInvalidArgument, "end_points_dropped must be >= 0");
+  }
   if (overlay_frames < 0) {
     return core::Fail(ErrorCode::kInvalidArgument, "overlay_frames must be >= 0");
   }
@@ -369,9 +372,10 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                   f.sigma_vx * cal.pixel_size_m * cal.frame_rate_hz,
                                   sv,
                                   static_cast<double>(flags)};
-        if ((flags & (1 | 4)) || ((flags & 2) && !options.keep_track_ends)) {
+        const int from_end = static_cast<int>(std::min(k, fit.size() - 1 - k));
+        if ((flags & (1 | 4)) || from_end < options.end_points_dropped) {
           if (flags & (1 | 4)) ++summary.flagged;
-          continue;  // implausible accelerations and bad fits stay in /tracks, not in /samples
+          continue;  // implausible accelerations, bad fits and end points stay in /tracks only
         }
         for (int c = 0; c < 11; ++c) sc[c].push_back(svals[c]);
         sigma_vz.push_back(sv);

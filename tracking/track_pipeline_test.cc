@@ -6,6 +6,7 @@
 #include <opencv2/videoio.hpp>
 
 #include <fstream>
+#include <map>
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
@@ -194,6 +195,58 @@ TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
   EXPECT_EQ(n, 4);
   for (const auto& e : std::filesystem::directory_iterator(dir / "trk")) {
     EXPECT_NE(e.path().filename().string().rfind(".tmp", 0), 0u) << e.path();
+  }
+}
+
+// end_points_dropped: no sample lies closer to its track's first or last point than the option
+// says; fewer points dropped give more samples; with 3 (half the 7-point window) no shifted
+// window reaches /samples (no flag 2).
+TEST(TrackPipelineTest, DropsTheRequestedTrackEndPoints) {
+  SceneOptions o = FineSmall(28);
+  o.frames = 40;
+  auto dir = TempDir("end_points");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
+  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(cal);
+  long previous = -1;
+  for (int drop : {3, 2, 0}) {
+    TrackOptions to;
+    to.end_points_dropped = drop;
+    const auto out = dir / ("drop" + std::to_string(drop));
+    auto sum = RunTracking(dir / "rec" / "frames", *cal, to, out, p);
+    ASSERT_TRUE(sum) << sum.error().message;
+    auto f = core::H5File::Open(out / "track.h5");
+    ASSERT_TRUE(f);
+    auto tracks = f->root().ReadTable("tracks");
+    auto samples = f->root().ReadTable("samples");
+    ASSERT_TRUE(tracks && samples);
+    std::map<long, std::pair<long, long>> span;  // particle -> first, last frame
+    const auto& tp = tracks->Get("particle").values;
+    const auto& tf = tracks->Get("frame").values;
+    for (size_t i = 0; i < tp.size(); ++i) {
+      auto [it, fresh] = span.try_emplace(static_cast<long>(tp[i]), static_cast<long>(tf[i]),
+                                          static_cast<long>(tf[i]));
+      it->second.first = std::min(it->second.first, static_cast<long>(tf[i]));
+      it->second.second = std::max(it->second.second, static_cast<long>(tf[i]));
+    }
+    const auto& sp = samples->Get("particle").values;
+    const auto& sf = samples->Get("frame").values;
+    const auto& fl = samples->Get("flags").values;
+    long shifted = 0;
+    for (size_t i = 0; i < sp.size(); ++i) {
+      const auto [a, b] = span.at(static_cast<long>(sp[i]));
+      // Frames, not points: with gaps a point is at least as many points from the end.
+      EXPECT_GE(std::min(sf[i] - a, b - sf[i]), drop) << "particle " << sp[i];
+      shifted += (static_cast<int>(fl[i]) & 2) != 0;
+    }
+    if (drop == 3) {
+      EXPECT_EQ(shifted, 0);
+    } else {
+      EXPECT_GT(shifted, 0);
+    }
+    EXPECT_GT(static_cast<long>(sp.size()), previous) << drop;
+    previous = static_cast<long>(sp.size());
   }
 }
 
