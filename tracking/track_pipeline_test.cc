@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
@@ -36,6 +37,26 @@ SceneOptions FineSmall(uint64_t seed) {
   o.frames = 60;
   o.seed = seed;
   return o;
+}
+
+// A rendered synthetic recording in TempDir(name) / "rec" and its calibration (nullopt, with a
+// test failure, when either step fails).
+struct Recording {
+  std::filesystem::path dir, frames;
+  CameraCalibration cal;
+};
+std::optional<Recording> Render(const SceneOptions& o, const std::string& name) {
+  Recording r;
+  r.dir = TempDir(name);
+  r.frames = r.dir / "rec" / "frames";
+  auto s = RunSynth(o, r.dir / "rec", core::Provenance::Current("test", ""));
+  EXPECT_TRUE(s) << s.error().message;
+  if (!s) return std::nullopt;
+  auto cal = ReadCalibrationFile(r.dir / "rec" / "calibration.toml");
+  EXPECT_TRUE(cal) << cal.error().message;
+  if (!cal) return std::nullopt;
+  r.cal = *cal;
+  return r;
 }
 
 TEST(FrameSourceTest, NaturalSortOrder) {
@@ -138,12 +159,10 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
   o.launch.speed_mean = 1.2;
   o.launch.angle_mean_deg = 40;
   o.frames = 40;
-  auto dir = TempDir("auto_sigma");
-  core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
-  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
-  ASSERT_TRUE(cal);
-  auto sum = RunTracking(dir / "rec" / "frames", *cal, TrackOptions{}, dir / "auto", p);
+  const auto rec = Render(o, "auto_sigma");
+  ASSERT_TRUE(rec);
+  const core::Provenance p = core::Provenance::Current("test", "");
+  auto sum = RunTracking(rec->frames, rec->cal, TrackOptions{}, rec->dir / "auto", p);
   ASSERT_TRUE(sum) << sum.error().message;
   EXPECT_TRUE(sum->spot_sigma_estimated);
   EXPECT_GT(sum->spot_sigma_px, 1.4);
@@ -153,16 +172,14 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
   EXPECT_EQ(sum->streak_ecc, TrackOptions::kStreakyEcc);
   TrackOptions fixed;
   fixed.detect.spot_sigma_px = 1.5;
-  sum = RunTracking(dir / "rec" / "frames", *cal, fixed, dir / "fixed", p);
+  sum = RunTracking(rec->frames, rec->cal, fixed, rec->dir / "fixed", p);
   ASSERT_TRUE(sum) << sum.error().message;
   EXPECT_FALSE(sum->spot_sigma_estimated);
   EXPECT_EQ(sum->spot_sigma_px, 1.5);
   // Fine sand with a 50 us exposure: round images.
-  auto fine_dir = TempDir("auto_sigma_fine");
-  ASSERT_TRUE(RunSynth(FineSmall(26), fine_dir / "rec", p));
-  auto fine_cal = ReadCalibrationFile(fine_dir / "rec" / "calibration.toml");
-  ASSERT_TRUE(fine_cal);
-  sum = RunTracking(fine_dir / "rec" / "frames", *fine_cal, TrackOptions{}, fine_dir / "trk", p);
+  const auto fine = Render(FineSmall(26), "auto_sigma_fine");
+  ASSERT_TRUE(fine);
+  sum = RunTracking(fine->frames, fine->cal, TrackOptions{}, fine->dir / "trk", p);
   ASSERT_TRUE(sum) << sum.error().message;
   EXPECT_LT(sum->streak_fraction, TrackOptions::kStreakyFraction);
   EXPECT_EQ(sum->streak_ecc, TrackOptions::kRoundEcc);
@@ -173,17 +190,15 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
 TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
   SceneOptions o = FineSmall(27);
   o.frames = 30;
-  auto dir = TempDir("overlay_video");
-  core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
-  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
-  ASSERT_TRUE(cal);
+  const auto rec = Render(o, "overlay_video");
+  ASSERT_TRUE(rec);
   TrackOptions to;
   to.overlay_frames = 4;
   to.overlay_video = true;
-  ASSERT_TRUE(RunTracking(dir / "rec" / "frames", *cal, to, dir / "trk", p));
-  EXPECT_FALSE(std::filesystem::exists(dir / "trk" / "overlay"));
-  cv::VideoCapture cap((dir / "trk" / "overlay.avi").string());
+  const auto trk = rec->dir / "trk";
+  ASSERT_TRUE(RunTracking(rec->frames, rec->cal, to, trk, core::Provenance::Current("test", "")));
+  EXPECT_FALSE(std::filesystem::exists(trk / "overlay"));
+  cv::VideoCapture cap((trk / "overlay.avi").string());
   ASSERT_TRUE(cap.isOpened());
   int n = 0;
   cv::Mat f;
@@ -193,7 +208,7 @@ TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
     ++n;
   }
   EXPECT_EQ(n, 4);
-  for (const auto& e : std::filesystem::directory_iterator(dir / "trk")) {
+  for (const auto& e : std::filesystem::directory_iterator(trk)) {
     EXPECT_NE(e.path().filename().string().rfind(".tmp", 0), 0u) << e.path();
   }
 }
@@ -204,17 +219,15 @@ TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
 TEST(TrackPipelineTest, DropsTheRequestedTrackEndPoints) {
   SceneOptions o = FineSmall(28);
   o.frames = 40;
-  auto dir = TempDir("end_points");
-  core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
-  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
-  ASSERT_TRUE(cal);
+  const auto rec = Render(o, "end_points");
+  ASSERT_TRUE(rec);
+  const core::Provenance p = core::Provenance::Current("test", "");
   long previous = -1;
   for (int drop : {3, 2, 0}) {
     TrackOptions to;
     to.end_points_dropped = drop;
-    const auto out = dir / ("drop" + std::to_string(drop));
-    auto sum = RunTracking(dir / "rec" / "frames", *cal, to, out, p);
+    const auto out = rec->dir / ("drop" + std::to_string(drop));
+    auto sum = RunTracking(rec->frames, rec->cal, to, out, p);
     ASSERT_TRUE(sum) << sum.error().message;
     auto f = core::H5File::Open(out / "track.h5");
     ASSERT_TRUE(f);
