@@ -108,10 +108,7 @@ class TrackCommand : public Command {
           "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
           "{:.2f})\n",
           sg->frames, sg->noise, sg->detections, 100 * sg->streak_fraction, sg->spot_sigma_px,
-          sg->threshold_sigma, sg->spot_sigma_px, sg->threshold_sigma,
-          sg->streak_fraction >= tracking::TrackOptions::kStreakyFraction
-              ? tracking::TrackOptions::kStreakyEcc
-              : tracking::TrackOptions::kRoundEcc);
+          sg->threshold_sigma, sg->spot_sigma_px, sg->threshold_sigma, sg->streak_ecc);
       return 0;
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());

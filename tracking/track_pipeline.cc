@@ -235,6 +235,8 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   out.noise = median(noises);
   out.spot_sigma_px = sigmas.empty() ? loose.spot_sigma_px : median(sigmas);
   out.streak_fraction = n_strong > 0 ? static_cast<double>(n_streaks) / n_strong : 0.0;
+  out.streak_ecc = out.streak_fraction >= TrackOptions::kStreakyFraction ? TrackOptions::kStreakyEcc
+                                                                         : TrackOptions::kRoundEcc;
   std::vector<double> strong;
   for (double s : signals) {
     if (s > 12) strong.push_back(s);
@@ -271,11 +273,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       detect.spot_sigma_px = std::clamp(sg->spot_sigma_px, 0.3, 20.0);
       summary.spot_sigma_estimated = true;
     }
-    if (detect.streak_ecc < 0) {
-      detect.streak_ecc = sg->streak_fraction >= TrackOptions::kStreakyFraction
-                              ? TrackOptions::kStreakyEcc
-                              : TrackOptions::kRoundEcc;
-    }
+    if (detect.streak_ecc < 0) detect.streak_ecc = sg->streak_ecc;
     summary.streak_fraction = sg->streak_fraction;
   }
   summary.spot_sigma_px = detect.spot_sigma_px;

@@ -94,6 +94,7 @@ core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* ti
 struct DetectorSuggestion {
   double spot_sigma_px = 0;    // median fitted sigma of the brighter detections
   double streak_fraction = 0;  // of the brighter detections: fitted streaks
+  double streak_ecc = 0;       // from streak_fraction (TrackOptions::kStreakyFraction rule)
   double threshold_sigma = 0;  // a threshold that keeps the dimmest real grains
   double noise = 0;            // median noise of the smoothed, background-subtracted frames
   long detections = 0;         // at the suggested settings, over the frames looked at
