@@ -82,8 +82,7 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   // Energy closures on this short run, relaxed tolerances (the full 5 % in the validation runs):
   // both exact pairings of model.md 6.5 close, each with its own contact heat flux. The raw E1
   // residual of a short run is mostly noise (6-42 % over seeds 7-10 at 60 d/U, 9-39 % at 120, all
-  // within 3 se), so E1 is
-  // held to its excess beyond 3 se.
+  // within 3 se), so E1 is held to its excess beyond 3 se.
   EXPECT_LE(s->e1_excess, 0.05);
   EXPECT_LT(s->e2_residual, 0.15);
   EXPECT_LT(s->e2c_residual, 0.15);
