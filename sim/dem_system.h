@@ -6,10 +6,10 @@
 // Neighbour search: a Verlet pair list with a skin, built in O(N) from columns one reach (the
 // largest diameter + skin) wide, each sorted by height, and rebuilt when a particle has moved
 // more than skin/2. Pairs are kept sorted by (i, j), so the forces do not depend on when the list
-// was rebuilt. Forces: on one
-// thread each pair's force is added to its two particles at once, in pair order; on several
-// (OpenMP) each pair's force is computed in parallel, then every particle sums its pairs in pair
-// order, so results are bit-identical for any thread count. Integration is parallel per particle.
+// was rebuilt. Forces: on one thread each pair's force is added to its two particles at once, in
+// pair order; on several (OpenMP) each pair's force is computed in parallel, then every particle
+// sums its pairs in pair order, so results are bit-identical for any thread count. Integration is
+// parallel per particle.
 // Body forces: gravity + buoyancy -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h)
 // and/or a body-force callback.
 //
