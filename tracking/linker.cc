@@ -49,6 +49,14 @@ double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
   return std::hypot(p[k].x - px, p[k].y - py) / kk;
 }
 
+// Forward prediction error of point k+1 of a track from points k, k-1, k-2, per frame.
+double ForwardResidual(const std::vector<TrackPoint>& p, size_t k) {
+  const double kk = p[k + 1].frame - p[k].frame;
+  double px, py;
+  Extrapolate(p[k], p[k - 1], &p[k - 2], 0, kk, &px, &py);
+  return std::hypot(p[k + 1].x - px, p[k + 1].y - py) / kk;
+}
+
 }  // namespace
 
 core::Status LinkerOptions::Validate() const {
@@ -380,8 +388,41 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
 }
 
 void Linker::Emit(Track&& t) {
+  std::vector<TrackPoint>& p = t.points;
+  if (!(o_.backward_sigma > 0) || p.size() < 5) {
+    finished_.push_back(std::move(t));
+    return;
+  }
+  // The tail: the last two links have no three points after them, so no backward prediction;
+  // the forward prediction of point k+1 from points k, k-1, k-2 must accept them instead, within
+  // backward_sigma x the track's rms forward error (clamped as below). A failed tail link
+  // ends the track there; the points after it start a new one. (A track ending in a switch to a
+  // neighbour's image carried its velocity fit away at the end points.)
+  const size_t n = p.size();
+  std::vector<double> fwd;
+  for (size_t k = 2; k + 1 < n; ++k) fwd.push_back(ForwardResidual(p, k));
+  const double fwd_gate = std::clamp(o_.backward_sigma * 1.2011 * MedianOf(fwd),
+                                     o_.min_search_radius_px, o_.search_radius_px);
+  std::vector<TrackPoint> tail;
+  for (size_t k = std::max<size_t>(2, n - 3); k + 1 < n; ++k) {
+    if (ForwardResidual(p, k) <= fwd_gate) continue;
+    tail.assign(p.begin() + k + 1, p.end());
+    p.resize(k + 1);
+    ++stats_.tail_cuts;
+    break;
+  }
+  SplitBackward(std::move(t));
+  if (!tail.empty()) {
+    Track rest;
+    rest.id = next_id_++;
+    rest.points = std::move(tail);
+    finished_.push_back(std::move(rest));
+  }
+}
+
+void Linker::SplitBackward(Track&& t) {
   const std::vector<TrackPoint>& p = t.points;
-  if (!(o_.backward_sigma > 0) || p.size() < 6) {
+  if (p.size() < 6) {
     finished_.push_back(std::move(t));
     return;
   }
@@ -390,12 +431,10 @@ void Linker::Emit(Track&& t) {
   // accept it too. Gate: backward_sigma x the track's own rms backward error (robust: from the
   // median), between min_search_radius_px and search_radius_px. A failed link splits the track.
   const size_t nl = p.size() - 3;  // links k -> k+1 with three points after k
-  std::vector<double> r(nl), sorted;
+  std::vector<double> r(nl);
   for (size_t k = 0; k < nl; ++k) r[k] = BackwardResidual(p, k);
-  sorted = r;
-  std::nth_element(sorted.begin(), sorted.begin() + nl / 2, sorted.end());
   // For a 2D Gaussian error the rms of |e| is 1.20 x its median.
-  const double rms = 1.2011 * sorted[nl / 2];
+  const double rms = 1.2011 * MedianOf(r);
   const double gate =
       std::clamp(o_.backward_sigma * rms, o_.min_search_radius_px, o_.search_radius_px);
   size_t start = 0;

@@ -11,7 +11,8 @@
 // equal to the gate (components above `max_component` fall back to greedy by cost, counted). Tracks
 // survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
 // check (backward_sigma): a link the backward prediction from the following points rejects
-// splits the track. Not thread-safe.
+// splits the track, and a tail link the forward prediction from the three points before it
+// rejects ends it. Not thread-safe.
 #pragma once
 
 #include <vector>
@@ -38,7 +39,9 @@ struct LinkerOptions {
   // Forward-backward consistency of finished tracks: a link whose first point the backward
   // prediction from the next three points misses by more than backward_sigma x the track's rms
   // backward error (clamped to min_search_radius_px .. search_radius_px) splits the track
-  // there; 0: off.
+  // there. The last two links, which have no three points after them, must pass the forward
+  // prediction from the three points before them under the same rule, or the track ends
+  // before them. 0: both off.
   double backward_sigma = 4;
   core::Status Validate() const;
 };
@@ -58,6 +61,7 @@ struct LinkStats {
   long links = 0, gap_links = 0, tracks_started = 0, greedy_components = 0;
   long largest_component = 0;
   long backward_cuts = 0;  // links removed by the forward-backward consistency check
+  long tail_cuts = 0;      // last links removed by the forward check of the track's tail
 };
 
 class Linker {
@@ -92,7 +96,8 @@ class Linker {
     std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
-  void Emit(Track&& t);  // to finished_, split where forward and backward disagree
+  void Emit(Track&& t);           // to finished_, tail cut and split (below)
+  void SplitBackward(Track&& t);  // to finished_, split where forward and backward disagree
   LinkerOptions o_;
   Workspace ws_;
   double prior_dx_ = 0, prior_dy_ = 0;  // mean-flow prior of this frame
