@@ -72,6 +72,8 @@ class TrackCommand : public Command {
     binder_->Add("link.prior_dx_px", "", &o.link.prior_dx_px, "initial flow prior, px/frame");
     binder_->Add("velocity.window", "--velocity-window", &o.velocity.window,
                  "points per quadratic fit");
+    binder_->Add("velocity.end_window", "--velocity-end-window", &o.velocity.end_window,
+                 "points per fit at the track ends, where the window is shifted");
     binder_->Add("min_track_length", "--min-length", &o.min_track_length,
                  "shortest track giving samples");
     binder_->Add("max_accel", "", &o.max_accel, "flag |a_z + g~| above this many g~");

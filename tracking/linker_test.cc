@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <tuple>
 
 #include "tracking/velocity_fit.h"
 
@@ -111,6 +112,40 @@ TEST(VelocityFitTest, UncertaintyFollowsTheResiduals) {
   }
   // The reported sigma matches the actual scatter of the velocity estimate within 10 %.
   EXPECT_NEAR((mean_sigma / n) / std::sqrt(err2 / n), 1.0, 0.1);
+}
+
+// At a track end the velocity is the fitted quadratic's slope off the window's centre; the
+// longer end window (15 points) brings its scatter down to the analytic ratio of the two
+// windows, sqrt(0.0511 / 0.4643) = 0.33 at the end point, and the reported sigma follows it.
+TEST(VelocityFitTest, LongerEndWindowNarrowsTheEndPointVelocity) {
+  auto end_scatter = [](int end_window, double* reported) {
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0, 0.2);
+    VelocityFitOptions o;
+    o.end_window = end_window;
+    double err2 = 0, sigma = 0;
+    const int trials = 2000;
+    for (int trial = 0; trial < trials; ++trial) {
+      Track t;
+      for (int f = 0; f < 20; ++f) {
+        t.points.push_back({f, f, 2.0 * f + 0.05 * f * f + noise(rng), noise(rng)});
+      }
+      const std::vector<FittedPoint> fit = FitTrack(t, o);
+      err2 += std::pow(fit.front().vx - 2.0, 2);
+      sigma += fit.front().sigma_vx;
+      EXPECT_TRUE(fit.front().at_end);
+    }
+    *reported = sigma / trials;
+    return std::sqrt(err2 / trials);
+  };
+  double sigma7 = 0, sigma15 = 0;
+  const double rms7 = end_scatter(7, &sigma7), rms15 = end_scatter(15, &sigma15);
+  EXPECT_NEAR(rms7, 0.2 * std::sqrt(0.4643), 0.05 * 0.2 * std::sqrt(0.4643));
+  EXPECT_NEAR(rms15 / rms7, std::sqrt(0.0511 / 0.4643), 0.03);
+  EXPECT_NEAR(sigma15 / rms15, 1.0, 0.1);
+  VelocityFitOptions bad;
+  bad.end_window = bad.window - 1;
+  EXPECT_FALSE(bad.Validate().has_value());
 }
 
 // The detection grid covers the bounding box of each frame's detections: a single grain whose
@@ -245,6 +280,36 @@ TEST(LinkerTest, BackwardPredictionSplitsATrackThatSwitchesGrains) {
   EXPECT_EQ(split.first, std::vector<size_t>({5, 7}));
   EXPECT_EQ(split.second, 1);
   EXPECT_EQ(run(4, false).first, std::vector<size_t>({12}));
+}
+
+// The last two links have no three points after them for the backward prediction: a track whose
+// last point (or last two) is a neighbour's image inside the forward gate ends before it.
+TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {
+  auto run = [](double backward_sigma, int switched_points) {
+    LinkerOptions o;
+    o.prior_dx_px = 5;
+    o.gate_sigma = 0;  // the fixed 4 px forward gate accepts every link
+    o.backward_sigma = backward_sigma;
+    Linker linker(o);
+    const int n = 12;
+    for (int f = 0; f < n; ++f) {
+      Detection d;
+      d.frame = f;
+      d.x = 10 + 5.0 * f;
+      const int into = f - (n - switched_points) + 1;  // > 0 on the neighbour's points
+      d.y = 50 + (into > 0 ? 2.5 * into : 0.0);
+      linker.AddFrame(f, {d});
+    }
+    linker.Finish();
+    std::vector<size_t> lengths;
+    for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
+    std::sort(lengths.begin(), lengths.end());
+    return std::make_tuple(lengths, linker.stats().tail_cuts, linker.stats().backward_cuts);
+  };
+  EXPECT_EQ(run(4, 1), std::make_tuple(std::vector<size_t>({1, 11}), 1L, 0L));
+  EXPECT_EQ(run(4, 2), std::make_tuple(std::vector<size_t>({2, 10}), 1L, 0L));
+  EXPECT_EQ(run(0, 1), std::make_tuple(std::vector<size_t>({12}), 0L, 0L));
+  EXPECT_EQ(run(4, 0), std::make_tuple(std::vector<size_t>({12}), 0L, 0L));
 }
 
 }  // namespace

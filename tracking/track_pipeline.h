@@ -37,14 +37,13 @@ struct TrackOptions {
   int min_track_length = 5;    // shorter tracks give no samples
   double max_accel = 10;       // flag samples with |a_z + g~| > max_accel * g~
   // The first and last `end_points_dropped` points of a track stay in /tracks only; the other
-  // points whose fit window was shifted at a track end go to /samples, flagged 2. The velocity
-  // errors grow towards a track end (10 000 fine frames: rms vz error 0.068 m/s at the end
-  // points, 0.015 and 0.012 two and one points in, 0.012 inside), while leaving out every
-  // shifted window (3 points at each end, the earlier rule) under-samples the short-lived fast
-  // grains: gamma(13d) from the tracked samples -3.00 m^2/s^3 then, -3.10 with 2 points dropped,
-  // truth -3.26. With 1 point dropped the fine preset's vz rms error is 2.4 % of sd(vz) (issue 4:
-  // 2 %), with 2 it is 1.85 %. 0: keep every point.
-  int end_points_dropped = 2;
+  // points whose fit window was shifted at a track end go to /samples, flagged 2. The end point
+  // itself is where a track most often ends on a neighbour's image or a grain leaving the sheet
+  // (fine preset, 400 frames: vz rms error 9.5 % of sd(vz) with every point kept, 1.73 % with one
+  // dropped, 1.54 % with two; issue 4: 2 %), while every point dropped under-samples the
+  // short-lived fast grains: gamma(13d) from 10 000 tracked fine frames -3.138 m^2/s^3 with one
+  // dropped, -3.096 with two, truth -3.262 [-3.408, -3.139]. 0: keep every point.
+  int end_points_dropped = 1;
   double max_residual_px = 0.3;  // flag samples whose local fit leaves a larger rms residual
                                  // (a mis-link or an overlap inside the window)
   bool write_csv = false;

@@ -12,6 +12,11 @@ core::Status VelocityFitOptions::Validate() const {
     return core::Fail(core::ErrorCode::kInvalidArgument, "velocity.window must be >= 3, got {}",
                       window);
   }
+  if (end_window < window) {
+    return core::Fail(core::ErrorCode::kInvalidArgument,
+                      "velocity.end_window must be >= velocity.window ({}), got {}", window,
+                      end_window);
+  }
   if (!(position_sigma_px >= 0)) {
     return core::Fail(core::ErrorCode::kInvalidArgument, "velocity.position_sigma_px must be >= 0");
   }
@@ -22,10 +27,13 @@ std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& 
   const int n = static_cast<int>(track.points.size());
   std::vector<FittedPoint> out;
   if (n < 3) return out;
-  const int w = std::min(o.window, n);
+  const int wc = std::min(o.window, n);
   out.reserve(n);
   for (int i = 0; i < n; ++i) {
+    int w = wc;
     int lo = i - w / 2;
+    const bool shifted = lo < 0 || lo > n - w;
+    if (shifted) w = std::min(o.end_window, n);
     lo = std::clamp(lo, 0, n - w);
     const double t0 = track.points[i].frame;
     Eigen::MatrixXd X(w, 3);
@@ -59,7 +67,7 @@ std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& 
     f.ay = 2 * cy(2);
     f.sigma_vx = f.sigma_vy = s * std::sqrt(inv(1, 1));
     f.residual_rms = rms;
-    f.at_end = lo != i - w / 2;
+    f.at_end = shifted;
     out.push_back(f);
   }
   return out;

@@ -2,6 +2,12 @@
 // over a window of `window` points (centred; shifted at the track ends) gives position,
 // velocity and acceleration, with standard errors from the fit residuals (s^2 (X'X)^-1; with no
 // residual degrees of freedom, from `position_sigma_px`). Units: px and frames. Pure, thread-safe.
+//
+// Track ends: a shifted window evaluates the quadratic off its centre, where the velocity's
+// variance is many times the centred one's (7 points: 13x at the end point, 6x one point in).
+// There the window grows, as far as the track allows, to `end_window` points (default 15: the
+// end point's variance 1.4x the centred 7-point one's; the acceleration of a grain changes by a
+// few per cent over 15 frames at the camera rates of docs/ptv.md, so the quadratic still holds).
 #pragma once
 
 #include <vector>
@@ -13,6 +19,7 @@ namespace splash::tracking {
 
 struct VelocityFitOptions {
   int window = 7;                   // points per fit (>= 3)
+  int end_window = 15;              // points per fit where the window is shifted (>= window)
   double position_sigma_px = 0.05;  // floor for the residual sd
   core::Status Validate() const;
 };
