@@ -63,6 +63,9 @@ class TrackCommand : public Command {
                  "smallest adaptive gate, px");
     binder_->Add("link.established_first", "", &o.link.established_first,
                  "assign tracks with >= 2 points before one-point tracks");
+    binder_->Add("link.normalised_cost", "", &o.link.normalised_cost,
+                 "assignment costs (distance / gate)^2 and 1 for no link (false: distance^2 and "
+                 "gate^2)");
     binder_->Add("link.backward_sigma", "", &o.link.backward_sigma,
                  "forward-backward check: split links the backward prediction misses by more "
                  "than this many rms errors (0: off)");

@@ -210,6 +210,10 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   // The mean-flow prior of one-point tracks, once per frame.
   prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
   prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
+  // Link costs: the squared distance to the prediction over the track's squared gate, and 1 for
+  // a track left unlinked or a detection starting a track (normalised_cost), or the squared
+  // distance and the squared gates (the alternative).
+  const bool norm = o_.normalised_cost;
   std::vector<Edge>& gated = w.edges;
   gated.clear();
   std::vector<double>& gate2 = w.gate2;
@@ -231,7 +235,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           const int j = w.cell_items[q];
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
-          if (d2 <= gate2[i]) gated.push_back({i, j, d2});
+          if (d2 <= gate2[i]) gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
         }
       }
     }
@@ -314,9 +318,9 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         for (int q = e0; q < e1; ++q) {
           const Edge& e = edges[w.comp_edges[q]];
           cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
-          det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], gate2[e.t]);
+          det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], norm ? 1.0 : gate2[e.t]);
         }
-        for (int i = 0; i < a; ++i) cost[i * n + b + i] = gate2[ts[i]];  // track i ends or gaps
+        for (int i = 0; i < a; ++i) cost[i * n + b + i] = norm ? 1.0 : gate2[ts[i]];  // track i ends or gaps
         for (int j = 0; j < b; ++j) {
           // Detection j starts a new track: dummy row a + j, real column j.
           cost[(a + j) * n + j] = det_gate[j];

@@ -7,9 +7,9 @@
 // growing with the gap; for tracks with a history, gate_sigma times the rms of their own
 // prediction errors, between min_search_radius_px and search_radius_px) through a uniform grid;
 // each frame pair is solved as a global sparse linear assignment problem: connected components of
-// the gated bipartite graph, each solved exactly by the Hungarian method with a "no link" cost
-// equal to the gate (components above `max_component` fall back to greedy by cost, counted). Tracks
-// survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
+// the gated bipartite graph, each solved exactly by the Hungarian method, links costing their
+// squared distance over the squared gate and "no link" 1 (components above `max_component` fall
+// back to greedy by cost, counted). Tracks survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
 // check (backward_sigma): a link the backward prediction from the following points rejects
 // splits the track, and a tail link the forward prediction from the three points before it
 // rejects ends it. Not thread-safe.
@@ -36,6 +36,12 @@ struct LinkerOptions {
   double prior_dx_px = 0, prior_dy_px = 0;  // initial mean-flow displacement per frame
   int max_component = 400;
   bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
+  // Costs of the assignment: (distance / gate)^2 per link and 1 per track left unlinked or
+  // detection starting a track (default), or distance^2 and gate^2 (false). With the latter a
+  // new track's wide gate makes leaving it unlinked so costly that it takes an established
+  // track's detection (fine preset purity 99.11 % -> 99.37 %, completeness of grains with
+  // brightness >= 0.1 92.1 % -> 93.1 %; fast 97.64 % -> 97.59 %, 77.4 % -> 78.3 %).
+  bool normalised_cost = true;
   // Forward-backward consistency of finished tracks: a link whose first point the backward
   // prediction from the next three points misses by more than backward_sigma x the track's rms
   // backward error (clamped to min_search_radius_px .. search_radius_px) splits the track

@@ -186,14 +186,16 @@ TEST(LinkerTest, LinksAcrossTheGridEdgesAndSparseFrames) {
 // missing in frame 6 while a distractor sits 2.5 px from its prediction: with gate_sigma the gate
 // has shrunk to min_search_radius_px (1.5 px) and the distractor starts its own track; with the
 // fixed 4 px gate the track takes the distractor. In frame 7 the distractor's one-point track
-// (wide gate) competes with the grain's track for its detection: with established_first the grain
-// keeps it and the gap is bridged; in one stage the new track takes it.
+// (wide gate) competes with the grain's track for its detection: with established_first, or in
+// one stage with normalised costs, the grain keeps it and the gap is bridged; in one stage with
+// squared-distance costs the new track takes it.
 TEST(LinkerTest, AdaptiveGateRejectsADistractorNearAQuietTrack) {
-  auto run = [](double gate_sigma, bool established_first) {
+  auto run = [](double gate_sigma, bool established_first, bool normalised = true) {
     LinkerOptions o;
     o.prior_dx_px = 5;
     o.gate_sigma = gate_sigma;
     o.established_first = established_first;
+    o.normalised_cost = normalised;
     o.backward_sigma = 0;  // the forward gate alone
     Linker linker(o);
     for (int f = 0; f < 10; ++f) {
@@ -220,10 +222,13 @@ TEST(LinkerTest, AdaptiveGateRejectsADistractorNearAQuietTrack) {
     return std::make_pair(false, size_t{0});
   };
   const auto adaptive = run(4, true), one_stage = run(4, false), fixed = run(0, true);
+  const auto squared = run(4, false, false);
   EXPECT_FALSE(adaptive.first);
   EXPECT_EQ(adaptive.second, 9u);  // frames 0-5 and 7-9, the gap bridged
   EXPECT_FALSE(one_stage.first);
-  EXPECT_EQ(one_stage.second, 7u);  // frames 0-5 and 8: frame 7 went to the distractor's track
+  EXPECT_EQ(one_stage.second, 9u);
+  EXPECT_FALSE(squared.first);
+  EXPECT_EQ(squared.second, 7u);  // frames 0-5 and 8: frame 7 went to the distractor's track
   EXPECT_TRUE(fixed.first);
 }
 
@@ -280,6 +285,35 @@ TEST(LinkerTest, BackwardPredictionSplitsATrackThatSwitchesGrains) {
   EXPECT_EQ(split.first, std::vector<size_t>({5, 7}));
   EXPECT_EQ(split.second, 1);
   EXPECT_EQ(run(4, false).first, std::vector<size_t>({12}));
+}
+
+// A new track's wide gate must not take an established track's detection: with squared
+// distances and squared gates as costs, leaving the new track unlinked (25^2) costs more than
+// moving the established track's detection to it (10^2 + 1.5^2), and the grain's track breaks.
+TEST(LinkerTest, NewTrackDoesNotTakeAnEstablishedTracksDetection) {
+  auto run = [](bool normalised) {
+    LinkerOptions o;
+    o.prior_dx_px = 5;
+    o.normalised_cost = normalised;
+    Linker linker(o);
+    for (int f = 0; f < 9; ++f) {
+      std::vector<Detection> dets(1);
+      dets[0].frame = f;
+      dets[0].x = 10 + 5.0 * f;  // the grain
+      dets[0].y = 50;
+      if (f == 5) {  // a one-frame detection whose prior prediction is 10 px from the grain's
+        dets.push_back(dets[0]);
+        dets[1].y = 60;
+      }
+      linker.AddFrame(f, dets);
+    }
+    linker.Finish();
+    size_t longest = 0;
+    for (const Track& t : linker.TakeFinished()) longest = std::max(longest, t.points.size());
+    return longest;
+  };
+  EXPECT_EQ(run(true), 9u);
+  EXPECT_LT(run(false), 9u);
 }
 
 // The last two links have no three points after them for the backward prediction: a track whose
