@@ -70,6 +70,13 @@ class TrackCommand : public Command {
                  "forward-backward check: split links the backward prediction misses by more "
                  "than this many rms errors (0: off)");
     binder_->Add("link.max_gap", "--max-gap", &o.link.max_gap, "missing frames bridged");
+    binder_->Add("link.stitch_max_gap", "", &o.link.stitch_max_gap,
+                 "join an ended track to one started at most this many missing frames later "
+                 "(-1: off)");
+    binder_->Add("link.stitch_radius_px", "", &o.link.stitch_radius_px,
+                 "stitching gate at one missing frame less, px");
+    binder_->Add("link.stitch_radius_growth_px", "", &o.link.stitch_radius_growth_px,
+                 "stitching gate growth per missing frame, px");
     binder_->Add("link.gap_radius_growth_px", "", &o.link.gap_radius_growth_px,
                  "gate growth per missing frame, px");
     binder_->Add("link.prior_dx_px", "", &o.link.prior_dx_px, "initial flow prior, px/frame");

@@ -49,6 +49,31 @@ double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
   return std::hypot(p[k].x - px, p[k].y - py) / kk;
 }
 
+// Position at `frame` of a straight line under gravity (y += gravity_px tau^2 / 2) fitted by
+// least squares to the last (from_end) or first five points of a track: the extrapolation used
+// to join track pieces across a gap (a quadratic through three noisy points extrapolates
+// tens of times its noise over a few frames; this stays within a few times it).
+void FitLine(const std::vector<TrackPoint>& p, bool from_end, int frame, double gravity_px,
+             double* x, double* y) {
+  const size_t n = std::min<size_t>(p.size(), 5);
+  const size_t lo = from_end ? p.size() - n : 0;
+  double st = 0, stt = 0, sx = 0, sy = 0, stx = 0, sty = 0;
+  for (size_t k = lo; k < lo + n; ++k) {
+    const double tau = p[k].frame - frame;
+    const double yy = p[k].y - 0.5 * gravity_px * tau * tau;
+    st += tau;
+    stt += tau * tau;
+    sx += p[k].x;
+    sy += yy;
+    stx += tau * p[k].x;
+    sty += tau * yy;
+  }
+  const double det = n * stt - st * st;
+  // Intercept at tau = 0 (the target frame); the points span >= 2 frames, so det > 0.
+  *x = (stt * sx - st * stx) / det;
+  *y = (stt * sy - st * sty) / det;
+}
+
 // Forward prediction error of point k+1 of a track from points k, k-1, k-2, per frame.
 double ForwardResidual(const std::vector<TrackPoint>& p, size_t k) {
   const double kk = p[k + 1].frame - p[k].frame;
@@ -75,6 +100,11 @@ core::Status LinkerOptions::Validate() const {
       !(min_search_radius_px > 0 && min_search_radius_px <= search_radius_px)) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "link.min_search_radius_px must be in (0, search_radius_px]");
+  }
+  if (stitch_max_gap < -1 || !(stitch_radius_px > 0) || !(stitch_radius_growth_px >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "link.stitch_max_gap must be >= -1, stitch_radius_px > 0 and "
+                      "stitch_radius_growth_px >= 0");
   }
   if (!(backward_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.backward_sigma must be >= 0");
@@ -385,6 +415,13 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     next.push_back(std::move(t));
   }
   live_ = std::move(next);
+  if (o_.stitch_max_gap >= 0) {
+    std::vector<int> young;
+    for (int i = 0; i < static_cast<int>(live_.size()); ++i) {
+      if (live_[i].last_frame == frame && live_[i].track.points.size() == 3) young.push_back(i);
+    }
+    Stitch(frame, young);
+  }
   if (dxs.size() >= 3) {
     recent_dx_ = dxs;
     recent_dy_ = dys;
@@ -394,7 +431,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
 void Linker::Emit(Track&& t) {
   std::vector<TrackPoint>& p = t.points;
   if (!(o_.backward_sigma > 0) || p.size() < 5) {
-    finished_.push_back(std::move(t));
+    Park(std::move(t));
     return;
   }
   // The tail: the last two links have no three points after them, so no backward prediction;
@@ -415,7 +452,7 @@ void Linker::Emit(Track&& t) {
     ++stats_.tail_cuts;
     break;
   }
-  SplitBackward(std::move(t));
+  Park(SplitBackward(std::move(t)));
   if (!tail.empty()) {
     Track rest;
     rest.id = next_id_++;
@@ -424,12 +461,70 @@ void Linker::Emit(Track&& t) {
   }
 }
 
-void Linker::SplitBackward(Track&& t) {
-  const std::vector<TrackPoint>& p = t.points;
-  if (p.size() < 6) {
+void Linker::Park(Track&& t) {
+  if (o_.stitch_max_gap >= 0 && t.points.size() >= 3) {
+    ended_.push_back(std::move(t));
+  } else {
     finished_.push_back(std::move(t));
-    return;
   }
+}
+
+void Linker::Stitch(int frame, const std::vector<int>& young) {
+  // Candidates: (young live track, ended track) pairs whose gap is within stitch_max_gap and
+  // whose extrapolations meet within the gate both ways; taken greedily by cost.
+  struct Pair {
+    int live, ended;
+    double cost;
+  };
+  std::vector<Pair> pairs;
+  for (int i : young) {
+    const std::vector<TrackPoint>& b = live_[i].track.points;
+    for (int e = 0; e < static_cast<int>(ended_.size()); ++e) {
+      const std::vector<TrackPoint>& a = ended_[e].points;
+      const int missing = b.front().frame - a.back().frame - 1;
+      if (missing < 0 || missing > o_.stitch_max_gap) continue;
+      const double gate = o_.stitch_radius_px + o_.stitch_radius_growth_px * (missing + 1);
+      double fx, fy, bx, by;
+      FitLine(a, /*from_end=*/true, b.front().frame, o_.gravity_px, &fx, &fy);
+      FitLine(b, /*from_end=*/false, a.back().frame, o_.gravity_px, &bx, &by);
+      const double d2f = std::pow(fx - b.front().x, 2) + std::pow(fy - b.front().y, 2);
+      const double d2b = std::pow(bx - a.back().x, 2) + std::pow(by - a.back().y, 2);
+      if (d2f > gate * gate || d2b > gate * gate) continue;
+      pairs.push_back({i, e, (d2f + d2b) / (gate * gate)});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) {
+    return x.cost < y.cost || (x.cost == y.cost && (x.live < y.live || (x.live == y.live &&
+                                                                        x.ended < y.ended)));
+  });
+  std::vector<char> live_used(live_.size(), 0), ended_used(ended_.size(), 0);
+  for (const Pair& q : pairs) {
+    if (live_used[q.live] || ended_used[q.ended]) continue;
+    live_used[q.live] = ended_used[q.ended] = 1;
+    Track& b = live_[q.live].track;
+    Track& a = ended_[q.ended];
+    a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+    b.points = std::move(a.points);
+    b.id = a.id;
+    ++stats_.stitches;
+  }
+  // Ended tracks no young track can reach any more are finished.
+  const int horizon = o_.stitch_max_gap + 3 + 2 * o_.max_gap;
+  std::vector<Track> keep;
+  for (size_t e = 0; e < ended_.size(); ++e) {
+    if (ended_used[e]) continue;
+    if (frame - ended_[e].points.back().frame > horizon) {
+      finished_.push_back(std::move(ended_[e]));
+    } else {
+      keep.push_back(std::move(ended_[e]));
+    }
+  }
+  ended_ = std::move(keep);
+}
+
+Track Linker::SplitBackward(Track&& t) {
+  const std::vector<TrackPoint>& p = t.points;
+  if (p.size() < 6) return std::move(t);
   // Forward-backward consistency: every link k -> k+1 was accepted by the forward prediction
   // from the past; the backward prediction of point k from the three points after it must
   // accept it too. Gate: backward_sigma x the track's own rms backward error (robust: from the
@@ -453,14 +548,11 @@ void Linker::SplitBackward(Track&& t) {
     ++stats_.backward_cuts;
     start = k + 1;
   }
-  if (start == 0) {
-    finished_.push_back(std::move(t));
-    return;
-  }
+  if (start == 0) return std::move(t);
   Track last;
   last.id = next_id_++;
   last.points.assign(p.begin() + start, p.end());
-  finished_.push_back(std::move(last));
+  return last;
 }
 
 std::vector<Track> Linker::TakeFinished() {
@@ -472,6 +564,8 @@ std::vector<Track> Linker::TakeFinished() {
 void Linker::Finish() {
   for (Live& t : live_) Emit(std::move(t.track));
   live_.clear();
+  for (Track& t : ended_) finished_.push_back(std::move(t));
+  ended_.clear();
 }
 
 }  // namespace splash::tracking

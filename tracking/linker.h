@@ -12,7 +12,9 @@
 // back to greedy by cost, counted). Tracks survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
 // check (backward_sigma): a link the backward prediction from the following points rejects
 // splits the track, and a tail link the forward prediction from the three points before it
-// rejects ends it. Not thread-safe.
+// rejects ends it. Ended tracks wait a few frames to be joined to a track starting after a
+// longer gap (stitch_max_gap), so finished tracks come out up to ~10 frames late. Not
+// thread-safe.
 #pragma once
 
 #include <vector>
@@ -49,6 +51,14 @@ struct LinkerOptions {
   // prediction from the three points before them under the same rule, or the track ends
   // before them. 0: both off.
   double backward_sigma = 4;
+  // Joining track pieces: a track ended (gap beyond max_gap, or cut by the checks above) and a
+  // track started at most stitch_max_gap missing frames later are joined when, at its third
+  // point, the new one and the ended one, each extrapolated by a straight line under gravity
+  // through its five points nearest the gap, meet within stitch_radius_px +
+  // stitch_radius_growth_px x (missing frames + 1) both ways (greedy by cost). -1: off.
+  int stitch_max_gap = 4;
+  double stitch_radius_px = 1.5;
+  double stitch_radius_growth_px = 0.5;
   core::Status Validate() const;
 };
 
@@ -68,6 +78,7 @@ struct LinkStats {
   long largest_component = 0;
   long backward_cuts = 0;  // links removed by the forward-backward consistency check
   long tail_cuts = 0;      // last links removed by the forward check of the track's tail
+  long stitches = 0;       // ended tracks joined to a later one (stitch_max_gap)
 };
 
 class Linker {
@@ -102,13 +113,18 @@ class Linker {
     std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
-  void Emit(Track&& t);           // to finished_, tail cut and split (below)
-  void SplitBackward(Track&& t);  // to finished_, split where forward and backward disagree
+  void Emit(Track&& t);  // tail cut and split (below); the last piece to Park
+  // Split where forward and backward disagree: the earlier pieces to finished_, the last returned.
+  Track SplitBackward(Track&& t);
+  void Park(Track&& t);  // to ended_ (a candidate for stitching) or finished_
+  // Joins the live tracks `young` (just at three points) to ended tracks; retires old ended ones.
+  void Stitch(int frame, const std::vector<int>& young);
   LinkerOptions o_;
   Workspace ws_;
   double prior_dx_ = 0, prior_dy_ = 0;  // mean-flow prior of this frame
   std::vector<Live> live_;
   std::vector<Track> finished_;
+  std::vector<Track> ended_;  // ended recently: may still be joined to a young track
   long next_id_ = 0;
   LinkStats stats_;
   std::vector<double> recent_dx_, recent_dy_;

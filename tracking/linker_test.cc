@@ -316,6 +316,43 @@ TEST(LinkerTest, NewTrackDoesNotTakeAnEstablishedTracksDetection) {
   EXPECT_LT(run(false), 9u);
 }
 
+// A grain missing for 4 frames (beyond max_gap = 2) under gravity: its two pieces are joined
+// when stitching is on (the straight lines under gravity meet exactly); a grain starting in the
+// same frame 8 px away is not joined to it; with stitching off the pieces stay apart.
+TEST(LinkerTest, StitchesTrackPiecesAcrossALongGap) {
+  auto run = [](int stitch_max_gap) {
+    LinkerOptions o;
+    o.prior_dx_px = 5;
+    o.gravity_px = 0.2;
+    o.stitch_max_gap = stitch_max_gap;
+    Linker linker(o);
+    for (int f = 0; f < 20; ++f) {
+      std::vector<Detection> dets;
+      Detection d;
+      d.frame = f;
+      if (f < 8 || f > 11) {  // frames 8-11 missing
+        d.x = 10 + 5.0 * f;
+        d.y = 50 - 3.0 * f + 0.1 * f * f;
+        dets.push_back(d);
+      }
+      if (f >= 12) {  // another grain, starting where the first reappears
+        d.x = 10 + 5.0 * f;
+        d.y = 50 - 3.0 * f + 0.1 * f * f + 8.0;
+        dets.push_back(d);
+      }
+      linker.AddFrame(f, dets);
+    }
+    linker.Finish();
+    std::vector<size_t> lengths;
+    for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
+    std::sort(lengths.begin(), lengths.end());
+    return std::make_pair(lengths, linker.stats().stitches);
+  };
+  EXPECT_EQ(run(4), std::make_pair(std::vector<size_t>({8, 16}), 1L));
+  EXPECT_EQ(run(3), std::make_pair(std::vector<size_t>({8, 8, 8}), 0L));  // the gap is 4
+  EXPECT_EQ(run(-1), std::make_pair(std::vector<size_t>({8, 8, 8}), 0L));
+}
+
 // The last two links have no three points after them for the backward prediction: a track whose
 // last point (or last two) is a neighbour's image inside the forward gate ends before it.
 TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {

@@ -124,7 +124,8 @@ std::string TrackSummary::ToJson() const {
                 {"largest_component", link.largest_component},
                 {"greedy_components", link.greedy_components},
                 {"backward_cuts", link.backward_cuts},
-                {"tail_cuts", link.tail_cuts}};
+                {"tail_cuts", link.tail_cuts},
+                {"stitches", link.stitches}};
   j["track_length_histogram"] = {{"bins", {"1", "2", "3-4", "5-9", "10-19", "20-49", ">=50"}},
                                  {"counts", length_histogram}};
   j["median_sigma_vz_m_s"] = median_sigma_vz;
