@@ -106,6 +106,10 @@ core::Status LinkerOptions::Validate() const {
                       "link.stitch_max_gap must be >= -1, stitch_radius_px > 0 and "
                       "stitch_radius_growth_px >= 0");
   }
+  if (!(exposure_frames >= 0) || !(streak_excess_px >= 0) || !(streak_excess_rel >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "link.exposure_frames, streak_excess_px and streak_excess_rel must be >= 0");
+  }
   if (!(backward_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.backward_sigma must be >= 0");
   }
@@ -256,6 +260,14 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     gate2[i] = gate * gate;
     w.pred_x[i] = px;
     w.pred_y[i] = py;
+    // The longest streak this grain can leave: its speed times the exposure, plus the margin.
+    double max_len = std::numeric_limits<double>::infinity();
+    const auto& tp = live_[i].track.points;
+    if (o_.exposure_frames > 0 && tp.size() >= 2) {
+      const double k = frame - live_[i].last_frame;
+      const double speed = std::hypot(px - tp.back().x, py - tp.back().y) / k;
+      max_len = speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px;
+    }
     const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
     const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
     for (long gy = y0; gy <= y1; ++gy) {
@@ -265,7 +277,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           const int j = w.cell_items[q];
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
-          if (d2 <= gate2[i]) gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
+          if (d2 > gate2[i] || dets[j].streak_length > max_len) continue;
+          gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
         }
       }
     }
@@ -396,7 +409,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         t.innovation2 += a * (e2 - t.innovation2);
         ++t.innovations;
       }
-      t.track.points.push_back({frame, j, dets[j].x, dets[j].y});
+      t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length});
       t.last_frame = frame;
       next.push_back(std::move(t));
     } else if (frame - t.last_frame > o_.max_gap) {
@@ -409,7 +422,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     if (det_to_track[j] >= 0) continue;
     Live t;
     t.track.id = next_id_++;
-    t.track.points.push_back({frame, j, dets[j].x, dets[j].y});
+    t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length});
     t.last_frame = frame;
     ++stats_.tracks_started;
     next.push_back(std::move(t));
@@ -430,6 +443,23 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
 
 void Linker::Emit(Track&& t) {
   std::vector<TrackPoint>& p = t.points;
+  if (o_.exposure_frames > 0) {
+    // Partly lit streaks at the ends (see LinkerOptions::exposure_frames).
+    auto partial = [&](const TrackPoint& end, const TrackPoint& a, const TrackPoint& b) {
+      const double speed = std::hypot(a.x - b.x, a.y - b.y) / std::abs(a.frame - b.frame);
+      const double min_len =
+          speed * o_.exposure_frames * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
+      return end.streak_length < min_len;
+    };
+    if (p.size() >= 4 && partial(p.back(), p[p.size() - 2], p[p.size() - 3])) {
+      p.pop_back();
+      ++stats_.partial_ends;
+    }
+    if (p.size() >= 4 && partial(p.front(), p[1], p[2])) {
+      p.erase(p.begin());
+      ++stats_.partial_ends;
+    }
+  }
   if (!(o_.backward_sigma > 0) || p.size() < 5) {
     Park(std::move(t));
     return;
@@ -483,6 +513,14 @@ void Linker::Stitch(int frame, const std::vector<int>& young) {
       const std::vector<TrackPoint>& a = ended_[e].points;
       const int missing = b.front().frame - a.back().frame - 1;
       if (missing < 0 || missing > o_.stitch_max_gap) continue;
+      if (o_.exposure_frames > 0) {  // the shape gate of AddFrame, from the ended track's speed
+        const TrackPoint &p1 = a[a.size() - 1], &p0 = a[a.size() - 2];
+        const double speed = std::hypot(p1.x - p0.x, p1.y - p0.y) / (p1.frame - p0.frame);
+        if (b.front().streak_length >
+            speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px) {
+          continue;
+        }
+      }
       const double gate = o_.stitch_radius_px + o_.stitch_radius_growth_px * (missing + 1);
       double fx, fy, bx, by;
       FitLine(a, /*from_end=*/true, b.front().frame, o_.gravity_px, &fx, &fy);

@@ -37,6 +37,17 @@ struct LinkerOptions {
   double gravity_px = 0;                    // g~ / (fps^2 px), +y down
   double prior_dx_px = 0, prior_dy_px = 0;  // initial mean-flow displacement per frame
   int max_component = 400;
+  // Shape gate: a detection whose fitted streak is longer than the track's speed x the exposure
+  // (in frames) x (1 + streak_excess_rel) + streak_excess_px is not this grain's image alone
+  // (two grains' images fitted as one streak, whose centre lies between them) and is not linked
+  // to it. Tracks with >= 2 points. At a finished track's first and last point the converse:
+  // a streak shorter than the speed x the exposure x (1 - streak_excess_rel) - streak_excess_px
+  // is a grain lit for part of the exposure only, entering or leaving the sheet, whose image
+  // centre is off its position; the point is dropped. exposure_frames 0: off (splash track sets
+  // it from the calibration's exposure_s).
+  double exposure_frames = 0;
+  double streak_excess_px = 3;
+  double streak_excess_rel = 0.2;
   bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
   // Costs of the assignment: (distance / gate)^2 per link and 1 per track left unlinked or
   // detection starting a track (default), or distance^2 and gate^2 (false). With the latter a
@@ -66,6 +77,7 @@ struct TrackPoint {
   int frame;
   int detection;  // index into the detections of that frame (as passed to AddFrame)
   double x, y;
+  double streak_length = 0;  // px, the detection's
 };
 
 struct Track {
@@ -79,6 +91,7 @@ struct LinkStats {
   long backward_cuts = 0;  // links removed by the forward-backward consistency check
   long tail_cuts = 0;      // last links removed by the forward check of the track's tail
   long stitches = 0;       // ended tracks joined to a later one (stitch_max_gap)
+  long partial_ends = 0;   // first or last points dropped as partly lit streaks
 };
 
 class Linker {

@@ -353,6 +353,43 @@ TEST(LinkerTest, StitchesTrackPiecesAcrossALongGap) {
   EXPECT_EQ(run(-1), std::make_pair(std::vector<size_t>({8, 8, 8}), 0L));
 }
 
+// Streak shape against the track's speed (exposure of one frame, so a grain moving 10 px per
+// frame draws a 10 px streak): a detection drawn 16 px long (two grains' images fitted as one)
+// 1.2 px off the grain's path, inside the gate, is not linked, the gap is bridged; a last
+// detection drawn 2 px long (a grain leaving the sheet during the exposure) is dropped; a 9 px
+// one is kept. With exposure_frames 0 neither check applies: the track takes the merged image,
+// and the backward check then cuts it in two.
+TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
+  auto run = [](double exposure_frames, double last_length) {
+    LinkerOptions o;
+    o.prior_dx_px = 10;
+    o.exposure_frames = exposure_frames;
+    Linker linker(o);
+    for (int f = 0; f < 12; ++f) {
+      Detection d;
+      d.frame = f;
+      d.x = 10 + 10.0 * f;
+      d.y = f == 6 ? 51.2 : 50;  // the merged image's centre lies between the two grains
+      d.streak_length = f == 6 ? 16 : (f == 11 ? last_length : 10);
+      linker.AddFrame(f, {d});
+    }
+    linker.Finish();
+    std::vector<Track> tracks = linker.TakeFinished();
+    std::sort(tracks.begin(), tracks.end(),
+              [](const Track& a, const Track& b) { return a.points.size() > b.points.size(); });
+    std::vector<int> frames;
+    for (const TrackPoint& p : tracks.front().points) frames.push_back(p.frame);
+    return std::make_pair(frames, linker.stats().partial_ends);
+  };
+  const auto shaped = run(1, 2), kept_end = run(1, 9), off = run(0, 2);
+  EXPECT_EQ(shaped.first, std::vector<int>({0, 1, 2, 3, 4, 5, 7, 8, 9, 10}));
+  EXPECT_EQ(shaped.second, 1);
+  EXPECT_EQ(kept_end.first, std::vector<int>({0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11}));
+  EXPECT_EQ(kept_end.second, 0);
+  EXPECT_EQ(off.first.size(), 6u);
+  EXPECT_EQ(off.second, 0);
+}
+
 // The last two links have no three points after them for the backward prediction: a track whose
 // last point (or last two) is a neighbour's image inside the forward gate ends before it.
 TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {

@@ -125,7 +125,8 @@ std::string TrackSummary::ToJson() const {
                 {"greedy_components", link.greedy_components},
                 {"backward_cuts", link.backward_cuts},
                 {"tail_cuts", link.tail_cuts},
-                {"stitches", link.stitches}};
+                {"stitches", link.stitches},
+                {"partial_ends", link.partial_ends}};
   j["track_length_histogram"] = {{"bins", {"1", "2", "3-4", "5-9", "10-19", "20-49", ">=50"}},
                                  {"counts", length_histogram}};
   j["median_sigma_vz_m_s"] = median_sigma_vz;
@@ -286,6 +287,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   LinkerOptions lo = options.link;
   lo.gravity_px = (cal.up == "-y" ? 1 : -1) * g_red /
                   (cal.pixel_size_m * cal.frame_rate_hz * cal.frame_rate_hz);
+  if (lo.exposure_frames == 0) lo.exposure_frames = cal.exposure_s * cal.frame_rate_hz;
   Linker linker(lo);
   BackgroundModel background(options.background_window, options.background_update);
   std::deque<std::pair<int, cv::Mat>> pending;
