@@ -106,9 +106,10 @@ core::Status LinkerOptions::Validate() const {
                       "link.stitch_max_gap must be >= -1, stitch_radius_px > 0 and "
                       "stitch_radius_growth_px >= 0");
   }
-  if (!(exposure_frames >= 0) || !(streak_excess_px >= 0) || !(streak_excess_rel >= 0)) {
+  if (!(exposure_frames >= 0) || !(streak_excess_px >= 0) || !(streak_excess_rel >= 0) ||
+      !(end_streak_excess_px >= 0) || !(end_streak_excess_rel >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument,
-                      "link.exposure_frames, streak_excess_px and streak_excess_rel must be >= 0");
+                      "link.exposure_frames and the streak_excess tolerances must be >= 0");
   }
   if (!(backward_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.backward_sigma must be >= 0");
@@ -447,9 +448,10 @@ void Linker::Emit(Track&& t) {
     // Partly lit streaks at the ends (see LinkerOptions::exposure_frames).
     auto partial = [&](const TrackPoint& end, const TrackPoint& a, const TrackPoint& b) {
       const double speed = std::hypot(a.x - b.x, a.y - b.y) / std::abs(a.frame - b.frame);
-      const double min_len =
-          speed * o_.exposure_frames * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
-      return end.streak_length < min_len;
+      const double expected = speed * o_.exposure_frames;
+      const double min_len = expected * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
+      const double max_len = expected * (1 + o_.end_streak_excess_rel) + o_.end_streak_excess_px;
+      return end.streak_length < min_len || end.streak_length > max_len;
     };
     if (p.size() >= 4 && partial(p.back(), p[p.size() - 2], p[p.size() - 3])) {
       p.pop_back();

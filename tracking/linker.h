@@ -40,14 +40,17 @@ struct LinkerOptions {
   // Shape gate: a detection whose fitted streak is longer than the track's speed x the exposure
   // (in frames) x (1 + streak_excess_rel) + streak_excess_px is not this grain's image alone
   // (two grains' images fitted as one streak, whose centre lies between them) and is not linked
-  // to it. Tracks with >= 2 points. At a finished track's first and last point the converse:
-  // a streak shorter than the speed x the exposure x (1 - streak_excess_rel) - streak_excess_px
-  // is a grain lit for part of the exposure only, entering or leaving the sheet, whose image
-  // centre is off its position; the point is dropped. exposure_frames 0: off (splash track sets
-  // it from the calibration's exposure_s).
+  // to it. Tracks with >= 2 points. At a finished track's first and last point, where a track
+  // most often meets another grain or the sheet's edge, the test is tighter (end_streak_excess_*)
+  // and two-sided: a streak shorter than the speed x the exposure x (1 - streak_excess_rel) -
+  // streak_excess_px is a grain lit for part of the exposure only, entering or leaving the sheet,
+  // whose image centre is off its position. Such an end point is dropped. exposure_frames 0: off
+  // (splash track sets it from the calibration's exposure_s).
   double exposure_frames = 0;
   double streak_excess_px = 3;
   double streak_excess_rel = 0.2;
+  double end_streak_excess_px = 2;
+  double end_streak_excess_rel = 0.1;
   bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
   // Costs of the assignment: (distance / gate)^2 per link and 1 per track left unlinked or
   // detection starting a track (default), or distance^2 and gate^2 (false). With the latter a

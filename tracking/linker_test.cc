@@ -356,8 +356,8 @@ TEST(LinkerTest, StitchesTrackPiecesAcrossALongGap) {
 // Streak shape against the track's speed (exposure of one frame, so a grain moving 10 px per
 // frame draws a 10 px streak): a detection drawn 16 px long (two grains' images fitted as one)
 // 1.2 px off the grain's path, inside the gate, is not linked, the gap is bridged; a last
-// detection drawn 2 px long (a grain leaving the sheet during the exposure) is dropped; a 9 px
-// one is kept. With exposure_frames 0 neither check applies: the track takes the merged image,
+// detection drawn 2 px long (a grain leaving the sheet during the exposure) or 14 px long is
+// dropped; a 9 px one is kept. With exposure_frames 0 neither check applies: the track takes the merged image,
 // and the backward check then cuts it in two.
 TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
   auto run = [](double exposure_frames, double last_length) {
@@ -382,6 +382,9 @@ TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
     return std::make_pair(frames, linker.stats().partial_ends);
   };
   const auto shaped = run(1, 2), kept_end = run(1, 9), off = run(0, 2);
+  // 14 px: linked (under 10 x 1.2 + 3), but over the end test's 10 x 1.1 + 2.
+  const auto long_end = run(1, 14);
+  EXPECT_EQ(long_end, shaped);
   EXPECT_EQ(shaped.first, std::vector<int>({0, 1, 2, 3, 4, 5, 7, 8, 9, 10}));
   EXPECT_EQ(shaped.second, 1);
   EXPECT_EQ(kept_end.first, std::vector<int>({0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11}));
