@@ -193,23 +193,28 @@ core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* ti
   return core::Ok();
 }
 
-core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
-                                                 const TrackOptions& options, int frames) {
-  SPLASH_RETURN_IF_ERROR(options.Validate());
-  auto source = FrameSource::Open(input, options.input);
-  if (!source) return tl::unexpected(source.error());
-  BackgroundModel background(options.background_window, options.background_window);
-  std::vector<cv::Mat> kept;
+namespace {
+
+// The first background_window + frames frames of `source` (fewer if it ends), with their indices.
+core::Status ReadFirstFrames(FrameSource* source, int count, std::vector<cv::Mat>* frames,
+                             std::vector<int>* indices) {
   cv::Mat frame;
   int index = 0;
-  while (static_cast<int>(kept.size()) < options.background_window + frames) {
-    auto more = source->get()->Next(&frame, &index);
+  while (static_cast<int>(frames->size()) < count) {
+    auto more = source->Next(&frame, &index);
     if (!more) return tl::unexpected(more.error());
     if (!*more) break;
-    background.Add(frame);
-    kept.push_back(frame.clone());
+    frames->push_back(frame.clone());
+    indices->push_back(index);
   }
-  if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+  return core::Ok();
+}
+
+// SuggestDetector on frames already read (the first background_window + frames of a recording).
+DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const TrackOptions& options,
+                                     int frames) {
+  BackgroundModel background(options.background_window, options.background_window);
+  for (const cv::Mat& f : kept) background.Add(f);
   DetectorSuggestion out;
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
@@ -251,6 +256,21 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   return out;
 }
 
+}  // namespace
+
+core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
+                                                 const TrackOptions& options, int frames) {
+  SPLASH_RETURN_IF_ERROR(options.Validate());
+  auto source = FrameSource::Open(input, options.input);
+  if (!source) return tl::unexpected(source.error());
+  std::vector<cv::Mat> kept;
+  std::vector<int> indices;
+  SPLASH_RETURN_IF_ERROR(
+      ReadFirstFrames(source->get(), options.background_window + frames, &kept, &indices));
+  if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+  return SuggestFromFrames(kept, options, frames);
+}
+
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                        const CameraCalibration& calibration,
                                        const TrackOptions& options,
@@ -269,15 +289,21 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
   DetectorOptions detect = options.detect;
+  // Frames read ahead for the measurement below; the main loop takes them before reading on.
+  std::vector<cv::Mat> first_frames;
+  std::vector<int> first_indices;
   if (detect.spot_sigma_px == 0 || detect.streak_ecc < 0) {  // measured from the first frames
-    auto sg = SuggestDetector(input, options);
-    if (!sg) return tl::unexpected(sg.error());
+    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(),
+                                           options.background_window + kSuggestFrames,
+                                           &first_frames, &first_indices));
+    if (first_frames.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+    const DetectorSuggestion suggestion = SuggestFromFrames(first_frames, options, kSuggestFrames);
     if (detect.spot_sigma_px == 0) {
-      detect.spot_sigma_px = std::clamp(sg->spot_sigma_px, 0.3, 20.0);
+      detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);
       summary.spot_sigma_estimated = true;
     }
-    if (detect.streak_ecc < 0) detect.streak_ecc = sg->streak_ecc;
-    summary.streak_fraction = sg->streak_fraction;
+    if (detect.streak_ecc < 0) detect.streak_ecc = suggestion.streak_ecc;
+    summary.streak_fraction = suggestion.streak_fraction;
   }
   summary.spot_sigma_px = detect.spot_sigma_px;
   summary.streak_ecc = detect.streak_ecc;
@@ -468,10 +494,17 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   bool bed_done = cal.bed_row_px >= 0;
   cv::Mat frame;
   int index = 0;
+  size_t next_first = 0;
   while (true) {
-    auto more = source->get()->Next(&frame, &index);
-    if (!more) return tl::unexpected(more.error());
-    if (!*more) break;
+    if (next_first < first_frames.size()) {
+      frame = first_frames[next_first];
+      index = first_indices[next_first];
+      first_frames[next_first++].release();
+    } else {
+      auto more = source->get()->Next(&frame, &index);
+      if (!more) return tl::unexpected(more.error());
+      if (!*more) break;
+    }
     if (frame.cols != cal.width_px && cal.width_px > 0) {
       return core::Fail(ErrorCode::kInvalidArgument,
                         "frame {}: width {} px differs from calibration.width_px = {}", index,

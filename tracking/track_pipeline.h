@@ -106,8 +106,10 @@ struct DetectorSuggestion {
 // across; short streaks of eccentricity 0.1-0.3, fit as round spots widened by the blur, are
 // left out), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
 // third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
+constexpr int kSuggestFrames = 10;
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
-                                                 const TrackOptions& options, int frames = 10);
+                                                 const TrackOptions& options,
+                                                 int frames = kSuggestFrames);
 
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                        const CameraCalibration& calibration,
