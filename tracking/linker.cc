@@ -364,7 +364,9 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
           det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], norm ? 1.0 : gate2[e.t]);
         }
-        for (int i = 0; i < a; ++i) cost[i * n + b + i] = norm ? 1.0 : gate2[ts[i]];  // track i ends or gaps
+        for (int i = 0; i < a; ++i) {
+          cost[i * n + b + i] = norm ? 1.0 : gate2[ts[i]];  // track i ends or gaps
+        }
         for (int j = 0; j < b; ++j) {
           // Detection j starts a new track: dummy row a + j, real column j.
           cost[(a + j) * n + j] = det_gate[j];
@@ -534,8 +536,8 @@ void Linker::Stitch(int frame, const std::vector<int>& young) {
     }
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) {
-    return x.cost < y.cost || (x.cost == y.cost && (x.live < y.live || (x.live == y.live &&
-                                                                        x.ended < y.ended)));
+    return x.cost < y.cost ||
+           (x.cost == y.cost && (x.live < y.live || (x.live == y.live && x.ended < y.ended)));
   });
   std::vector<char> live_used(live_.size(), 0), ended_used(ended_.size(), 0);
   for (const Pair& q : pairs) {

@@ -9,12 +9,13 @@
 // each frame pair is solved as a global sparse linear assignment problem: connected components of
 // the gated bipartite graph, each solved exactly by the Hungarian method, links costing their
 // squared distance over the squared gate and "no link" 1 (components above `max_component` fall
-// back to greedy by cost, counted). Tracks survive up to `max_gap` missing frames. Finished tracks pass a forward-backward consistency
-// check (backward_sigma): a link the backward prediction from the following points rejects
-// splits the track, and a tail link the forward prediction from the three points before it
-// rejects ends it. Ended tracks wait a few frames to be joined to a track starting after a
-// longer gap (stitch_max_gap), so finished tracks come out up to ~10 frames late. Not
-// thread-safe.
+// back to greedy by cost, counted). Tracks survive up to `max_gap` missing frames. A detection
+// whose streak is longer than the track's speed allows is not linked to it. Finished tracks pass
+// a forward-backward consistency check (backward_sigma): a link the backward prediction from the
+// following points rejects splits the track, and a tail link the forward prediction from the
+// three points before it rejects ends it; end points whose streak does not fit the speed are
+// dropped. Ended tracks wait a few frames to be joined to a track starting after a longer gap
+// (stitch_max_gap), so finished tracks come out up to ~10 frames late. Not thread-safe.
 #pragma once
 
 #include <vector>

@@ -357,8 +357,8 @@ TEST(LinkerTest, StitchesTrackPiecesAcrossALongGap) {
 // frame draws a 10 px streak): a detection drawn 16 px long (two grains' images fitted as one)
 // 1.2 px off the grain's path, inside the gate, is not linked, the gap is bridged; a last
 // detection drawn 2 px long (a grain leaving the sheet during the exposure) or 14 px long is
-// dropped; a 9 px one is kept. With exposure_frames 0 neither check applies: the track takes the merged image,
-// and the backward check then cuts it in two.
+// dropped; a 9 px one is kept. With exposure_frames 0 neither check applies: the track takes
+// the merged image, and the backward check then cuts it in two.
 TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
   auto run = [](double exposure_frames, double last_length) {
     LinkerOptions o;

@@ -293,9 +293,8 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   std::vector<cv::Mat> first_frames;
   std::vector<int> first_indices;
   if (detect.spot_sigma_px == 0 || detect.streak_ecc < 0) {  // measured from the first frames
-    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(),
-                                           options.background_window + kSuggestFrames,
-                                           &first_frames, &first_indices));
+    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(
+        source->get(), options.background_window + kSuggestFrames, &first_frames, &first_indices));
     if (first_frames.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
     const DetectorSuggestion suggestion = SuggestFromFrames(first_frames, options, kSuggestFrames);
     if (detect.spot_sigma_px == 0) {
