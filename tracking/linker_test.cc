@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -255,6 +256,30 @@ TEST(LinkerTest, NonFiniteAndFarDetectionsDoNotBreakTheGrid) {
   EXPECT_EQ(longest, 6u);
 }
 
+// One grain per frame at x = 10 + 5 f, y = y_of(f), through a linker with the fixed 4 px forward
+// gate (which accepts every link of these paths) and the given backward_sigma: the sorted track
+// lengths and the linker's statistics.
+std::pair<std::vector<size_t>, LinkStats> LinkOneDetectionPerFrame(
+    double backward_sigma, int frames, const std::function<double(int)>& y_of) {
+  LinkerOptions o;
+  o.prior_dx_px = 5;
+  o.gate_sigma = 0;
+  o.backward_sigma = backward_sigma;
+  Linker linker(o);
+  for (int f = 0; f < frames; ++f) {
+    Detection d;
+    d.frame = f;
+    d.x = 10 + 5.0 * f;
+    d.y = y_of(f);
+    linker.AddFrame(f, {d});
+  }
+  linker.Finish();
+  std::vector<size_t> lengths;
+  for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
+  std::sort(lengths.begin(), lengths.end());
+  return {lengths, linker.stats()};
+}
+
 // Forward-backward consistency: a track that follows grain A (velocity (5, 0) px/frame) to the
 // point X where grain B (velocity (5, 2)) crosses it, and then grain B (the only detection in
 // each frame; the forward prediction accepts every link). Predicting frame 4 backwards from X and
@@ -262,28 +287,14 @@ TEST(LinkerTest, NonFiniteAndFarDetectionsDoNotBreakTheGrid) {
 // split into A's frames 0-4 and frames 5-11. A straight track is left whole.
 TEST(LinkerTest, BackwardPredictionSplitsATrackThatSwitchesGrains) {
   auto run = [](double backward_sigma, bool switch_grain) {
-    LinkerOptions o;
-    o.prior_dx_px = 5;
-    o.gate_sigma = 0;  // the fixed 4 px forward gate accepts every link
-    o.backward_sigma = backward_sigma;
-    Linker linker(o);
-    for (int f = 0; f < 12; ++f) {
-      Detection d;
-      d.frame = f;
-      d.x = 10 + 5.0 * f;
-      d.y = 50 + (switch_grain && f > 5 ? 2.0 * (f - 5) : 0.0);
-      linker.AddFrame(f, {d});
-    }
-    linker.Finish();
-    std::vector<size_t> lengths;
-    for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
-    std::sort(lengths.begin(), lengths.end());
-    return std::make_pair(lengths, linker.stats().backward_cuts);
+    return LinkOneDetectionPerFrame(backward_sigma, 12, [&](int f) {
+      return 50 + (switch_grain && f > 5 ? 2.0 * (f - 5) : 0.0);
+    });
   };
   EXPECT_EQ(run(0, true).first, std::vector<size_t>({12}));
   const auto split = run(4, true);
   EXPECT_EQ(split.first, std::vector<size_t>({5, 7}));
-  EXPECT_EQ(split.second, 1);
+  EXPECT_EQ(split.second.backward_cuts, 1);
   EXPECT_EQ(run(4, false).first, std::vector<size_t>({12}));
 }
 
@@ -397,25 +408,12 @@ TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
 // last point (or last two) is a neighbour's image inside the forward gate ends before it.
 TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {
   auto run = [](double backward_sigma, int switched_points) {
-    LinkerOptions o;
-    o.prior_dx_px = 5;
-    o.gate_sigma = 0;  // the fixed 4 px forward gate accepts every link
-    o.backward_sigma = backward_sigma;
-    Linker linker(o);
     const int n = 12;
-    for (int f = 0; f < n; ++f) {
-      Detection d;
-      d.frame = f;
-      d.x = 10 + 5.0 * f;
+    const auto r = LinkOneDetectionPerFrame(backward_sigma, n, [&](int f) {
       const int into = f - (n - switched_points) + 1;  // > 0 on the neighbour's points
-      d.y = 50 + (into > 0 ? 2.5 * into : 0.0);
-      linker.AddFrame(f, {d});
-    }
-    linker.Finish();
-    std::vector<size_t> lengths;
-    for (const Track& t : linker.TakeFinished()) lengths.push_back(t.points.size());
-    std::sort(lengths.begin(), lengths.end());
-    return std::make_tuple(lengths, linker.stats().tail_cuts, linker.stats().backward_cuts);
+      return 50 + (into > 0 ? 2.5 * into : 0.0);
+    });
+    return std::make_tuple(r.first, r.second.tail_cuts, r.second.backward_cuts);
   };
   EXPECT_EQ(run(4, 1), std::make_tuple(std::vector<size_t>({1, 11}), 1L, 0L));
   EXPECT_EQ(run(4, 2), std::make_tuple(std::vector<size_t>({2, 10}), 1L, 0L));
