@@ -23,8 +23,9 @@ double Median(std::vector<float>& v) {
 // Fits the cost's parameters p in place (Levenberg-Marquardt, at most `iterations` steps) until
 // the cost changes by less than `rel_tol` x `scale` (the sum of squared pixel values:
 // TinySolver's function tolerance is absolute); returns the final cost 1/2 sum r^2, NaN when the
-// solution is not finite. Spots use rel_tol 1e-10 (positions at the Cramer-Rao bound); streaks
-// 1e-7 (the centre is then settled far below its noise: 0.06 px rms at SNR 20, as at 1e-10).
+// solution is not finite. Spots and streaks use rel_tol 1e-5: the positions are then settled far
+// below their noise (the SNR 5-50 position table, the streak figures and the preset scores are
+// the same to their printed digits as at 1e-10 for spots and 1e-7 for streaks; 1.1-1.2x faster).
 template <typename Cost>
 double Fit(const Cost& cost, double scale, double rel_tol, int iterations, double* p) {
   constexpr int kN = Cost::NUM_PARAMETERS;
@@ -340,7 +341,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         }
       }
       const double final_cost =
-          Fit(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, 1e-10,
+          Fit(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, 1e-5,
               25, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
@@ -377,7 +378,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       }
       const int used = static_cast<int>(pixels.size());
       double q[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
-      const double final_cost = Fit(GaussianStreakCost(&pixels), data2, 1e-7, 30, q);
+      const double final_cost = Fit(GaussianStreakCost(&pixels), data2, 1e-5, 30, q);
       const bool sane = std::isfinite(final_cost) &&
                         std::hypot(q[0] - x, q[1] - y) < 0.5 * len + 1.5 && q[2] > 0 &&
                         q[3] > 0.2 && q[3] < 3 * radius && std::fabs(q[4]) < 2 * len + 2 * half;
