@@ -24,8 +24,9 @@ double Median(std::vector<float>& v) {
 // the cost changes by less than `rel_tol` x `scale` (the sum of squared pixel values:
 // TinySolver's function tolerance is absolute); returns the final cost 1/2 sum r^2, NaN when the
 // solution is not finite. Spots and streaks use rel_tol 1e-5: the positions are then settled far
-// below their noise (the SNR 5-50 position table, the streak figures and the preset scores are
-// the same to their printed digits as at 1e-10 for spots and 1e-7 for streaks; 1.1-1.2x faster).
+// below their noise (the SNR 5-50 position table, the streak figures and the fine preset's scores
+// are the same to their printed digits as at 1e-10 for spots and 1e-7 for streaks, the fast
+// preset's completeness 0.2 points higher; 1.1-1.2x faster).
 template <typename Cost>
 double Fit(const Cost& cost, double scale, double rel_tol, int iterations, double* p) {
   constexpr int kN = Cost::NUM_PARAMETERS;
