@@ -74,6 +74,11 @@ void FitLine(const std::vector<TrackPoint>& p, bool from_end, int frame, double 
   *y = (stt * sy - st * sty) / det;
 }
 
+// Speed between two track points, px per frame.
+double Speed(const TrackPoint& a, const TrackPoint& b) {
+  return std::hypot(a.x - b.x, a.y - b.y) / std::abs(a.frame - b.frame);
+}
+
 // Forward prediction error of point k+1 of a track from points k, k-1, k-2, per frame.
 double ForwardResidual(const std::vector<TrackPoint>& p, size_t k) {
   const double kk = p[k + 1].frame - p[k].frame;
@@ -266,8 +271,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     const auto& tp = live_[i].track.points;
     if (o_.exposure_frames > 0 && tp.size() >= 2) {
       const double k = frame - live_[i].last_frame;
-      const double speed = std::hypot(px - tp.back().x, py - tp.back().y) / k;
-      max_len = speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px;
+      max_len = MaxStreakLength(std::hypot(px - tp.back().x, py - tp.back().y) / k);
     }
     const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
     const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
@@ -444,13 +448,16 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   }
 }
 
+double Linker::MaxStreakLength(double speed) const {
+  return speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px;
+}
+
 void Linker::Emit(Track&& t) {
   std::vector<TrackPoint>& p = t.points;
   if (o_.exposure_frames > 0) {
     // Partly lit streaks at the ends (see LinkerOptions::exposure_frames).
     auto partial = [&](const TrackPoint& end, const TrackPoint& a, const TrackPoint& b) {
-      const double speed = std::hypot(a.x - b.x, a.y - b.y) / std::abs(a.frame - b.frame);
-      const double expected = speed * o_.exposure_frames;
+      const double expected = Speed(a, b) * o_.exposure_frames;
       const double min_len = expected * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
       const double max_len = expected * (1 + o_.end_streak_excess_rel) + o_.end_streak_excess_px;
       return end.streak_length < min_len || end.streak_length > max_len;
@@ -518,10 +525,7 @@ void Linker::Stitch(int frame, const std::vector<int>& young) {
       const int missing = b.front().frame - a.back().frame - 1;
       if (missing < 0 || missing > o_.stitch_max_gap) continue;
       if (o_.exposure_frames > 0) {  // the shape gate of AddFrame, from the ended track's speed
-        const TrackPoint &p1 = a[a.size() - 1], &p0 = a[a.size() - 2];
-        const double speed = std::hypot(p1.x - p0.x, p1.y - p0.y) / (p1.frame - p0.frame);
-        if (b.front().streak_length >
-            speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px) {
+        if (b.front().streak_length > MaxStreakLength(Speed(a[a.size() - 1], a[a.size() - 2]))) {
           continue;
         }
       }

@@ -130,6 +130,8 @@ class Linker {
     std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
+  // The longest streak a grain moving `speed` px/frame may draw (LinkerOptions::exposure_frames).
+  double MaxStreakLength(double speed) const;
   void Emit(Track&& t);  // tail cut and split (below); the last piece to Park
   // Split where forward and backward disagree: the earlier pieces to finished_, the last returned.
   Track SplitBackward(Track&& t);

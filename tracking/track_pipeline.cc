@@ -195,9 +195,10 @@ core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* ti
 
 namespace {
 
-// The first background_window + frames frames of `source` (fewer if it ends), with their indices.
-core::Status ReadFirstFrames(FrameSource* source, int count, std::vector<cv::Mat>* frames,
-                             std::vector<int>* indices) {
+// The first `count` frames of `source` (fewer if it ends), with their indices; kData naming
+// `input` when there is none.
+core::Status ReadFirstFrames(FrameSource* source, const std::filesystem::path& input, int count,
+                             std::vector<cv::Mat>* frames, std::vector<int>* indices) {
   cv::Mat frame;
   int index = 0;
   while (static_cast<int>(frames->size()) < count) {
@@ -207,6 +208,7 @@ core::Status ReadFirstFrames(FrameSource* source, int count, std::vector<cv::Mat
     frames->push_back(frame.clone());
     indices->push_back(index);
   }
+  if (frames->empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
   return core::Ok();
 }
 
@@ -266,8 +268,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   std::vector<cv::Mat> kept;
   std::vector<int> indices;
   SPLASH_RETURN_IF_ERROR(
-      ReadFirstFrames(source->get(), options.background_window + frames, &kept, &indices));
-  if (kept.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+      ReadFirstFrames(source->get(), input, options.background_window + frames, &kept, &indices));
   return SuggestFromFrames(kept, options, frames);
 }
 
@@ -293,9 +294,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   std::vector<cv::Mat> first_frames;
   std::vector<int> first_indices;
   if (detect.spot_sigma_px == 0 || detect.streak_ecc < 0) {  // measured from the first frames
-    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(
-        source->get(), options.background_window + kSuggestFrames, &first_frames, &first_indices));
-    if (first_frames.empty()) return core::Fail(ErrorCode::kData, "{}: no frames", input.string());
+    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input,
+                                           options.background_window + kSuggestFrames,
+                                           &first_frames, &first_indices));
     const DetectorSuggestion suggestion = SuggestFromFrames(first_frames, options, kSuggestFrames);
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);
