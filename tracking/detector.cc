@@ -264,11 +264,15 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     det.ecc = tr > 0 ? dif / tr : 0;
     if (det.ecc > o.streak_ecc) {
       // Perhaps a streak (one longer than the window looks round in it): grow the window to
-      // cover it and recompute centroid and moments, using only pixels clearly above the noise
-      // (raw-image noise ~ smoothed noise * 2 sqrt(pi) sigma). A streak when it is at least
+      // cover it and recompute centroid and moments from the smoothed image, using only pixels
+      // above 5 noise sigmas. The smoothing widens the image by the same sigma in every
+      // direction, so the difference of the two moments, and with it the length
+      // sqrt(12 (l1 - l2)), is not changed by it, and the smoothed image's SNR is higher than the
+      // raw one's (moments of the raw image above 2 raw-noise sigmas found 0.4 points less of
+      // the fast preset's in-sheet grain-frames, seed 12). A streak when it is at least
       // min_streak_sigmas spot sigmas long; otherwise the round-window values stand.
       const double x_round = x, y_round = y, ecc_round = det.ecc, size_round = det.size;
-      const double floor_v = 2.0 * sigma_n * 2 * std::sqrt(M_PI) * o.spot_sigma_px;
+      const double floor_v = 5 * sigma_n;
       double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
       for (int it = 0; it < 6; ++it) {
         const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
@@ -278,7 +282,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         for (int rr = -rr_max; rr <= rr_max; ++rr) {
           const int row_i = ccy + rr;
           if (row_i < 0 || row_i >= sub.rows) continue;
-          const float* row = sub.ptr<float>(row_i);
+          const float* row = smooth.ptr<float>(row_i);
           for (int cc = -rr_max; cc <= rr_max; ++cc) {
             const int col_i = ccx + cc;
             if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max ||
@@ -307,7 +311,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         const double d2 = std::sqrt((qxx - qyy) * (qxx - qyy) + 4 * qxy * qxy);
         const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
         det.ecc = t2 > 0 ? d2 / t2 : 0;
-        det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2)));  // across the streak
+        // Across the streak, less the smoothing's sigma^2.
+        det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2) - o.spot_sigma_px * o.spot_sigma_px));
         det.streak_angle = 0.5 * std::atan2(2 * qxy, qxx - qyy) * 180 / M_PI;
         const bool converged = std::fabs(new_len - len) < 0.05;
         len = new_len;
@@ -424,18 +429,26 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     if (ok[k]) out.push_back(refined[k]);
   }
   // Non-maximum suppression: one detection per image, also along a streak (whose smoothed image
-  // can hold several maxima). Brightest first; a detection is dropped when it lies within the
-  // reach of a kept one, reach = radius + half the streak length.
+  // can hold several maxima). Brightest first; a detection is dropped when its centre lies on the
+  // image of a kept one (within `near` of the kept one's segment) or the kept one's centre lies
+  // on its image. (A radius of the window plus both half-lengths around the centre also dropped
+  // grains flying beside a streak: 0.7 points of the fast preset's in-sheet grain-frames.)
   std::sort(out.begin(), out.end(),
             [](const Detection& a, const Detection& b) { return a.signal > b.signal; });
   std::vector<Detection> kept;
   kept.reserve(out.size());
-  auto reach = [&](const Detection& d) { return 0.5 * radius + 0.5 * d.streak_length; };
+  const double near = std::max(0.5 * radius, 1.5 * o.spot_sigma_px);
+  auto on_image = [&](const Detection& seg, const Detection& p) {
+    const double th = seg.streak_angle * M_PI / 180, h = 0.5 * seg.streak_length;
+    const double dx = p.x - seg.x, dy = p.y - seg.y;
+    const double along = std::clamp(dx * std::cos(th) + dy * std::sin(th), -h, h);
+    const double ex = dx - along * std::cos(th), ey = dy - along * std::sin(th);
+    return ex * ex + ey * ey < near * near;
+  };
   for (const Detection& d : out) {
     bool suppressed = false;
     for (const Detection& k : kept) {
-      const double r = std::max(reach(d) + reach(k), 1.5 * o.spot_sigma_px);
-      if ((d.x - k.x) * (d.x - k.x) + (d.y - k.y) * (d.y - k.y) < r * r) {
+      if (on_image(k, d) || on_image(d, k)) {
         suppressed = true;
         break;
       }

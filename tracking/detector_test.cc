@@ -147,6 +147,70 @@ TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
   EXPECT_LT(rms_fit, std::min(0.1, rms_mom));
 }
 
+// Two streaks side by side, 7 px apart across their length (grains flying together): both are
+// reported. (A suppression radius of the two half-lengths plus the window dropped the dimmer one.)
+TEST(DetectorTest, ParallelStreaksSideBySideAreBothDetected) {
+  const SceneOptions o = StreakScene(false);
+  Renderer r(o);
+  FlightModel m(o);
+  DetectorOptions d;
+  d.spot_sigma_px = 1.3;
+  const std::vector<Grain> grains = {
+      StreakGrain(o, 200.2, 180.4, 20.0, 10.0),
+      StreakGrain(o, 200.2 - 7 * std::sin(10 * M_PI / 180), 180.4 + 7 * std::cos(10 * M_PI / 180),
+                  18.0, 10.0)};
+  const auto dets = DetectGrains(r.RenderSignal(grains, m), r.background(), 0, d);
+  ASSERT_EQ(dets.size(), 2u);
+  for (const Detection& det : dets) {
+    EXPECT_GT(det.streak_length, 15.0);
+    EXPECT_NEAR(det.streak_angle, 10.0, 1.0);
+  }
+}
+
+// Dim streaks (peak ~5 noise sigmas of the raw image; 16 px long): measured as streaks, not as
+// round spots on one part of them, whose centres would lie up to half a length off. Centre
+// within 1.5 px (the evaluation's match radius) for at least 90 % of them, and a length within
+// 25 %. (At a peak of 2-3 sigmas, 35-60 % are centred, with the window grown on the smoothed
+// image or on the raw one.)
+TEST(DetectorTest, DimStreaksAreMeasuredAsStreaks) {
+  SceneOptions o = StreakScene(true);
+  o.noise.snr = 22;  // round-spot SNR; a 16 px streak's peak is ~0.23 of a round spot's
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  DetectorOptions d;
+  d.spot_sigma_px = 1.3;
+  d.threshold_sigma = 4;
+  int n = 0, centred = 0, as_streak = 0;
+  for (int f = 0; f < 4; ++f) {
+    std::vector<Grain> grains;
+    std::vector<std::array<double, 2>> truth;
+    for (int k = 0; k < 36; ++k) {
+      const double x = 40 + 60 * (k % 6) + u(rng), y = 40 + 60 * (k / 6) + u(rng);
+      grains.push_back(StreakGrain(o, x, y, 16.0, -60 + 120 * u(rng)));
+      truth.push_back({x, y});
+    }
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    const auto dets = DetectGrains(frame, r.background(), f, d);
+    for (const auto& [x, y] : truth) {
+      ++n;
+      for (const Detection& det : dets) {
+        if (std::hypot(det.x - x, det.y - y) < 1.5) {
+          ++centred;
+          as_streak += std::fabs(det.streak_length / 16.0 - 1) < 0.25;
+          break;
+        }
+      }
+    }
+  }
+  std::printf("dim streaks: %d of %d centred within 1.5 px, %d measured as streaks\n", centred, n,
+              as_streak);
+  EXPECT_GE(centred, 0.9 * n);
+  EXPECT_GE(as_streak, 0.9 * n);
+}
+
 TEST(DetectorTest, NoiseFreeSpotIsExact) {
   SceneOptions o = SpotScene(20, false);
   Renderer r(o);
