@@ -23,6 +23,9 @@ every detector.
 "Found" is the rule of tracking/track_evaluation.cc (ScoreTracking): a grain-frame is found
 when a track of >= 5 points, whose majority grain it is, has a point within 1.5 px of it.
 
+Recordings written since the truth gained its `snr` column (Renderer::IdealSnr, the same formula
+with the shot noise of the local background) use that column.
+
 Usage: /usr/bin/python3 bench/tracking_detectability.py REC_DIR [TRACK_DIR]
   REC_DIR: a `splash synth` output (truth.csv with the resolved config in its header, truth.h5);
   TRACK_DIR: a `splash track` output for it (track.h5). Needs python3-h5py, -numpy, -scipy.
@@ -125,6 +128,8 @@ def main():
         T = {k: f["truth"][k][()] for k in f["truth"].keys()}
     sheet = T["in_sheet"] == 1
     snr, L = ideal_snr(cfg, T)
+    if "snr" in T:  # written by splash synth (Renderer::IdealSnr: the local background's shot noise)
+        snr = T["snr"]
     n = int(sheet.sum())
     print(f"{rec}: {n} in-sheet grain-frames; streak length median {np.median(L[sheet]):.1f} px, "
           f"90 % {np.percentile(L[sheet], 90):.1f} px; ideal SNR median {np.median(snr[sheet]):.1f}")

@@ -80,6 +80,29 @@ double Renderer::SpotSigmaPx(double d_p) const {
   return std::sqrt(s * s + o_.optics.psf_sigma_px * o_.optics.psf_sigma_px);
 }
 
+double Renderer::IdealSnr(double brightness, double d_p, double speed, double x_px,
+                          double y_px) const {
+  const double s = SpotSigmaPx(d_p);
+  const double len = speed * o_.camera.exposure_s / o_.camera.pixel_size_m;
+  double ratio = 1;
+  if (len > 1e-3 * s) {
+    ratio = 2 *
+            (len * std::sqrt(M_PI) * s * std::erf(len / (2 * s)) -
+             2 * s * s * (1 - std::exp(-len * len / (4 * s * s)))) /
+            (len * len);
+  }
+  const double sum_i2 = brightness * brightness * M_PI * s * s * ratio;
+  const int c = std::clamp(static_cast<int>(std::lround(x_px)), 0, background_.cols - 1);
+  const int r = std::clamp(static_cast<int>(std::lround(y_px)), 0, background_.rows - 1);
+  const double full = o_.camera.bit_depth == 16 ? 65535.0 : 255.0;
+  double var = 1 / (12 * full * full);
+  if (o_.noise.enabled) {
+    var += std::pow(o_.optics.peak_intensity / o_.noise.snr, 2) +
+           std::max(0.0f, background_.at<float>(r, c)) / o_.noise.photons_at_full_scale;
+  }
+  return std::sqrt(sum_i2 / var);
+}
+
 std::vector<GrainImage> Renderer::Project(const std::vector<Grain>& grains) const {
   std::vector<GrainImage> out;
   out.reserve(grains.size());
@@ -92,6 +115,9 @@ std::vector<GrainImage> Renderer::Project(const std::vector<Grain>& grains) cons
     im.brightness = im.in_sheet ? o_.optics.peak_intensity * g.reflectivity *
                                       std::exp(-g.state.y * g.state.y / (2 * sigma_s * sigma_s))
                                 : 0.0;
+    im.snr = im.brightness > 0 ? IdealSnr(im.brightness, g.d_p, std::hypot(g.state.vx, g.state.vz),
+                                          im.x_px, im.y_px)
+                               : 0.0;
     im.in_image = im.x_px >= -0.5 && im.x_px <= o_.camera.width_px - 0.5 && im.y_px >= -0.5 &&
                   im.y_px <= o_.camera.height_px - 0.5;
     out.push_back(im);

@@ -26,6 +26,7 @@ struct GrainImage {
   long id = 0;
   double x_px = 0, y_px = 0;  // image position at the frame time (mid-exposure)
   double brightness = 0;      // peak amplitude A (0 when outside the sheet)
+  double snr = 0;  // ideal matched-filter SNR of the image (IdealSnr; 0 outside the sheet)
   bool in_sheet = false;
   bool in_image = false;
 };
@@ -47,6 +48,21 @@ class Renderer {
 
   const cv::Mat& background() const { return background_; }
   double SpotSigmaPx(double d_p) const;
+  // SNR of an ideal matched filter (one that knows the grain's position, size and streak) for a
+  // grain image of peak `brightness`, diameter d_p (m) and speed (m/s) at pixel (x_px, y_px):
+  // SNR^2 = sum over pixels of the noise-free image^2 / noise variance. The image is the
+  // exposure-integrated spot, a straight streak of length L = speed * exposure / pixel size:
+  //   sum I^2 = brightness^2 pi s^2 R,  R = 2 [L sqrt(pi) s erf(L/2s) - 2 s^2 (1 - e^(-L^2/4s^2))]
+  //   / L^2
+  // (R -> 1 as L -> 0; s = SpotSigmaPx). The variance is the read noise (peak_intensity/snr)^2
+  // plus the shot noise of the static background at the grain's pixel plus the quantisation's
+  // 1/(12 full^2); the grain's own shot noise is left out (the weak-signal limit, where the SNR
+  // decides detection), and so is the clipping of the noise at 0 on dark backgrounds (at the
+  // presets' level 0.04, 1.3 noise sigmas, it lowers the variance to 0.85x and a weak signal's
+  // response to 0.91x: the SNR is 1.4 % lower than this). A per-frame detector of unknown grains
+  // needs an SNR of ~4-5 (one false alarm per frame among ~1e4 spot-sized cells), so this says
+  // which grains can be found at all.
+  double IdealSnr(double brightness, double d_p, double speed, double x_px, double y_px) const;
 
  private:
   void AddSpot(cv::Mat& img, double cx, double cy, double sigma, double amplitude) const;

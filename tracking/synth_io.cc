@@ -24,7 +24,8 @@ TruthColumns MakeTruthTable(core::Table* t) {
           &t->AddColumn("x_px", "px").values,
           &t->AddColumn("y_px", "px").values,
           &t->AddColumn("brightness", "full scale").values,
-          &t->AddColumn("in_sheet", "1", true).values};
+          &t->AddColumn("in_sheet", "1", true).values,
+          &t->AddColumn("snr", "1").values};
 }
 
 void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<Grain>& grains,
@@ -46,6 +47,7 @@ void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<G
     c.y_px->push_back(ims[i].y_px);
     c.brightness->push_back(ims[i].brightness);
     c.in_sheet->push_back(ims[i].in_sheet ? 1 : 0);
+    c.snr->push_back(ims[i].snr);
   }
 }
 

@@ -25,11 +25,11 @@ namespace splash::tracking {
 // Pointers into the columns of a truth table (stable: core::Table keeps columns in a deque).
 struct TruthColumns {
   std::vector<double>*particle, *frame, *t, *x, *y, *z, *vx, *vy, *vz, *d_p, *x_px, *y_px,
-      *brightness, *in_sheet;
+      *brightness, *in_sheet, *snr;
 };
 
 // Adds the truth columns particle, frame, t [s], x, y, z [m], vx, vy, vz [m/s], d_p [m],
-// x_px, y_px [px], brightness [full scale], in_sheet [1] to `t`.
+// x_px, y_px [px], brightness [full scale], in_sheet [1], snr [1] (Renderer::IdealSnr) to `t`.
 TruthColumns MakeTruthTable(core::Table* t);
 
 // Appends one row per grain that is in the image (ims[i] = projection of grains[i]).

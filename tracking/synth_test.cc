@@ -128,6 +128,45 @@ TEST(SynthTest, SheetProfileDimsAndHidesGrains) {
   EXPECT_EQ(ims[2].brightness, 0);
 }
 
+// IdealSnr against the rendering: sum I^2 of the noise-free image of a round spot and of streaks
+// 12 and 40 px long (numerical sums over the rendered pixels) equals the closed form within 1 %,
+// and the noise variance equals the measured variance of a rendered noise frame within 2 % (on a
+// background 6.7 noise sigmas above zero: the quantiser clips the noise at 0, which at the
+// presets' level 0.04 lowers the variance to 0.85x and a weak signal's response to 0.91x, and
+// so the SNR by 1.4 %).
+TEST(SynthTest, IdealSnrIsTheRenderedImagesMatchedFilterSnr) {
+  SceneOptions o = Quiet();
+  o.sand.drag = false;
+  o.sand.g = 1e-9;  // straight streaks
+  o.camera.exposure_s = 400e-6;
+  o.background.level = 0.2;
+  o.background.illumination_variation = 0;
+  o.noise.enabled = true;
+  Renderer r(o);
+  FlightModel m(o);
+  const double px = o.camera.pixel_size_m;
+  // Noise variance: a flat frame (background only) through the noise and quantisation.
+  cv::Mat flat;
+  r.Finish(r.RenderSignal({}, m), 0).convertTo(flat, CV_32F, 1.0 / 255);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(flat - r.background(), mean, sd);
+  const double var_model = std::pow(r.IdealSnr(1.0, 230e-6, 0, 100, 100), -2) * M_PI *
+                           std::pow(r.SpotSigmaPx(230e-6), 2);
+  EXPECT_NEAR(sd[0] * sd[0] / var_model, 1.0, 0.02);
+  for (const double len_px : {0.0, 12.0, 40.0}) {
+    Grain g;
+    g.d_p = 230e-6;
+    const double speed = len_px * px / o.camera.exposure_s;
+    g.state = {100.3 * px, 0, (o.camera.bed_row_px - 95.6) * px, 0.8 * speed, 0, 0.6 * speed};
+    const cv::Mat img = r.RenderSignal({g}, m) - r.background();
+    const double sum_i2 = img.dot(img);
+    const GrainImage im = r.Project({g})[0];
+    const double snr = r.IdealSnr(im.brightness, g.d_p, speed, im.x_px, im.y_px);
+    EXPECT_DOUBLE_EQ(im.snr, snr);
+    EXPECT_NEAR(sum_i2 / (snr * snr * var_model), 1.0, 0.01) << len_px << " px";
+  }
+}
+
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::stringstream ss;

@@ -20,6 +20,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tid = truth.Get("particle").values;
   const auto& tin = truth.Get("in_sheet").values;
   const auto& tbr = truth.Get("brightness").values;
+  const std::vector<double>* tsnr = truth.Has("snr") ? &truth.Get("snr").values : nullptr;
   const auto& tvz = truth.Get("vz").values;
   const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
@@ -108,6 +109,11 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
       ++s.truth_detectable;
       s.detectable_found += found[i];
     }
+    if (tsnr && (*tsnr)[i] >= TrackScore::kVisibleSnr) {
+      ++s.truth_visible;
+      s.visible_found += found[i];
+    }
+    if (tsnr && (*tsnr)[i] >= TrackScore::kCeilingSnr) ++s.truth_above_ceiling;
   }
   // Velocity errors: samples rows align with track rows by (particle, frame).
   std::map<std::pair<long, long>, size_t> track_row;

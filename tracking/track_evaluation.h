@@ -15,6 +15,12 @@ struct TrackScore {
   long links_above_bed = 0, pure_links_above_bed = 0;
   long truth_in_sheet = 0, truth_found = 0;         // in-sheet grain-frames; found in a right track
   long truth_detectable = 0, detectable_found = 0;  // those with brightness >= min_brightness
+  // In-sheet grain-frames by the ideal matched-filter SNR of their image (truth column `snr`,
+  // Renderer::IdealSnr; all zero when the truth has no such column): >= kVisibleSnr, and how
+  // many of those were found; >= kCeilingSnr, the most any detector can find at a threshold
+  // that passes ~13 noise peaks per frame.
+  static constexpr double kVisibleSnr = 5, kCeilingSnr = 3;
+  long truth_visible = 0, visible_found = 0, truth_above_ceiling = 0;
   double position_rms_px = 0;
   double vz_rms_error = 0, vz_sd = 0;  // m/s, over matched samples
   double vz_median_abs_error = 0;      // m/s
@@ -30,6 +36,12 @@ struct TrackScore {
   }
   double detectable_completeness() const {
     return truth_detectable > 0 ? static_cast<double>(detectable_found) / truth_detectable : 0;
+  }
+  double visible_completeness() const {
+    return truth_visible > 0 ? static_cast<double>(visible_found) / truth_visible : 0;
+  }
+  double ceiling() const {  // share of the in-sheet grain-frames with ideal SNR >= kCeilingSnr
+    return truth_in_sheet > 0 ? static_cast<double>(truth_above_ceiling) / truth_in_sheet : 0;
   }
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -122,6 +124,14 @@ TEST(TrackPipelineTest, TracksASyntheticRecording) {
   auto score = ScoreTracking(*f->root().ReadTable("tracks"), samples->table, *truth);
   EXPECT_GE(score.purity(), 0.97);
   EXPECT_GE(score.detectable_completeness(), 0.8);
+  // The truth's ideal SNR column: most visible grain-frames are found; fewer of all in-sheet ones.
+  std::printf("visible completeness %.3f of %ld; ceiling %.3f\n", score.visible_completeness(),
+              score.truth_visible, score.ceiling());
+  EXPECT_GT(score.truth_visible, 0);
+  EXPECT_GE(score.visible_completeness(), 0.8);
+  EXPECT_GT(score.visible_completeness(), score.completeness());
+  EXPECT_GT(score.ceiling(), 0);
+  EXPECT_LT(score.ceiling(), 1);
   EXPECT_LE(score.position_rms_px, 0.4);
   EXPECT_LE(score.vz_median_abs_error, 0.01 * score.vz_sd);
   EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));

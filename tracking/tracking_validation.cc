@@ -76,6 +76,12 @@ TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
         sc.detectable_completeness(), sc.position_rms_px, sc.vz_rms_error,
         100 * sc.vz_rms_error / sc.vz_sd, sc.vz_sd, 100 * sc.vz_rms_error_window / sc.vz_sd_window,
         sc.vz_median_abs_error);
+    std::printf(
+        "%s: completeness %.3f of the in-sheet grain-frames of ideal SNR >= %.0f; only %.3f of "
+        "the in-sheet grain-frames have ideal SNR >= %.0f (the ceiling of any per-frame "
+        "detector at ~13 false alarms per frame)\n",
+        name.c_str(), sc.visible_completeness(), TrackScore::kVisibleSnr, sc.ceiling(),
+        TrackScore::kCeilingSnr);
     EXPECT_GE(sc.purity(), 0.99) << name;
     EXPECT_GE(sc.completeness(), 0.95) << name;
     EXPECT_LE(sc.vz_rms_error, 0.02 * sc.vz_sd) << name;
