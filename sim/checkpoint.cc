@@ -8,7 +8,7 @@
 namespace splash::sim {
 namespace {
 constexpr char kMagic[8] = {'S', 'P', 'L', 'A', 'S', 'H', 'C', 'K'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: output.contact_every, the planes' contact samples
 constexpr size_t kHeader = 8 + 4 + 8 + 8;
 }  // namespace
 

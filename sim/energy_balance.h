@@ -6,7 +6,8 @@
 //  * Kinetic sums (AddKineticSample, every few steps): S0 = sum m, S1_i, S2_ij, S3 (xxz, zzz),
 //    drag sums SA^d_i = sum F^d_i and SAV_ii = sum F^d_i v_i, number sums for gamma; particles
 //    binned by centre.
-//  * Contact sums (AddContact, every step, with the velocities at the end of the step): the
+//  * Contact sums (AddContact, at every sampled step, with the velocities at the end of the
+//    step; normalised by the number of sampled steps, EndContactStep): the
 //    delta-line weights f_k of the branch segment give P^c_ij(k) += F_j r_i f_k and the
 //    field-point heat-flux raw sums F_j r_z f_k (v^m_k + v^n_k)/2; Gamma^coll_ii[v] adds
 //    -F_i (v^m_i - v^n_i)/2 to the bins of m and of n (model.md 6.3, default pair of 6.5).

@@ -34,8 +34,9 @@ void PlaneStress::AddContact(int m, int n, Vec2 force_on_m, const std::vector<Pa
 }
 
 void PlaneStress::AddStep(const DemSystem& sys, const std::vector<double>& z_before,
-                          double g_reduced) {
+                          double g_reduced, bool contacts_sampled) {
   if (count_ == 0) return;
+  contact_samples_ += contacts_sampled ? 1 : 0;
   const auto& p = sys.particles();
   std::vector<double> ext_x(count_ + 1, 0.0), ext_z(count_ + 1, 0.0);
   for (size_t i = 0; i < p.size(); ++i) {
@@ -87,7 +88,7 @@ std::vector<double> PlaneStress::heights() const {
 
 std::vector<double> PlaneStress::contact(int c) const {
   std::vector<double> v(count_);
-  for (int k = 0; k < count_; ++k) v[k] = contact_[c][k] / (area_ * steps_);
+  for (int k = 0; k < count_; ++k) v[k] = contact_[c][k] / (area_ * contact_samples_);
   return v;
 }
 std::vector<double> PlaneStress::kinetic(int c) const {
@@ -118,7 +119,8 @@ std::vector<double> PlaneStress::Serialise() const {
                            dt_sum_,
                            static_cast<double>(count_),
                            static_cast<double>(steps_),
-                           static_cast<double>(fluid_samples_)};
+                           static_cast<double>(fluid_samples_),
+                           static_cast<double>(contact_samples_)};
   for (int c = 0; c < 2; ++c) {
     v.insert(v.end(), contact_[c].begin(), contact_[c].end());
     v.insert(v.end(), kinetic_[c].begin(), kinetic_[c].end());
@@ -129,14 +131,15 @@ std::vector<double> PlaneStress::Serialise() const {
 }
 
 bool PlaneStress::Deserialise(const std::vector<double>& v) {
-  if (v.size() < 7) return false;
+  if (v.size() < 8) return false;
   const int count = static_cast<int>(v[4]);
-  if (count < 0 || v.size() != 7 + 7 * static_cast<size_t>(count)) return false;
+  if (count < 0 || v.size() != 8 + 7 * static_cast<size_t>(count)) return false;
   *this = PlaneStress(v[0], v[1], count, v[2]);
   dt_sum_ = v[3];
   steps_ = static_cast<long>(v[5]);
   fluid_samples_ = static_cast<long>(v[6]);
-  size_t at = 7;
+  contact_samples_ = static_cast<long>(v[7]);
+  size_t at = 8;
   auto take = [&](std::vector<double>& out) {
     for (int k = 0; k < count; ++k) out[k] = v[at++];
   };

@@ -1,5 +1,6 @@
 // Method-of-planes momentum fluxes (docs/model.md 6.7, T1 and T3) at horizontal planes
-// z_e = z_first + k dz, k < count (DEM coordinates, d). Per step it accumulates
+// z_e = z_first + k dz, k < count (DEM coordinates, d). It accumulates (the contact part over the
+// steps whose contacts are sampled, the others over every step)
 //   contact part  (1/A) sum over mobile-mobile contacts whose branch segment crosses z_e of
 //                 F_i sign(z_m - z_n)  (the force on the upper grain from the lower one),
 //   kinetic part  (1/(A t)) sum over centre crossings of z_e of m v_i sign(dz),
@@ -29,8 +30,11 @@ class PlaneStress {
                   int own_hi = std::numeric_limits<int>::max());
   // The index of the first plane at or above height z (may lie outside [0, count)).
   int PlaneAtOrAbove(double z) const { return static_cast<int>(std::ceil((z - z_first_) / dz_)); }
-  // After a step: `z_before` the centre heights before the step.
-  void AddStep(const DemSystem& sys, const std::vector<double>& z_before, double g_reduced);
+  // After a step: `z_before` the centre heights before the step. `contacts_sampled`: the step's
+  // contacts were added (AddContact); the contact stress is their average over such steps,
+  // while crossings and external forces are counted at every step.
+  void AddStep(const DemSystem& sys, const std::vector<double>& z_before, double g_reduced,
+               bool contacts_sampled = true);
   // Fluid stress at the planes (one sample per call).
   void AddFluidStress(const std::vector<double>& tau_f_at_planes);
 
@@ -50,7 +54,7 @@ class PlaneStress {
  private:
   double z_first_ = 0, dz_ = 1, area_ = 1, dt_sum_ = 0;
   int count_ = 0;
-  long steps_ = 0, fluid_samples_ = 0;
+  long steps_ = 0, fluid_samples_ = 0, contact_samples_ = 0;
   std::vector<double> contact_[2], kinetic_[2], external_[2], tau_f_;
 };
 

@@ -93,6 +93,7 @@ core::Status TransportOptions::Validate() const {
   }
   if (!(drag_average_time >= 0)) return Bad("fluid.drag_average_time must be >= 0");
   if (sample_every < 1) return Bad("output.sample_every must be >= 1");
+  if (contact_every < 1) return Bad("output.contact_every must be >= 1");
   if (!(profile_dz > 0)) return Bad("output.profile_dz must be > 0");
   if (balance_refine < 0 || balance_refine > 16) {
     return Bad("output.balance_refine must be in 0-16 (sub-bins per profile bin; 0: automatic)");
@@ -490,9 +491,11 @@ core::Status TransportRun::Advance(long max_steps,
     }
     const bool flowing = step_ >= flow_on;
     const bool averaging = step_ >= avg_on;
-    if (averaging && !observing) {
-      sys_->set_record_contacts(true);
-      observing = true;
+    // The DEM keeps every pair's force only in steps whose contacts are sampled.
+    const bool contacts = averaging && (step_ + 1 - avg_on) % o_.contact_every == 0;
+    if (contacts != observing) {
+      sys_->set_record_contacts(contacts);
+      observing = contacts;
     }
     if (averaging) {
       z_before.resize(sys_->particles().size());
@@ -505,9 +508,11 @@ core::Status TransportRun::Advance(long max_steps,
     }
     ++step_;
     if (averaging) {
-      planes_.AddStep(*sys_, z_before, flow_.g_reduced());
-      AddContactTerms();  // with the velocities at the end of the step
-      energy_.EndContactStep();
+      planes_.AddStep(*sys_, z_before, flow_.g_reduced(), contacts);
+      if (contacts) {
+        AddContactTerms();  // with the velocities at the end of the step
+        energy_.EndContactStep();
+      }
     }
     if (flowing && (step_ - flow_on) % o_.fluid_every == 0) {
       UpdateFluid();
@@ -798,7 +803,8 @@ void PutOptions(CheckpointWriter& w, const TransportOptions& o) {
   w.Put(o.tangential);
   w.Put(o.fluid_solver);
   for (int64_t v : {static_cast<int64_t>(o.fluid_every), static_cast<int64_t>(o.sample_every),
-                    static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads)}) {
+                    static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
+                    static_cast<int64_t>(o.contact_every)}) {
     w.Put(v);
   }
 }
@@ -838,7 +844,7 @@ core::Status GetOptions(CheckpointReader& r, TransportOptions& o) {
   auto fsolver = r.GetString("options.fluid_solver");
   if (!fsolver) return tl::unexpected(fsolver.error());
   o.fluid_solver = *fsolver;
-  int64_t iv[4];
+  int64_t iv[5];
   for (int64_t& v : iv) {
     auto x = r.GetInt("options");
     if (!x) return tl::unexpected(x.error());
@@ -848,6 +854,7 @@ core::Status GetOptions(CheckpointReader& r, TransportOptions& o) {
   o.sample_every = static_cast<int>(iv[1]);
   o.seed = static_cast<uint64_t>(iv[2]);
   o.threads = static_cast<int>(iv[3]);
+  o.contact_every = static_cast<int>(iv[4]);
   return core::Ok();
 }
 

@@ -3,9 +3,10 @@
 // switched on (the quasi-steady fluid column of sim/fluid_column.h, driven by the particles'
 // drag averaged over `drag_average_time`), top-layer grains get an upward kick to seed
 // saltation, and after the spin-up the averages are accumulated: observables every
-// `series_interval`, kinetic profiles every `sample_every` steps, method-of-planes stresses every
-// step (sim/plane_stress.h). Steady state is tested as model.md 5.2 prescribes
-// (sim/steady_state.h) and reported, never assumed.
+// `series_interval`, kinetic profiles every `sample_every` steps, plane crossings and external
+// forces every step and the contact terms every `contact_every` steps (sim/plane_stress.h).
+// Steady state is tested as model.md 5.2 prescribes (sim/steady_state.h) and reported, never
+// assumed.
 //
 // Everything is in the DEM's code units (model.md 1.4): lengths d, velocities U = sqrt((s-1)gd),
 // times d/U, densities rho_p; heights in DEM coordinates (glued-row centres at z = 0) unless named
@@ -66,10 +67,17 @@ struct TransportOptions {
   double snapshot_interval = 0;    // particle snapshots; averaging_time / 20
   double checkpoint_interval = 0;  // (spin-up + averaging) / 10
   int sample_every = 10;           // DEM steps between kinetic profile samples
-  double profile_dz = 0.25;        // profile bins, d
-  int balance_refine = 0;          // energy-balance sub-bins per profile bin (6.9); 4 / 1
-  double profile_height = 0;       // top of the profiles above the glued row; 150 / 40
-  double plane_dz = 0.5;           // spacing of the method-of-planes planes, d
+  // DEM steps between samples of the contact terms of the averages (energy balance, the planes'
+  // contact stress). Plane crossings and the external forces are counted every step. Contacts
+  // last 10-50 steps, so samples 10 steps apart lose little: on a 48 d bedload run over
+  // 240 d/U, E1 1.38 / 1.28 % beyond 3 se, T1 0.25 / 0.27 %, T3 1.42 / 1.41 %, P^coll
+  // 0.3221 / 0.3219 (+- 0.0064) every step / every 10th, and the run 1.6x faster
+  // (bench/results/2026-12-17-contact-sampling.md). 1: every step.
+  int contact_every = 10;
+  double profile_dz = 0.25;   // profile bins, d
+  int balance_refine = 0;     // energy-balance sub-bins per profile bin (6.9); 4 / 1
+  double profile_height = 0;  // top of the profiles above the glued row; 150 / 40
+  double plane_dz = 0.5;      // spacing of the method-of-planes planes, d
   uint64_t seed = 1;
   int threads = 0;
 

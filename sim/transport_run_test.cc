@@ -201,6 +201,57 @@ TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
   EXPECT_GT(touching, 2 * TransportRun::kContactsPerThread) << "the parallel split was not used";
 }
 
+// output.contact_every samples the contact terms of the averages every k-th step: the
+// trajectory is the same bit for bit (sampling only observes), a resumed run is the same bit
+// for bit as an uninterrupted one (cut between two sampled steps), and the sampled averages of
+// the planes' contact stress and of the collisional dissipation equal the every-step ones to
+// their sampling error (contacts last ~t_c = 10-20 steps, so three-step samples carry nearly
+// all of their information).
+TEST(TransportRunTest, SampledContactTermsObserveTheSameRunAndResume) {
+  TransportOptions every = Tiny(), sampled = Tiny();
+  every.contact_every = 1;
+  sampled.contact_every = 3;
+  auto a = TransportRun::Create(every);
+  auto b = TransportRun::Create(sampled);
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE(a->Advance(a->total_steps(), nullptr));
+  ASSERT_TRUE(b->Advance(b->total_steps(), nullptr));
+  const auto& pa = a->system().particles();
+  const auto& pb = b->system().particles();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i].x, pb[i].x) << i;
+    EXPECT_EQ(pa[i].vz, pb[i].vz) << i;
+  }
+  EXPECT_EQ(a->series().Q, b->series().Q);
+  // Sampled against every-step averages: the planes' contact P_zz summed over the planes, and
+  // the collisional dissipation Gamma^coll_zz summed over the profile.
+  auto sum = [](const std::vector<double>& v) {
+    double t = 0;
+    for (double x : v) t += x;
+    return t;
+  };
+  const double pa_c = sum(a->planes().contact(1)), pb_c = sum(b->planes().contact(1));
+  const auto ea = a->energy().Compute(1.0 / 2, a->exclusion_top()),
+             eb = b->energy().Compute(1.0 / 2, b->exclusion_top());
+  const double ga = sum(ea.gamma_coll_zz), gb = sum(eb.gamma_coll_zz);
+  std::printf("contact P_zz sum %.6g / %.6g, Gamma^coll_zz sum %.6g / %.6g (every / 3rd step)\n",
+              pa_c, pb_c, ga, gb);
+  EXPECT_NEAR(pb_c / pa_c, 1.0, 0.005);
+  EXPECT_NEAR(gb / ga, 1.0, 0.02);
+  // Resume between two sampled steps.
+  auto first = TransportRun::Create(sampled);
+  ASSERT_TRUE(first);
+  ASSERT_TRUE(first->Advance(first->total_steps() - 1235, nullptr));
+  const auto path = std::filesystem::temp_directory_path() / "splash_restart_sampled.bin";
+  ASSERT_TRUE(first->WriteCheckpoint(path));
+  auto resumed = TransportRun::LoadCheckpoint(path);
+  ASSERT_TRUE(resumed) << resumed.error().message;
+  ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
+  ExpectSameState(*b, *resumed);
+  std::filesystem::remove(path);
+}
+
 TEST(TransportRunTest, CorruptedCheckpointIsDetectedNotLoaded) {
   auto run = TransportRun::Create(Tiny());
   ASSERT_TRUE(run);
@@ -257,6 +308,9 @@ TEST(TransportRunTest, ImpossibleParametersNameTheField) {
   o = SmallBedload();
   o.tangential = "spring";
   expect_field(o, "contact.tangential");
+  o = SmallBedload();
+  o.contact_every = 0;
+  expect_field(o, "output.contact_every");
 }
 
 TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {

@@ -72,6 +72,8 @@ void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
   b.Add("output.checkpoint_interval", f("--checkpoint-interval"), &o.checkpoint_interval,
         "checkpoints, d/U (0: auto)");
   b.Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
+  b.Add("output.contact_every", "", &o.contact_every,
+        "steps between samples of the contact terms (energy balance, plane stresses)");
   b.Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
   b.Add("output.balance_refine", "", &o.balance_refine,
         "energy-balance sub-bins per profile bin (model.md 6.9; 0: 4 bedload, 1 saltation)");
