@@ -68,12 +68,13 @@ struct TransportOptions {
   double checkpoint_interval = 0;  // (spin-up + averaging) / 10
   int sample_every = 10;           // DEM steps between kinetic profile samples
   // DEM steps between samples of the contact terms of the averages (energy balance, the planes'
-  // contact stress). Plane crossings and the external forces are counted every step. Contacts
-  // last 10-50 steps, so samples 10 steps apart lose little: on a 48 d bedload run over
-  // 240 d/U, E1 1.38 / 1.28 % beyond 3 se, T1 0.25 / 0.27 %, T3 1.42 / 1.41 %, P^coll
-  // 0.3221 / 0.3219 (+- 0.0064) every step / every 10th, and the run 1.6x faster
-  // (bench/results/2026-12-17-contact-sampling.md). 1: every step.
-  int contact_every = 10;
+  // contact stress); plane crossings and the external forces are counted every step. Default 1:
+  // every step, as model.md 5.2 prescribes. A contact lasts t_c = 20-28 steps (dt = t_c,min/20),
+  // so with 10 every contact is still seen 2-3 times: on a 48 d bedload run over 240 d/U, E1
+  // 1.38 / 1.28 % beyond 3 se, T1 0.25 / 0.27 %, T3 1.42 / 1.41 %, P^coll 0.3221 / 0.3219
+  // (+- 0.0064) with 1 / 10, and the averaging phase of a saltation run 1.8-2.4x faster
+  // (bench/results/2026-12-17-contact-sampling.md): an option for long saltation runs.
+  int contact_every = 1;
   double profile_dz = 0.25;   // profile bins, d
   int balance_refine = 0;     // energy-balance sub-bins per profile bin (6.9); 4 / 1
   double profile_height = 0;  // top of the profiles above the glued row; 150 / 40

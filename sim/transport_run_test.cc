@@ -209,7 +209,6 @@ TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
 // all of their information).
 TEST(TransportRunTest, SampledContactTermsObserveTheSameRunAndResume) {
   TransportOptions every = Tiny(), sampled = Tiny();
-  every.contact_every = 1;
   sampled.contact_every = 3;
   auto a = TransportRun::Create(every);
   auto b = TransportRun::Create(sampled);
