@@ -205,7 +205,7 @@ TEST(TransportRunTest, ParallelContactTermsGiveTheOneThreadSums) {
 // trajectory is the same bit for bit (sampling only observes), a resumed run is the same bit
 // for bit as an uninterrupted one (cut between two sampled steps), and the sampled averages of
 // the planes' contact stress and of the collisional dissipation equal the every-step ones to
-// their sampling error (contacts last ~t_c = 10-20 steps, so three-step samples carry nearly
+// their sampling error (contacts last t_c = 20-28 steps, so three-step samples carry nearly
 // all of their information).
 TEST(TransportRunTest, SampledContactTermsObserveTheSameRunAndResume) {
   TransportOptions every = Tiny(), sampled = Tiny();
