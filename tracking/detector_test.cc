@@ -68,14 +68,19 @@ SceneOptions StreakScene(bool noise) {
 
 // Noise-free: the Gaussian-streak fit gives the centre, length, angle and width exactly (the
 // renderer sums point spots 0.25 sigma apart along the path, close to the model's integral).
-TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
-  const SceneOptions o = StreakScene(false);
+// Detections (spot sigma 1.3 px) on the noise-free rendering of `grains` in scene `o`.
+std::vector<Detection> DetectNoiseFree(const SceneOptions& o, const std::vector<Grain>& grains) {
   Renderer r(o);
   FlightModel m(o);
   DetectorOptions d;
   d.spot_sigma_px = 1.3;
-  const auto dets = DetectGrains(r.RenderSignal({StreakGrain(o, 200.3, 180.6, 20.0, -30.0)}, m),
-                                 r.background(), 0, d);
+  return DetectGrains(r.RenderSignal(grains, m), r.background(), 0, d);
+}
+
+TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
+  const SceneOptions o = StreakScene(false);
+  const Renderer r(o);
+  const auto dets = DetectNoiseFree(o, {StreakGrain(o, 200.3, 180.6, 20.0, -30.0)});
   ASSERT_EQ(dets.size(), 1u) << "one detection per streak";
   EXPECT_NEAR(dets[0].x, 200.3, 0.005);
   EXPECT_NEAR(dets[0].y, 180.6, 0.005);
@@ -151,15 +156,10 @@ TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
 // reported. (A suppression radius of the two half-lengths plus the window dropped the dimmer one.)
 TEST(DetectorTest, ParallelStreaksSideBySideAreBothDetected) {
   const SceneOptions o = StreakScene(false);
-  Renderer r(o);
-  FlightModel m(o);
-  DetectorOptions d;
-  d.spot_sigma_px = 1.3;
-  const std::vector<Grain> grains = {
-      StreakGrain(o, 200.2, 180.4, 20.0, 10.0),
-      StreakGrain(o, 200.2 - 7 * std::sin(10 * M_PI / 180), 180.4 + 7 * std::cos(10 * M_PI / 180),
-                  18.0, 10.0)};
-  const auto dets = DetectGrains(r.RenderSignal(grains, m), r.background(), 0, d);
+  const auto dets =
+      DetectNoiseFree(o, {StreakGrain(o, 200.2, 180.4, 20.0, 10.0),
+                          StreakGrain(o, 200.2 - 7 * std::sin(10 * M_PI / 180),
+                                      180.4 + 7 * std::cos(10 * M_PI / 180), 18.0, 10.0)});
   ASSERT_EQ(dets.size(), 2u);
   for (const Detection& det : dets) {
     EXPECT_GT(det.streak_length, 15.0);
