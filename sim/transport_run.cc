@@ -127,7 +127,11 @@ TransportOptions TransportOptions::Resolved() const {
   if (r.averaging_time == 0) r.averaging_time = salt ? 5e4 : 5e3;
   if (r.seed_kick < 0) r.seed_kick = salt ? 0.5 : 0.0;
   if (r.series_interval == 0) r.series_interval = salt ? 10 : 1;
-  if (r.snapshot_interval == 0) r.snapshot_interval = r.averaging_time / 20;
+  // ~20 snapshots over the averaging window; at most ~100 over the whole flowing run (a short
+  // averaging window after a long spin-up gave one snapshot every step).
+  if (r.snapshot_interval == 0) {
+    r.snapshot_interval = std::max(r.averaging_time / 20, (r.spinup_time + r.averaging_time) / 100);
+  }
   if (r.checkpoint_interval == 0) r.checkpoint_interval = (r.spinup_time + r.averaging_time) / 10;
   if (r.profile_height == 0) r.profile_height = salt ? 150 : 40;
   // Sub-bins where the dense bed surface shears within a fraction of d (bedload); none in dilute

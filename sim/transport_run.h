@@ -63,8 +63,9 @@ struct TransportOptions {
   double drag_average_time = 10;  // exponential average of the drag fed to the fluid
   double seed_kick = -1;          // upward kick of top-layer grains, U; -1: 0.5 (saltation), 0
   // Output ([output]); 0 = automatic.
-  double series_interval = 0;      // observables; saltation 10, bedload 1
-  double snapshot_interval = 0;    // particle snapshots; averaging_time / 20
+  double series_interval = 0;  // observables; saltation 10, bedload 1
+  double snapshot_interval =
+      0;  // particle snapshots; max(averaging, (spin-up + averaging) / 5) / 20
   double checkpoint_interval = 0;  // (spin-up + averaging) / 10
   int sample_every = 10;           // DEM steps between kinetic profile samples
   // DEM steps between samples of the contact terms of the averages (energy balance, the planes'

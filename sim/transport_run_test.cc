@@ -279,6 +279,20 @@ TEST(TransportRunTest, CorruptedCheckpointIsDetectedNotLoaded) {
   std::filesystem::remove(path);
 }
 
+// The automatic snapshot interval: 20 over the averaging window, but not more than ~100 over the
+// flowing run when the averaging window is short after a long spin-up.
+TEST(TransportRunTest, AutomaticSnapshotIntervalIsBounded) {
+  TransportOptions o = SmallBedload();
+  o.spinup_time = 100;
+  o.averaging_time = 400;
+  EXPECT_DOUBLE_EQ(o.Resolved().snapshot_interval, 20);
+  o.spinup_time = 1990;
+  o.averaging_time = 10;
+  EXPECT_DOUBLE_EQ(o.Resolved().snapshot_interval, 20);
+  o.snapshot_interval = 0.5;  // an explicit value stands
+  EXPECT_DOUBLE_EQ(o.Resolved().snapshot_interval, 0.5);
+}
+
 TEST(TransportRunTest, ImpossibleParametersNameTheField) {
   auto expect_field = [](TransportOptions o, const char* field) {
     auto st = o.Validate();
