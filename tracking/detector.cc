@@ -448,6 +448,10 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   for (const Detection& d : out) {
     bool suppressed = false;
     for (const Detection& k : kept) {
+      // Neither centre can lie on the other's image when they are farther apart than the longer
+      // half-length plus `near` (the cheap test first: most pairs are far apart).
+      const double reach = 0.5 * std::max(k.streak_length, d.streak_length) + near;
+      if ((d.x - k.x) * (d.x - k.x) + (d.y - k.y) * (d.y - k.y) >= reach * reach) continue;
       if (on_image(k, d) || on_image(d, k)) {
         suppressed = true;
         break;
