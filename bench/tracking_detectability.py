@@ -2,29 +2,16 @@
 """How many of a synthetic recording's in-sheet grain-frames any detector could find (issue 4:
 completeness >= 95 % of in-sheet grain-frames), and how many `splash track` found, per ideal SNR.
 
-The ideal SNR of a grain-frame is that of a matched filter that knows the grain's position, shape
-and streak: SNR^2 = sum over pixels of the noise-free image^2 / noise variance. For the renderer's
-image (tracking/renderer.cc: a Gaussian spot of peak `brightness` and sigma
-s = sqrt((spot_scale d_p / pixel)^2 + psf^2), smeared uniformly along a path of length
-L = |v| exposure / pixel):
-
-    sum I^2 = brightness^2 pi s^2 R(L, s),
-    R = 2 [L sqrt(pi) s erf(L / 2s) - 2 s^2 (1 - exp(-L^2 / 4 s^2))] / L^2   (R -> 1 as L -> 0)
-
-and the noise variance is the renderer's read noise (peak_intensity / snr)^2, plus the shot
-noise of the mean background level (level / photons_at_full_scale), plus 8- or 16-bit
-quantisation (1 / (2^bits - 1))^2 / 12. Near the bright bed band the shot noise is larger, so
-the figures are upper bounds there. A detector that does not know where grains are must set its
-threshold well above the noise of the ~1e4 independent spot-sized cells of a frame: at SNR 4 a
+The ideal SNR of a grain-frame is the truth's `snr` column (Renderer::IdealSnr in
+tracking/renderer.h: a matched filter that knows the grain's position, shape and streak,
+SNR^2 = sum over pixels of the noise-free image^2 / noise variance). A detector that does not
+know where grains are must set its threshold well above the noise of the ~1e4 independent spot-sized cells of a frame: at SNR 4 a
 Gaussian noise peak crosses it in 3e-5 of the cells (~0.3 false candidates per frame), at SNR 3
 in 1.3e-3 (~13 per frame). The share of in-sheet grain-frames below such a threshold is lost to
 every detector.
 
 "Found" is the rule of tracking/track_evaluation.cc (ScoreTracking): a grain-frame is found
 when a track of >= 5 points, whose majority grain it is, has a point within 1.5 px of it.
-
-Recordings written since the truth gained its `snr` column (Renderer::IdealSnr, the same formula
-with the shot noise of the local background) use that column.
 
 Usage: /usr/bin/python3 bench/tracking_detectability.py REC_DIR [TRACK_DIR]
   REC_DIR: a `splash synth` output (truth.csv with the resolved config in its header, truth.h5);
@@ -37,7 +24,6 @@ import tomllib
 import h5py
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.special import erf
 
 
 def read_config(rec):
@@ -58,19 +44,9 @@ def read_config(rec):
     return tomllib.loads("".join(lines))
 
 
-def ideal_snr(cfg, T):
-    o, cam, noise, bg = cfg["optics"], cfg["camera"], cfg["noise"], cfg["background"]
-    px = cam["pixel_size_m"]
-    s = np.sqrt((o["spot_scale"] * T["d_p"] / px) ** 2 + o["psf_sigma_px"] ** 2)
-    L = np.hypot(T["vx"], T["vz"]) * cam["exposure_s"] / px
-    Ls = np.maximum(L, 1e-9)
-    R = 2 * (Ls * math.sqrt(math.pi) * s * erf(Ls / (2 * s))
-             - 2 * s**2 * (1 - np.exp(-Ls**2 / (4 * s**2)))) / Ls**2
-    R = np.where(L < 1e-3 * s, 1.0, R)
-    full = 2 ** cam["bit_depth"] - 1
-    var = (o["peak_intensity"] / noise["snr"]) ** 2 + bg["level"] / noise["photons_at_full_scale"] \
-        + (1 / full) ** 2 / 12
-    return T["brightness"] * math.sqrt(math.pi) * s * np.sqrt(R) / math.sqrt(var), L
+def streak_length_px(cfg, T):
+    cam = cfg["camera"]
+    return np.hypot(T["vx"], T["vz"]) * cam["exposure_s"] / cam["pixel_size_m"]
 
 
 def found_rows(T, K, match_px=1.5, min_length=5):
@@ -127,9 +103,10 @@ def main():
     with h5py.File(f"{rec}/truth.h5", "r") as f:
         T = {k: f["truth"][k][()] for k in f["truth"].keys()}
     sheet = T["in_sheet"] == 1
-    snr, L = ideal_snr(cfg, T)
-    if "snr" in T:  # written by splash synth (Renderer::IdealSnr: the local background's shot noise)
-        snr = T["snr"]
+    if "snr" not in T:
+        sys.exit(f"{rec}/truth.h5: no snr column (written by splash synth since 2026-12-17; "
+                 "render the recording again)")
+    snr, L = T["snr"], streak_length_px(cfg, T)
     n = int(sheet.sum())
     print(f"{rec}: {n} in-sheet grain-frames; streak length median {np.median(L[sheet]):.1f} px, "
           f"90 % {np.percentile(L[sheet], 90):.1f} px; ideal SNR median {np.median(snr[sheet]):.1f}")
