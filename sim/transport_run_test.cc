@@ -123,23 +123,30 @@ TEST(TransportRunTest, SteadyBedloadClosesTheMomentumBalance) {
   }
 }
 
-TEST(TransportRunTest, RestartIsBitIdentical) {
-  auto whole = TransportRun::Create(Tiny());
-  ASSERT_TRUE(whole) << whole.error().message;
-  ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
-  auto first = TransportRun::Create(Tiny());
-  ASSERT_TRUE(first);
-  // Stop inside the averaging window, checkpoint, reload, finish.
-  const long cut = first->total_steps() - 1234;
+// Runs `o` to `steps_before_end` steps before its end, checkpoints to `file` (in the temporary
+// folder), reloads and finishes: the result must be `whole`'s, bit for bit.
+void ExpectResumedRunIsTheSame(const TransportOptions& o, const TransportRun& whole,
+                               long steps_before_end, const char* file) {
+  auto first = TransportRun::Create(o);
+  ASSERT_TRUE(first) << first.error().message;
+  const long cut = first->total_steps() - steps_before_end;
   ASSERT_TRUE(first->Advance(cut, nullptr));
-  const auto path = std::filesystem::temp_directory_path() / "splash_restart_test.bin";
+  const auto path = std::filesystem::temp_directory_path() / file;
   ASSERT_TRUE(first->WriteCheckpoint(path));
   auto resumed = TransportRun::LoadCheckpoint(path);
   ASSERT_TRUE(resumed) << resumed.error().message;
   EXPECT_EQ(resumed->step(), cut);
   ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
-  ExpectSameState(*whole, *resumed);
+  ExpectSameState(whole, *resumed);
   std::filesystem::remove(path);
+}
+
+TEST(TransportRunTest, RestartIsBitIdentical) {
+  auto whole = TransportRun::Create(Tiny());
+  ASSERT_TRUE(whole) << whole.error().message;
+  ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
+  // Stop inside the averaging window, checkpoint, reload, finish.
+  ExpectResumedRunIsTheSame(Tiny(), *whole, 1234, "splash_restart_test.bin");
 }
 
 TEST(TransportRunTest, RestartIsBitIdenticalWithTheTransientFluid) {
@@ -148,17 +155,8 @@ TEST(TransportRunTest, RestartIsBitIdenticalWithTheTransientFluid) {
   auto whole = TransportRun::Create(o);
   ASSERT_TRUE(whole) << whole.error().message;
   ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
-  auto first = TransportRun::Create(o);
-  ASSERT_TRUE(first);
-  ASSERT_TRUE(first->Advance(first->total_steps() - 777, nullptr));
-  const auto path = std::filesystem::temp_directory_path() / "splash_restart_transient.bin";
-  ASSERT_TRUE(first->WriteCheckpoint(path));
-  auto resumed = TransportRun::LoadCheckpoint(path);
-  ASSERT_TRUE(resumed) << resumed.error().message;
-  ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
-  ExpectSameState(*whole, *resumed);
+  ExpectResumedRunIsTheSame(o, *whole, 777, "splash_restart_transient.bin");
   EXPECT_NE(whole->fluid().u().back(), 0.0);
-  std::filesystem::remove(path);
 }
 
 // Runs `o` on one and on two threads, expects the same state bit for bit; returns the first.
@@ -239,16 +237,7 @@ TEST(TransportRunTest, SampledContactTermsObserveTheSameRunAndResume) {
   EXPECT_NEAR(pb_c / pa_c, 1.0, 0.005);
   EXPECT_NEAR(gb / ga, 1.0, 0.02);
   // Resume between two sampled steps.
-  auto first = TransportRun::Create(sampled);
-  ASSERT_TRUE(first);
-  ASSERT_TRUE(first->Advance(first->total_steps() - 1235, nullptr));
-  const auto path = std::filesystem::temp_directory_path() / "splash_restart_sampled.bin";
-  ASSERT_TRUE(first->WriteCheckpoint(path));
-  auto resumed = TransportRun::LoadCheckpoint(path);
-  ASSERT_TRUE(resumed) << resumed.error().message;
-  ASSERT_TRUE(resumed->Advance(resumed->total_steps(), nullptr));
-  ExpectSameState(*b, *resumed);
-  std::filesystem::remove(path);
+  ExpectResumedRunIsTheSame(sampled, *b, 1235, "splash_restart_sampled.bin");
 }
 
 TEST(TransportRunTest, CorruptedCheckpointIsDetectedNotLoaded) {
