@@ -296,10 +296,20 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   const ContactOptions& co = o_.contact;
   const bool alpha = co.damping_alpha > 0;
   const bool observe = record_contacts_;  // keep every pair's result
+  // The pair loop reads the particles and writes the pair slots through local restrict
+  // pointers: through `this`, every store reloaded the members.
+  const Particle* __restrict const P = p_.data();
+  const int32_t* __restrict const PI = pi_.data();
+  const int32_t* __restrict const PJ = pj_.data();
+  Vec2* __restrict const spring = spring_.data();
+  const double* __restrict const pair_nu = pair_nu_.data();
+  ContactForce* __restrict const pair_force = pair_force_.data();
+  Vec2* __restrict const pair_r = pair_r_.data();
+  const double dt = dt_;
   // Contact force of pair k into `cf`; false (and the spring reset) when the pair does not touch.
-  auto contact = [&](long k, ContactForce* cf) __attribute__((always_inline))->bool {
-    const Particle& a = p_[pi_[k]];
-    const Particle& b = p_[pj_[k]];
+  auto contact = [ =, &co ](long k, ContactForce* cf) __attribute__((always_inline))->bool {
+    const Particle& a = P[PI[k]];
+    const Particle& b = P[PJ[k]];
     double rx = a.x - b.x;
     if (rx > 0.5 * L) rx -= L;
     if (rx < -0.5 * L) rx += L;
@@ -307,15 +317,15 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
     const double ra = 0.5 * a.d, rb = 0.5 * b.d;
     const double d2 = rx * rx + rz * rz;
     if (d2 >= (ra + rb) * (ra + rb) || d2 == 0) {
-      spring_[k] = {};
-      if (observe) pair_force_[k].overlap = 0;
+      spring[k] = {};
+      if (observe) pair_force[k].overlap = 0;
       return false;
     }
     *cf = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb}, {rx, rz},
-                        std::sqrt(d2), co, alpha ? pair_nu_[k] : co.nu_n, dt_, &spring_[k]);
+                        std::sqrt(d2), co, alpha ? pair_nu[k] : co.nu_n, dt, &spring[k]);
     if (observe) {
-      pair_r_[k] = {rx, rz};
-      pair_force_[k] = *cf;
+      pair_r[k] = {rx, rz};
+      pair_force[k] = *cf;
     }
     return true;
   };
@@ -326,18 +336,20 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
     // bit for bit (pairs out of contact add exact zeros there, which change no sum here).
     for (long i = 0; i < n; ++i) body(i);
     for (long i = 0; i < n; ++i) start(i);
+    Vec2* __restrict const F = f_.data();
+    double* __restrict const T = torque_.data();
     for (long k = 0; k < np; ++k) {
       ContactForce cf;
       if (!contact(k, &cf)) continue;
       max_overlap = std::max(max_overlap, cf.overlap);
-      Vec2& fi = f_[pi_[k]];
-      Vec2& fj = f_[pj_[k]];
+      Vec2& fi = F[PI[k]];
+      Vec2& fj = F[PJ[k]];
       fi.x += cf.on_m.x;
       fi.z += cf.on_m.z;
-      torque_[pi_[k]] += cf.torque_m;
+      T[PI[k]] += cf.torque_m;
       fj.x -= cf.on_m.x;
       fj.z -= cf.on_m.z;
-      torque_[pj_[k]] += cf.torque_n;
+      T[PJ[k]] += cf.torque_n;
     }
   } else {
 #pragma omp parallel num_threads(nt)
@@ -400,40 +412,74 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
 }
 
 core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
-  const double h = 0.5 * dt_;
-  const double L = o_.length_x;
+  const double h = 0.5 * dt_, dt = dt_;
+  const double L = o_.length_x, escape = o_.escape_height;
   const long n = static_cast<long>(p_.size());
   const int nt = threads();
-  double max_disp2 = 0;
-  long bad = n;                           // the first particle that is not finite or escaped
-  auto kick = [&](Particle& q, long i) {  // half a step of velocity
-    q.vx += h * f_[i].x * inv_m_[i];
-    q.vz += h * f_[i].z * inv_m_[i];
-    q.omega += h * torque_[i] * inv_i_[i];
-  };
-  // clang-format off
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1) \
-    reduction(max : max_disp2) reduction(min : bad)
-  // clang-format on
-  for (long i = 0; i < n; ++i) {
-    Particle& q = p_[i];
-    if (q.fixed) continue;
-    kick(q, i);
-    q.x += dt_ * q.vx;
-    q.z += dt_ * q.vz;
-    if (q.x >= L) q.x -= L;
-    if (q.x < 0) q.x += L;
-    if (!(q.x >= 0 && q.x < L)) q.x = std::fmod(std::fmod(q.x, L) + L, L);
-    if (list_valid_) {
-      double dx = q.x - x_ref_[i];
-      if (dx > 0.5 * L) dx -= L;
-      if (dx < -0.5 * L) dx += L;
-      const double dz = q.z - z_ref_[i];
-      max_disp2 = std::max(max_disp2, dx * dx + dz * dz);
+  const bool track = list_valid_;
+  // The loops run over particle ranges through local restrict pointers (with the members
+  // reached through `this`, every store to a particle reloaded them), serially or split over
+  // the threads. Per particle the arithmetic is the same on any thread count.
+  Particle* __restrict const P = p_.data();
+  const Vec2* __restrict const F = f_.data();
+  const double* __restrict const T = torque_.data();
+  const double* __restrict const IM = inv_m_.data();
+  const double* __restrict const II = inv_i_.data();
+  const double* __restrict const XR = x_ref_.data();
+  const double* __restrict const ZR = z_ref_.data();
+  // First half-kick and drift of [i0, i1); returns the largest squared displacement since the
+  // last rebuild and writes the first particle that is not finite or escaped to *bad.
+  auto drift = [=](long i0, long i1, long* bad) {
+    double max_disp2 = 0;
+    long first_bad = *bad;
+    for (long i = i0; i < i1; ++i) {
+      Particle& q = P[i];
+      if (q.fixed) continue;
+      q.vx += h * F[i].x * IM[i];
+      q.vz += h * F[i].z * IM[i];
+      q.omega += h * T[i] * II[i];
+      q.x += dt * q.vx;
+      q.z += dt * q.vz;
+      if (q.x >= L) q.x -= L;
+      if (q.x < 0) q.x += L;
+      if (!(q.x >= 0 && q.x < L)) q.x = std::fmod(std::fmod(q.x, L) + L, L);
+      if (track) {
+        double dx = q.x - XR[i];
+        if (dx > 0.5 * L) dx -= L;
+        if (dx < -0.5 * L) dx += L;
+        const double dz = q.z - ZR[i];
+        max_disp2 = std::max(max_disp2, dx * dx + dz * dz);
+      }
+      // One test for all four (a sum of finite values is finite short of overflow).
+      if (!std::isfinite(q.z + q.vx + q.vz + q.omega) || q.z > escape) {
+        first_bad = std::min(first_bad, i);
+      }
     }
-    // One test for all four (a sum of finite values is finite short of overflow).
-    if (!std::isfinite(q.z + q.vx + q.vz + q.omega) || q.z > o_.escape_height) {
-      bad = std::min(bad, i);
+    *bad = first_bad;
+    return max_disp2;
+  };
+  auto kick = [=](long i0, long i1) {  // second half-kick of [i0, i1)
+    for (long i = i0; i < i1; ++i) {
+      Particle& q = P[i];
+      if (q.fixed) continue;
+      q.vx += h * F[i].x * IM[i];
+      q.vz += h * F[i].z * IM[i];
+      q.omega += h * T[i] * II[i];
+    }
+  };
+  // The range of thread t of nt.
+  auto range = [n](int t, int nt) { return std::pair<long, long>{n * t / nt, n * (t + 1) / nt}; };
+  double max_disp2 = 0;
+  long bad = n;
+  if (nt == 1) {
+    max_disp2 = drift(0, n, &bad);
+  } else {
+#pragma omp parallel num_threads(nt) reduction(max : max_disp2) reduction(min : bad)
+    {
+      const auto [i0, i1] = range(omp_get_thread_num(), omp_get_num_threads());
+      long b = n;
+      max_disp2 = drift(i0, i1, &b);
+      bad = b;
     }
   }
   if (bad < n) {
@@ -448,9 +494,14 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   }
   if (!(4 * max_disp2 < o_.skin * o_.skin)) list_valid_ = false;
   SPLASH_RETURN_IF_ERROR(ComputeForces(fluid_u));
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt > 1)
-  for (long i = 0; i < n; ++i) {
-    if (!p_[i].fixed) kick(p_[i], i);
+  if (nt == 1) {
+    kick(0, n);
+  } else {
+#pragma omp parallel num_threads(nt)
+    {
+      const auto [i0, i1] = range(omp_get_thread_num(), omp_get_num_threads());
+      kick(i0, i1);
+    }
   }
   time_ += dt_;
   ++step_;
