@@ -262,9 +262,11 @@ TEST(DemSystemTest, SavedStateContinuesBitForBit) {
   }
 }
 
-TEST(DemSystemTest, OneAndTwoThreadsGiveTheSameStateBitForBit) {
+TEST(DemSystemTest, ThreadCountAndSkinDoNotChangeTheStateBitForBit) {
   // The serial path scatters each pair's force at once; the parallel one gathers per particle.
-  // Both add in pair order: a dense sheared pile with springs, per-pair damping and drag.
+  // Both add in pair order: a dense sheared pile with springs, per-pair damping and drag. The
+  // Verlet skin changes which pairs out of contact are listed, and when the list is rebuilt;
+  // those pairs add nothing, so the state is the same with skins 0.2 d and 0.6 d.
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Particle> ps;
@@ -277,8 +279,9 @@ TEST(DemSystemTest, OneAndTwoThreadsGiveTheSameStateBitForBit) {
   o.contact.tangential = TangentialLaw::kCundallStrack;
   o.contact.damping_alpha = 0.067;
   o.drag = true;
-  auto run = [&](int threads) {
+  auto run = [&](int threads, double skin) {
     o.threads = threads;
+    o.skin = skin;
     auto s = DemSystem::Create(ps, o);
     EXPECT_TRUE(s) << s.error().message;
     s->set_body_force([](size_t, const Particle& p, Vec2* f) { *f = {p.z > 8 ? 1e-4 : 0, 0}; });
@@ -286,23 +289,27 @@ TEST(DemSystemTest, OneAndTwoThreadsGiveTheSameStateBitForBit) {
     EXPECT_TRUE(st) << st.error().message;
     return s->SaveState();
   };
-  const DemState a = run(1), b = run(2);
-  ASSERT_EQ(a.particles.size(), b.particles.size());
-  double moved = 0;
-  for (size_t i = 0; i < a.particles.size(); ++i) {
-    EXPECT_EQ(a.particles[i].x, b.particles[i].x) << i;
-    EXPECT_EQ(a.particles[i].z, b.particles[i].z) << i;
-    EXPECT_EQ(a.particles[i].vx, b.particles[i].vx) << i;
-    EXPECT_EQ(a.particles[i].omega, b.particles[i].omega) << i;
-    EXPECT_EQ(a.force[i].x, b.force[i].x) << i;
-    EXPECT_EQ(a.torque[i], b.torque[i]) << i;
-    moved = std::max(moved, std::abs(a.particles[i].x - ps[i].x));
+  const DemState a = run(1, 0.2);
+  for (const auto& [threads, skin] : {std::pair{2, 0.2}, std::pair{1, 0.6}, std::pair{2, 0.6}}) {
+    SCOPED_TRACE(::testing::Message() << threads << " threads, skin " << skin);
+    const DemState b = run(threads, skin);
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    double moved = 0;
+    for (size_t i = 0; i < a.particles.size(); ++i) {
+      EXPECT_EQ(a.particles[i].x, b.particles[i].x) << i;
+      EXPECT_EQ(a.particles[i].z, b.particles[i].z) << i;
+      EXPECT_EQ(a.particles[i].vx, b.particles[i].vx) << i;
+      EXPECT_EQ(a.particles[i].omega, b.particles[i].omega) << i;
+      EXPECT_EQ(a.force[i].x, b.force[i].x) << i;
+      EXPECT_EQ(a.torque[i], b.torque[i]) << i;
+      moved = std::max(moved, std::abs(a.particles[i].x - ps[i].x));
+    }
+    EXPECT_GT(moved, 0.01);  // the pile did move
+    ASSERT_EQ(a.springs.size(), b.springs.size());
+    EXPECT_GT(a.springs.size(), 100u);
+    for (size_t k = 0; k < a.springs.size(); ++k)
+      EXPECT_EQ(a.springs[k].spring.x, b.springs[k].spring.x);
   }
-  EXPECT_GT(moved, 0.01);  // the pile did move
-  ASSERT_EQ(a.springs.size(), b.springs.size());
-  EXPECT_GT(a.springs.size(), 100u);
-  for (size_t k = 0; k < a.springs.size(); ++k)
-    EXPECT_EQ(a.springs[k].spring.x, b.springs[k].spring.x);
 }
 
 }  // namespace

@@ -99,6 +99,9 @@ core::Status TransportOptions::Validate() const {
     return Bad("output.balance_refine must be in 0-16 (sub-bins per profile bin; 0: automatic)");
   }
   if (!(plane_dz > 0)) return Bad("output.plane_dz must be > 0");
+  if (!(neighbour_skin >= 0 && neighbour_skin <= 5)) {
+    return Bad("contact.neighbour_skin must be in [0, 5] d (0: automatic)");
+  }
   if (threads < 0) return Bad("threads must be >= 0");
   // The time step against the stability limit of the contact law.
   const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
@@ -117,6 +120,7 @@ TransportOptions TransportOptions::Resolved() const {
   if (r.theta_t == 0) r.theta_t = ReferenceThetaT(s, Re);
   if (r.length_x == 0) r.length_x = salt ? 1000 : 100;
   if (r.fluid_height == 0) r.fluid_height = salt ? 2000 : 100;
+  if (r.neighbour_skin == 0) r.neighbour_skin = salt ? 0.5 : 0.2;
   const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
   if (r.dt == 0) r.dt = c.ContactTime(SphereMass(d_min) / 2) / 20;
   if (r.settle_time == 0) {
@@ -181,6 +185,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   d.nu = run.flow_.nu();
   d.drag = true;
   d.escape_height = o.fluid_height;
+  d.skin = o.neighbour_skin;
   d.threads = o.threads;
   auto sys = DemSystem::Create(std::move(ps), d);
   if (!sys) return tl::unexpected(sys.error());

@@ -80,6 +80,13 @@ struct TransportOptions {
   int balance_refine = 0;     // energy-balance sub-bins per profile bin (6.9); 4 / 1
   double profile_height = 0;  // top of the profiles above the glued row; 150 / 40
   double plane_dz = 0.5;      // spacing of the method-of-planes planes, d
+  // Verlet-list skin of the DEM's neighbour search, d (DemOptions::skin); 0: 0.5 in saltation,
+  // 0.2 in bedload. The results do not depend on it (pairs out of contact add nothing; see
+  // sim/dem_system.h), only the speed, so checkpoints do not store it: a resumed run uses the
+  // automatic value. Saltation's fast grains make the list be rebuilt every few steps; 0.5
+  // against 0.2: 1.03-1.08x faster on the reference domain, bedload 1.02-1.05x slower
+  // (bench/results/2026-12-17-dem-kernel-restrict.md).
+  double neighbour_skin = 0;
   uint64_t seed = 1;
   int threads = 0;
 

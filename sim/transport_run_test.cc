@@ -313,6 +313,9 @@ TEST(TransportRunTest, ImpossibleParametersNameTheField) {
   o = SmallBedload();
   o.contact_every = 0;
   expect_field(o, "output.contact_every");
+  o = SmallBedload();
+  o.neighbour_skin = -0.1;
+  expect_field(o, "contact.neighbour_skin");
 }
 
 TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {
