@@ -427,6 +427,11 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   const double* __restrict const II = inv_i_.data();
   const double* __restrict const XR = x_ref_.data();
   const double* __restrict const ZR = z_ref_.data();
+  auto half_kick = [=](Particle & q, long i) __attribute__((always_inline)) {
+    q.vx += h * F[i].x * IM[i];
+    q.vz += h * F[i].z * IM[i];
+    q.omega += h * T[i] * II[i];
+  };
   // First half-kick and drift of [i0, i1); returns the largest squared displacement since the
   // last rebuild and writes the first particle that is not finite or escaped to *bad.
   auto drift = [=](long i0, long i1, long* bad) {
@@ -435,9 +440,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
     for (long i = i0; i < i1; ++i) {
       Particle& q = P[i];
       if (q.fixed) continue;
-      q.vx += h * F[i].x * IM[i];
-      q.vz += h * F[i].z * IM[i];
-      q.omega += h * T[i] * II[i];
+      half_kick(q, i);
       q.x += dt * q.vx;
       q.z += dt * q.vz;
       if (q.x >= L) q.x -= L;
@@ -460,11 +463,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   };
   auto kick = [=](long i0, long i1) {  // second half-kick of [i0, i1)
     for (long i = i0; i < i1; ++i) {
-      Particle& q = P[i];
-      if (q.fixed) continue;
-      q.vx += h * F[i].x * IM[i];
-      q.vz += h * F[i].z * IM[i];
-      q.omega += h * T[i] * II[i];
+      if (!P[i].fixed) half_kick(P[i], i);
     }
   };
   // The range of thread t of nt.
