@@ -433,10 +433,10 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
     q.omega += h * T[i] * II[i];
   };
   // First half-kick and drift of [i0, i1); returns the largest squared displacement since the
-  // last rebuild and writes the first particle that is not finite or escaped to *bad.
+  // last rebuild and writes the first particle that is not finite or escaped (n: none) to *bad.
   auto drift = [=](long i0, long i1, long* bad) {
     double max_disp2 = 0;
-    long first_bad = *bad;
+    long first_bad = n;
     for (long i = i0; i < i1; ++i) {
       Particle& q = P[i];
       if (q.fixed) continue;
@@ -476,9 +476,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
 #pragma omp parallel num_threads(nt) reduction(max : max_disp2) reduction(min : bad)
     {
       const auto [i0, i1] = range(omp_get_thread_num(), omp_get_num_threads());
-      long b = n;
-      max_disp2 = drift(i0, i1, &b);
-      bad = b;
+      max_disp2 = drift(i0, i1, &bad);
     }
   }
   if (bad < n) {
