@@ -42,6 +42,12 @@ core::Status DemOptions::Validate(double min_diameter) const {
     return core::Fail(ErrorCode::kInvalidArgument, "max_overlap must be > 0");
   }
   if (!(skin > 0)) return core::Fail(ErrorCode::kInvalidArgument, "neighbour skin must be > 0");
+  if (!(skin_horizon >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "neighbour skin horizon must be >= 0");
+  }
+  if (!(skin_max >= 0.5 * skin)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "largest half-skin must be >= skin/2");
+  }
   if (threads < 0) return core::Fail(ErrorCode::kInvalidArgument, "threads must be >= 0");
   return core::Ok();
 }
@@ -180,6 +186,25 @@ void DemSystem::BuildNeighbourList() {
         col_order_.begin() + col_start_[c], col_order_.begin() + col_start_[c + 1],
         [&](int32_t u, int32_t v) { return p_[u].z < p_[v].z || (p_[u].z == p_[v].z && u < v); });
   }
+  // Half-skins: skin/2, or grown for fast mobile particles (the wide ones).
+  const double h0 = 0.5 * o_.skin;
+  half_skin_.assign(n, h0);
+  wide_.clear();
+  double h_wide = h0;  // the largest half-skin
+  if (o_.skin_horizon > 0) {
+    for (size_t i = 0; i < n; ++i) {
+      if (p_[i].fixed) continue;
+      const double grow = std::hypot(p_[i].vx, p_[i].vz) * o_.skin_horizon;
+      if (!(grow >= h0)) continue;  // at least doubled, else the list would hold the bed twice
+      half_skin_[i] = std::min(o_.skin_max, h0 + grow);
+      h_wide = std::max(h_wide, half_skin_[i]);
+      wide_.push_back(static_cast<int32_t>(i));
+    }
+  }
+  inv_half_skin2_.resize(n);
+  for (size_t i = 0; i < n; ++i) inv_half_skin2_[i] = 1 / (half_skin_[i] * half_skin_[i]);
+  std::vector<char> is_wide(n, 0);
+  for (int32_t w : wide_) is_wide[w] = 1;
   pair_buf_.clear();
   auto consider = [&](int32_t i, int32_t j) {
     if (p_[i].fixed && p_[j].fixed) return;
@@ -187,9 +212,13 @@ void DemSystem::BuildNeighbourList() {
     if (rx > 0.5 * L) rx -= L;
     if (rx < -0.5 * L) rx += L;
     const double rz = p_[i].z - p_[j].z;
-    const double reach = 0.5 * (p_[i].d + p_[j].d) + o_.skin;
+    const double reach = 0.5 * (p_[i].d + p_[j].d) + half_skin_[i] + half_skin_[j];
     if (rx * rx + rz * rz >= reach * reach) return;
     pair_buf_.push_back({std::min(i, j), std::max(i, j)});
+  };
+  // The column sweep lists the pairs of two ordinary particles (reach <= cs)...
+  auto ordinary = [&](int32_t i, int32_t j) {
+    if (!is_wide[i] && !is_wide[j]) consider(i, j);
   };
   for (long c = 0; c < ncx; ++c) {
     const int32_t* a0 = col_order_.data() + col_start_[c];
@@ -199,9 +228,27 @@ void DemSystem::BuildNeighbourList() {
     const int32_t* b1 = col_order_.data() + col_start_[c2 + 1];
     for (const int32_t* a = a0; a < a1; ++a) {
       const double za = p_[*a].z;
-      for (const int32_t* b = a + 1; b < a1 && p_[*b].z - za < cs; ++b) consider(*a, *b);
+      for (const int32_t* b = a + 1; b < a1 && p_[*b].z - za < cs; ++b) ordinary(*a, *b);
       while (b0 < b1 && p_[*b0].z <= za - cs) ++b0;  // za increases along the column
-      for (const int32_t* b = b0; b < b1 && p_[*b].z - za < cs; ++b) consider(*a, *b);
+      for (const int32_t* b = b0; b < b1 && p_[*b].z - za < cs; ++b) ordinary(*a, *b);
+    }
+  }
+  // ...and each wide particle searches the columns and heights within its own reach (a pair of
+  // two wide ones from the lower index).
+  for (int32_t w : wide_) {
+    const double reach = 0.5 * (p_[w].d + dmax_) + half_skin_[w] + h_wide;
+    const long span = static_cast<long>(std::ceil(reach / cw));
+    const long c_lo = 2 * span + 1 >= ncx ? 0 : col_of_[w] - span;
+    const long c_hi = 2 * span + 1 >= ncx ? ncx - 1 : col_of_[w] + span;
+    const double z_lo = p_[w].z - reach, z_hi = p_[w].z + reach;
+    for (long cc = c_lo; cc <= c_hi; ++cc) {
+      const long c = (cc % ncx + ncx) % ncx;
+      const int32_t* b = std::partition_point(col_order_.data() + col_start_[c],
+                                              col_order_.data() + col_start_[c + 1],
+                                              [&](int32_t u) { return p_[u].z < z_lo; });
+      for (; b < col_order_.data() + col_start_[c + 1] && p_[*b].z <= z_hi; ++b) {
+        if (*b != w && !(is_wide[*b] && *b < w)) consider(w, *b);
+      }
     }
   }
   // Pairs sorted by (i, j): a counting sort by i, then each i's (short) list by j.
@@ -427,15 +474,17 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   const double* __restrict const II = inv_i_.data();
   const double* __restrict const XR = x_ref_.data();
   const double* __restrict const ZR = z_ref_.data();
+  const double* __restrict const IH2 = inv_half_skin2_.data();
   auto half_kick = [=](Particle & q, long i) __attribute__((always_inline)) {
     q.vx += h * F[i].x * IM[i];
     q.vz += h * F[i].z * IM[i];
     q.omega += h * T[i] * II[i];
   };
   // First half-kick and drift of [i0, i1); returns the largest squared displacement since the
-  // last rebuild and writes the first particle that is not finite or escaped (n: none) to *bad.
+  // last rebuild over the squared half-skin, and writes the first particle that is not finite or
+  // escaped (n: none) to *bad.
   auto drift = [=](long i0, long i1, long* bad) {
-    double max_disp2 = 0;
+    double max_moved2 = 0;
     long first_bad = n;
     for (long i = i0; i < i1; ++i) {
       Particle& q = P[i];
@@ -451,7 +500,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
         if (dx > 0.5 * L) dx -= L;
         if (dx < -0.5 * L) dx += L;
         const double dz = q.z - ZR[i];
-        max_disp2 = std::max(max_disp2, dx * dx + dz * dz);
+        max_moved2 = std::max(max_moved2, (dx * dx + dz * dz) * IH2[i]);
       }
       // One test for all four (a sum of finite values is finite short of overflow).
       if (!std::isfinite(q.z + q.vx + q.vz + q.omega) || q.z > escape) {
@@ -459,7 +508,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
       }
     }
     *bad = first_bad;
-    return max_disp2;
+    return max_moved2;
   };
   auto kick = [=](long i0, long i1) {  // second half-kick of [i0, i1)
     for (long i = i0; i < i1; ++i) {
@@ -468,15 +517,15 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
   };
   // The range of thread t of nt.
   auto range = [n](int t, int nt) { return std::pair<long, long>{n * t / nt, n * (t + 1) / nt}; };
-  double max_disp2 = 0;
+  double max_moved2 = 0;
   long bad = n;
   if (nt == 1) {
-    max_disp2 = drift(0, n, &bad);
+    max_moved2 = drift(0, n, &bad);
   } else {
-#pragma omp parallel num_threads(nt) reduction(max : max_disp2) reduction(min : bad)
+#pragma omp parallel num_threads(nt) reduction(max : max_moved2) reduction(min : bad)
     {
       const auto [i0, i1] = range(omp_get_thread_num(), omp_get_num_threads());
-      max_disp2 = drift(i0, i1, &bad);
+      max_moved2 = drift(i0, i1, &bad);
     }
   }
   if (bad < n) {
@@ -489,7 +538,7 @@ core::Status DemSystem::Step(const std::function<double(double)>& fluid_u) {
                       "step {}: particle {} at ({:.4g}, {:.4g}) escaped above z = {} d", step_, bad,
                       q.x, q.z, o_.escape_height);
   }
-  if (!(4 * max_disp2 < o_.skin * o_.skin)) list_valid_ = false;
+  if (!(max_moved2 < 1)) list_valid_ = false;
   SPLASH_RETURN_IF_ERROR(ComputeForces(fluid_u));
   if (nt == 1) {
     kick(0, n);

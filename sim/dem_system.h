@@ -5,13 +5,17 @@
 //
 // Neighbour search: a Verlet pair list with a skin, built in O(N) from columns one reach (the
 // largest diameter + skin) wide, each sorted by height, and rebuilt when a particle has moved
-// more than skin/2. Pairs are kept sorted by (i, j), so the forces do not depend on when the list
-// was rebuilt. Forces: on one thread each pair's force is added to its two particles at once, in
-// pair order; on several (OpenMP) each pair's force is computed in parallel, then every particle
-// sums its pairs in pair order, so results are bit-identical for any thread count. Integration is
-// parallel per particle.
-// Body forces: gravity + buoyancy -m g~ z^, drag in a prescribed fluid profile u(z) (sim/drag.h)
-// and/or a body-force callback.
+// more than its half-skin (skin/2). With skin_horizon > 0, a particle moving at speed v at a
+// rebuild gets the half-skin h = skin/2 + v skin_horizon (at most skin_max) when that at least
+// doubles it: pair (i, j) is listed within 0.5 (d_i + d_j) + h_i + h_j and the list is rebuilt
+// when some particle has moved more than its own h, so no contact is missed (it needs
+// |dx_i| + |dx_j| > h_i + h_j). A few fast grains in a dilute layer then stop forcing a rebuild
+// every few steps. Pairs are kept sorted by (i, j), so the forces do not depend on when the list
+// was rebuilt or on the skins. Forces: on one thread each pair's force is added to its two
+// particles at once, in pair order; on several (OpenMP) each pair's force is computed in parallel,
+// then every particle sums its pairs in pair order, so results are bit-identical for any thread
+// count. Integration is parallel per particle. Body forces: gravity + buoyancy -m g~ z^, drag in a
+// prescribed fluid profile u(z) (sim/drag.h) and/or a body-force callback.
 //
 // Observing: with recording on, every active contact of the last step (pair, branch vector, force)
 // is readable in place through contact_slots(), so the fluctuation-energy diagnostics accumulate
@@ -55,6 +59,8 @@ struct DemOptions {
   double rho_f = 0.5, nu = 0.1;  // for drag (code units: 1/s, 1/Re)
   DragOptions drag_law;
   double skin = 0.2;           // Verlet-list skin, d
+  double skin_horizon = 0;     // time (1/U d): fast particles' half-skin grows by v x this; 0: off
+  double skin_max = 2;         // d: the largest half-skin of a fast particle
   double max_overlap = 0.5;    // d: physics guard
   double escape_height = 1e6;  // d: a grain above this stops the run
   // OpenMP threads; 0: one per DemSystem::kParticlesPerThread particles, at most OpenMP's default.
@@ -148,7 +154,9 @@ class DemSystem {
   std::vector<int32_t> csr_start_, csr_pair_;  // per particle: 2k (+1 if second member)
   std::vector<ContactForce> pair_force_;       // full results, kept only while recording
   std::vector<Vec2> pair_r_;
-  std::vector<double> x_ref_, z_ref_;  // positions at the last rebuild
+  std::vector<double> x_ref_, z_ref_;               // positions at the last rebuild
+  std::vector<double> half_skin_, inv_half_skin2_;  // per particle, from the last rebuild
+  std::vector<int32_t> wide_;                       // particles with a grown half-skin
   // Rebuild scratch: columns (counting sort), candidate pairs, pair counts per first member.
   std::vector<int32_t> col_start_, col_of_, col_order_, pair_start_;
   std::vector<std::pair<int32_t, int32_t>> pair_buf_;

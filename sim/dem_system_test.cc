@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "sim/fluid_column.h"
@@ -264,9 +265,12 @@ TEST(DemSystemTest, SavedStateContinuesBitForBit) {
 
 TEST(DemSystemTest, ThreadCountAndSkinDoNotChangeTheStateBitForBit) {
   // The serial path scatters each pair's force at once; the parallel one gathers per particle.
-  // Both add in pair order: a dense sheared pile with springs, per-pair damping and drag. The
-  // Verlet skin changes which pairs out of contact are listed, and when the list is rebuilt;
-  // those pairs add nothing, so the state is the same with skins 0.2 d and 0.6 d.
+  // Both add in pair order: a dense sheared pile with springs, per-pair damping and drag, and
+  // fast grains that fly into it, across the periodic boundary and into each other. The Verlet
+  // skin changes which pairs out of contact are listed, and when the list is rebuilt; those
+  // pairs add nothing, so the state is the same with skins 0.2 d and 0.6 d, and with the fast
+  // grains' half-skins grown with their speed (skin_horizon; skin_max 0.8 d and 2 d, the
+  // latter wider than a third of the domain, so the wide search wraps over every column).
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Particle> ps;
@@ -275,13 +279,26 @@ TEST(DemSystemTest, ThreadCountAndSkinDoNotChangeTheStateBitForBit) {
     ps.push_back({std::fmod(0.5 + 1.05 * i, 30.0), 1.2 + 1.1 * (i / 28), 0.3 * u(rng), 0.1 * u(rng),
                   0, 0.8 + 0.4 * u(rng), false});
   }
+  for (int i = 0; i < 12; ++i) {  // impacts at 2-4 U, some across x = 0
+    ps.push_back({std::fmod(1.0 + 2.5 * i, 30.0), 14.0 + 0.7 * i,
+                  (i % 2 ? 3.0 : -2.5) * (1 + u(rng)), -2.0 - u(rng), 0, 0.8 + 0.4 * u(rng),
+                  false});
+  }
+  ps.push_back({5.0, 20.0, 3.0, 0, 0, 1.0, false});  // a head-on pair in flight
+  ps.push_back({9.0, 20.0, -3.0, 0, 0, 1.1, false});
   DemOptions o = Options(1.0 / 2000, 30);
   o.contact.tangential = TangentialLaw::kCundallStrack;
   o.contact.damping_alpha = 0.067;
   o.drag = true;
-  auto run = [&](int threads, double skin) {
-    o.threads = threads;
-    o.skin = skin;
+  struct Case {
+    int threads;
+    double skin, horizon, skin_max;
+  };
+  auto run = [&](const Case& c) {
+    o.threads = c.threads;
+    o.skin = c.skin;
+    o.skin_horizon = c.horizon;
+    o.skin_max = c.skin_max;
     auto s = DemSystem::Create(ps, o);
     EXPECT_TRUE(s) << s.error().message;
     s->set_body_force([](size_t, const Particle& p, Vec2* f) { *f = {p.z > 8 ? 1e-4 : 0, 0}; });
@@ -289,10 +306,12 @@ TEST(DemSystemTest, ThreadCountAndSkinDoNotChangeTheStateBitForBit) {
     EXPECT_TRUE(st) << st.error().message;
     return s->SaveState();
   };
-  const DemState a = run(1, 0.2);
-  for (const auto& [threads, skin] : {std::pair{2, 0.2}, std::pair{1, 0.6}, std::pair{2, 0.6}}) {
-    SCOPED_TRACE(::testing::Message() << threads << " threads, skin " << skin);
-    const DemState b = run(threads, skin);
+  const DemState a = run({1, 0.2, 0, 2});
+  for (const Case& c : {Case{2, 0.2, 0, 2}, Case{1, 0.6, 0, 2}, Case{2, 0.6, 0, 2},
+                        Case{1, 0.2, 1, 2}, Case{2, 0.2, 1, 2}, Case{1, 0.2, 1, 0.8}}) {
+    SCOPED_TRACE(::testing::Message() << c.threads << " threads, skin " << c.skin << ", horizon "
+                                      << c.horizon << ", skin_max " << c.skin_max);
+    const DemState b = run(c);
     ASSERT_EQ(a.particles.size(), b.particles.size());
     double moved = 0;
     for (size_t i = 0; i < a.particles.size(); ++i) {
@@ -313,4 +332,37 @@ TEST(DemSystemTest, ThreadCountAndSkinDoNotChangeTheStateBitForBit) {
 }
 
 }  // namespace
+TEST(DemSystemTest, GrownSkinsLetFastGrainsFlyWithoutRebuilds) {
+  // Grains flying at 1-3 U over a glued row (a dilute saltation layer): with a uniform 0.2 d
+  // skin each one forces a rebuild every ~0.1 d of flight; with half-skins grown by v x 1 d/U
+  // (at most 2 d) the list lasts ~0.7-1 time units. The state is the same bit for bit.
+  std::vector<Particle> ps;
+  for (int i = 0; i < 40; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
+  for (int i = 0; i < 10; ++i) {
+    ps.push_back({4.0 * i + 0.5, 3.0 + 1.5 * i, 1.0 + 0.2 * i, 0.3, 0, 1.0, false});
+  }
+  DemOptions o = Options(1.0 / 2000, 40);
+  auto run = [&](double horizon, long* rebuilds) {
+    o.skin_horizon = horizon;
+    auto s = DemSystem::Create(ps, o);
+    EXPECT_TRUE(s) << s.error().message;
+    o.dt = s->dt();
+    const long steps = std::lround(20 / s->dt());  // 20 time units
+    EXPECT_TRUE(s->Run(steps));
+    *rebuilds = s->neighbour_rebuilds();
+    return s->SaveState();
+  };
+  long uniform = 0, grown = 0;
+  const DemState a = run(0, &uniform), b = run(1, &grown);
+  std::printf("rebuilds in 20 time units: uniform skin %ld, grown %ld\n", uniform, grown);
+  for (size_t i = 0; i < ps.size(); ++i) {
+    EXPECT_EQ(a.particles[i].x, b.particles[i].x) << i;
+    EXPECT_EQ(a.particles[i].z, b.particles[i].z) << i;
+  }
+  // Uniform: the fastest grain moves 0.2 d per step (dt 0.07), a rebuild every step; grown: one
+  // per ~0.7-1 time units.
+  EXPECT_GE(uniform, std::lround(20 / o.dt) - 1) << "steps " << 20 / o.dt;
+  EXPECT_LT(grown, 40);
+}
+
 }  // namespace splash::sim

@@ -22,7 +22,7 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
   const long chunk =
       std::max(1L, std::lround(run.options().checkpoint_interval / run.system().dt()));
   const auto t0 = std::chrono::steady_clock::now();
-  const long step0 = run.step();
+  const long step0 = run.step(), rebuilds0 = run.system().neighbour_rebuilds();
   auto progress = [&](const TransportRun& r) {
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double rate = (r.step() - step0) / std::max(el, 1e-9);
@@ -43,6 +43,16 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
     budget -= n;
     SPLASH_RETURN_IF_ERROR(run.WriteCheckpoint(CheckpointPath(dir)));
     SPLASH_RETURN_IF_ERROR(WriteH5md(dir / "dem.h5", run, std::nullopt, prov));
+  }
+  {
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const long steps = run.step() - step0;
+    const long rebuilds = run.system().neighbour_rebuilds() - rebuilds0;
+    spdlog::info(
+        "{}: {} steps in {:.1f} s ({:.3g} ms per step); neighbour list rebuilt every {:.1f} "
+        "steps",
+        name, steps, el, 1e3 * el / std::max(steps, 1L),
+        static_cast<double>(steps) / std::max(rebuilds, 1L));
   }
   CaseOutcome out;
   out.step = run.step();

@@ -102,6 +102,9 @@ core::Status TransportOptions::Validate() const {
   if (!(neighbour_skin >= 0 && neighbour_skin <= 5)) {
     return Bad("contact.neighbour_skin must be in [0, 5] d (0: automatic)");
   }
+  if (!(neighbour_horizon <= 100)) {
+    return Bad("contact.neighbour_horizon must be <= 100 d/U (negative: automatic, 0: off)");
+  }
   if (threads < 0) return Bad("threads must be >= 0");
   // The time step against the stability limit of the contact law.
   const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
@@ -121,6 +124,7 @@ TransportOptions TransportOptions::Resolved() const {
   if (r.length_x == 0) r.length_x = salt ? 1000 : 100;
   if (r.fluid_height == 0) r.fluid_height = salt ? 2000 : 100;
   if (r.neighbour_skin == 0) r.neighbour_skin = salt ? 0.5 : 0.2;
+  if (r.neighbour_horizon < 0) r.neighbour_horizon = salt ? 2.0 : 0;
   const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
   if (r.dt == 0) r.dt = c.ContactTime(SphereMass(d_min) / 2) / 20;
   if (r.settle_time == 0) {
@@ -186,6 +190,7 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   d.drag = true;
   d.escape_height = o.fluid_height;
   d.skin = o.neighbour_skin;
+  d.skin_horizon = o.neighbour_horizon;
   d.threads = o.threads;
   auto sys = DemSystem::Create(std::move(ps), d);
   if (!sys) return tl::unexpected(sys.error());

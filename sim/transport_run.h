@@ -87,6 +87,13 @@ struct TransportOptions {
   // against 0.2: 1.03-1.08x faster on the reference domain, bedload 1.02-1.05x slower
   // (bench/results/2026-12-17-dem-kernel-restrict.md).
   double neighbour_skin = 0;
+  // Growth of a fast grain's half-skin per unit speed, d/U (DemOptions::skin_horizon: a grain
+  // moving at v gets the half-skin skin/2 + v x this, at most 2 d); negative: automatic, 2 in
+  // saltation and off in bedload; 0: off. Speed only, like the skin, and not stored in
+  // checkpoints. On the reference saltation run (resumed at 60 %, two threads) 0 / 0.5 / 1 / 2
+  // rebuild the list every 7.4 / 14 / 26 / 47 steps: 1.65 / 1.50 / 1.45 / 1.42 ms per step
+  // (bench/results/2026-12-17-neighbour-horizon.md).
+  double neighbour_horizon = -1;
   uint64_t seed = 1;
   int threads = 0;
 

@@ -316,6 +316,9 @@ TEST(TransportRunTest, ImpossibleParametersNameTheField) {
   o = SmallBedload();
   o.neighbour_skin = -0.1;
   expect_field(o, "contact.neighbour_skin");
+  o.neighbour_skin = 0;
+  o.neighbour_horizon = 1e3;
+  expect_field(o, "contact.neighbour_horizon");
 }
 
 TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {

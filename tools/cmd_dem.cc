@@ -58,6 +58,9 @@ void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
   b.Add("contact.neighbour_skin", "", &o.neighbour_skin,
         "Verlet-list skin of the neighbour search, d (0: 0.5 saltation, 0.2 bedload; speed "
         "only: the results do not depend on it)");
+  b.Add("contact.neighbour_horizon", "", &o.neighbour_horizon,
+        "growth of a fast grain's half-skin per unit speed, d/U (negative: automatic, 0: off; "
+        "speed only)");
   b.Add("time.dt", f("--dt"), &o.dt, "time step, d/U (0: t_c,min/20)");
   b.Add("time.settle_time", "", &o.settle_time, "settling without flow, d/U (0: auto)");
   b.Add("time.spinup_time", f("--spinup"), &o.spinup_time, "spin-up, d/U (0: auto)");
