@@ -43,7 +43,11 @@ struct Particle {
   double omega = 0;       // clockwise positive, U/d
   double d = 1;           // diameter, d
   bool fixed = false;     // glued: never moves, never integrated
+  // Explicit, zeroed padding: checkpoints hold particles as raw bytes, which are then the same
+  // for the same state (implicit padding carried whatever the heap held).
+  char padding[7] = {};
 };
+static_assert(sizeof(Particle) == 56, "Particle is written raw to checkpoints");
 
 // Mass and inertia of the bodies: spheres of density 1 (the model) or disks of areal density 1
 // with I = m r^2/2 (the DEM2D-BED-4k benchmark only).

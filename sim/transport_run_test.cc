@@ -149,6 +149,25 @@ TEST(TransportRunTest, RestartIsBitIdentical) {
   ExpectResumedRunIsTheSame(Tiny(), *whole, 1234, "splash_restart_test.bin");
 }
 
+TEST(TransportRunTest, TheSameStateWritesTheSameCheckpointBytes) {
+  // Two runs of the same case write byte-identical checkpoints (no uninitialised padding), so a
+  // user can compare checkpoint files with cmp.
+  std::string bytes[2];
+  for (int k = 0; k < 2; ++k) {
+    std::vector<char> churn(1000 + 777 * k, static_cast<char>(0x5a + k));  // a different heap
+    auto run = TransportRun::Create(Tiny());
+    ASSERT_TRUE(run) << run.error().message;
+    ASSERT_TRUE(run->Advance(500, nullptr));
+    const auto path = std::filesystem::temp_directory_path() / "splash_bytes_test.bin";
+    ASSERT_TRUE(run->WriteCheckpoint(path));
+    std::ifstream in(path, std::ios::binary);
+    bytes[k].assign(std::istreambuf_iterator<char>(in), {});
+    std::filesystem::remove(path);
+  }
+  ASSERT_GT(bytes[0].size(), 1000u);
+  EXPECT_TRUE(bytes[0] == bytes[1]);
+}
+
 TEST(TransportRunTest, RestartIsBitIdenticalWithTheTransientFluid) {
   TransportOptions o = Tiny();
   o.fluid_solver = "transient";
