@@ -186,7 +186,7 @@ void DemSystem::BuildNeighbourList() {
         col_order_.begin() + col_start_[c], col_order_.begin() + col_start_[c + 1],
         [&](int32_t u, int32_t v) { return p_[u].z < p_[v].z || (p_[u].z == p_[v].z && u < v); });
   }
-  // Half-skins: skin/2, or grown for fast mobile particles (the wide ones).
+  // Half-skins: skin/2, or grown for fast mobile particles (the wide ones, h > skin/2).
   const double h0 = 0.5 * o_.skin;
   half_skin_.assign(n, h0);
   wide_.clear();
@@ -196,15 +196,16 @@ void DemSystem::BuildNeighbourList() {
       if (p_[i].fixed) continue;
       const double grow = std::hypot(p_[i].vx, p_[i].vz) * o_.skin_horizon;
       if (!(grow >= h0)) continue;  // at least doubled, else the list would hold the bed twice
-      half_skin_[i] = std::min(o_.skin_max, h0 + grow);
-      h_wide = std::max(h_wide, half_skin_[i]);
+      const double h = std::min(o_.skin_max, h0 + grow);
+      if (!(h > h0)) continue;  // skin_max = skin/2: nothing grows
+      half_skin_[i] = h;
+      h_wide = std::max(h_wide, h);
       wide_.push_back(static_cast<int32_t>(i));
     }
   }
   inv_half_skin2_.resize(n);
   for (size_t i = 0; i < n; ++i) inv_half_skin2_[i] = 1 / (half_skin_[i] * half_skin_[i]);
-  std::vector<char> is_wide(n, 0);
-  for (int32_t w : wide_) is_wide[w] = 1;
+  auto is_wide = [&](int32_t i) { return half_skin_[i] > h0; };
   pair_buf_.clear();
   auto consider = [&](int32_t i, int32_t j) {
     if (p_[i].fixed && p_[j].fixed) return;
@@ -218,7 +219,7 @@ void DemSystem::BuildNeighbourList() {
   };
   // The column sweep lists the pairs of two ordinary particles (reach <= cs)...
   auto ordinary = [&](int32_t i, int32_t j) {
-    if (!is_wide[i] && !is_wide[j]) consider(i, j);
+    if (!is_wide(i) && !is_wide(j)) consider(i, j);
   };
   for (long c = 0; c < ncx; ++c) {
     const int32_t* a0 = col_order_.data() + col_start_[c];
@@ -247,7 +248,7 @@ void DemSystem::BuildNeighbourList() {
                                               col_order_.data() + col_start_[c + 1],
                                               [&](int32_t u) { return p_[u].z < z_lo; });
       for (; b < col_order_.data() + col_start_[c + 1] && p_[*b].z <= z_hi; ++b) {
-        if (*b != w && !(is_wide[*b] && *b < w)) consider(w, *b);
+        if (*b != w && !(is_wide(*b) && *b < w)) consider(w, *b);
       }
     }
   }
