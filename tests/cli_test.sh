@@ -100,6 +100,16 @@ for f in track.h5 summary.json detections.csv tracks.csv samples.csv overlay/ove
   [ -s "$tmp/trk/$f" ] || { echo "FAIL: track did not write $f"; fail=1; }
 done
 expect_rc 0 "gamma on tracked samples" "$SPLASH" -q gamma "$tmp/trk/track.h5" --resamples 1999 -o "$tmp/trk_gamma"
+# --truth scores the tracking against the recording's truth: the printed purity is a number in
+# [95, 100] on this easy recording (tracking/track_evaluation.h computes it; tested there).
+expect_rc 0 "track --truth" "$SPLASH" -q track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --truth "$tmp/rec/truth.h5" -o "$tmp/trk_truth"
+python3 - "$tmp/out" <<'PY' || { echo "FAIL: track --truth: no purity in [95, 100] printed"; cat "$tmp/out"; fail=1; }
+import re, sys
+m = re.search(r"link purity ([0-9.]+) %.*completeness of the in-sheet grain-frames ([0-9.]+) %", open(sys.argv[1]).read())
+sys.exit(0 if m and 95 <= float(m.group(1)) <= 100 and 0 < float(m.group(2)) <= 100 else 1)
+PY
+expect_rc 1 "track --truth: missing truth file" "$SPLASH" track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --truth "$tmp/nothere.h5" -o "$tmp/trk_truth2"
+expect_text "$tmp/err" "nothere.h5" "missing truth file is named"
 mkdir -p "$tmp/nofr"
 expect_rc 2 "track: empty folder" "$SPLASH" track "$tmp/nofr" --calib "$tmp/rec/calibration.toml" -o "$tmp/t2"
 expect_text "$tmp/err" "no image files found" "empty folder is named"

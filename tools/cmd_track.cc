@@ -2,10 +2,12 @@
 // -> calibrated samples (tracking/track_pipeline.h).
 #include <spdlog/spdlog.h>
 
+#include "core/hdf5_file.h"
 #include "core/provenance.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
 #include "tracking/calibration_file.h"
+#include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
 
 namespace splash::tools {
@@ -22,6 +24,9 @@ class TrackCommand : public Command {
     sub->add_option("--calib", calib_, "calibration.toml (docs/formats/calibration.md)")
         ->required();
     sub->add_option("--config", config_, "TOML configuration file");
+    sub->add_option("--truth", truth_,
+                    "truth.h5 of a `splash synth` recording: also score the tracking against it "
+                    "(link purity, completeness, velocity error) and print the scores");
     sub->add_flag("--suggest", suggest_,
                   "look at a few frames, print a suggested spot size and threshold, and stop");
     binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "output folder");
@@ -51,6 +56,11 @@ class TrackCommand : public Command {
                  "candidates this far from the frame edge, px (-1: the fit radius)");
     binder_->Add("detect.split_saddle", "", &o.detect.split_saddle,
                  "split touching grains whose saddle is below this fraction of the lower peak");
+    binder_->Add("detect.split_streak_chi2", "", &o.detect.split_streak_chi2,
+                 "try two streaks where a streak fit leaves more than this x the noise variance "
+                 "per pixel");
+    binder_->Add("detect.split_streak_f", "", &o.detect.split_streak_f,
+                 "keep two streaks when their F statistic exceeds this (0: never split streaks)");
     binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass, "minimum mass");
     binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");
     binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
@@ -69,6 +79,11 @@ class TrackCommand : public Command {
     binder_->Add("link.backward_sigma", "", &o.link.backward_sigma,
                  "forward-backward check: split links the backward prediction misses by more "
                  "than this many rms errors (0: off)");
+    binder_->Add("link.streak_prior_rel", "", &o.link.streak_prior_rel,
+                 "one-point tracks of a streak predict from its own length and angle, gate "
+                 "search_radius_px + this x the displacement (0: off, the mean-flow prior)");
+    binder_->Add("link.streak_prior_min_px", "", &o.link.streak_prior_min_px,
+                 "shortest streak giving the streak prior, px");
     binder_->Add("link.max_gap", "--max-gap", &o.link.max_gap, "missing frames bridged");
     binder_->Add("link.stitch_max_gap", "", &o.link.stitch_max_gap,
                  "join an ended track to one started at most this many missing frames later "
@@ -137,12 +152,38 @@ class TrackCommand : public Command {
         s->tracks_kept, o_.min_track_length, s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
         s->bed_estimated ? " (estimated)" : "", s->spot_sigma_px,
         s->spot_sigma_estimated ? " (measured)" : "", s->median_sigma_vz, output_dir_, output_dir_);
+    if (!truth_.empty()) return Score(cal->d_m);
+    return 0;
+  }
+
+  // Scores the written track.h5 against `truth_` (tracking/track_evaluation.h).
+  int Score(double d_m) const {
+    auto truth_file = core::H5File::Open(truth_);
+    if (!truth_file) return ReportError(truth_file.error());
+    auto truth = truth_file->root().ReadTable("truth");
+    if (!truth) return ReportError(truth.error());
+    auto out = core::H5File::Open(std::filesystem::path(output_dir_) / "track.h5");
+    if (!out) return ReportError(out.error());
+    auto tracks = out->root().ReadTable("tracks");
+    if (!tracks) return ReportError(tracks.error());
+    auto samples = out->root().ReadTable("samples");
+    if (!samples) return ReportError(samples.error());
+    const tracking::TrackScore sc =
+        tracking::ScoreTracking(*tracks, *samples, *truth, 1.5, o_.min_track_length, 0.1, d_m);
+    fmt::print(
+        "against {}: link purity {:.2f} % ({:.2f} % >= 2 d above the bed); completeness of the "
+        "in-sheet grain-frames {:.1f} %, of those with brightness >= 0.1 {:.1f} %, of those with "
+        "ideal SNR >= {:.0f} {:.1f} %; vz rms error {:.2f} % of sd(vz) ({:.2f} % at 8-18 d)\n",
+        truth_, 100 * sc.purity(), 100 * sc.purity_above_bed(), 100 * sc.completeness(),
+        100 * sc.detectable_completeness(), tracking::TrackScore::kVisibleSnr,
+        100 * sc.visible_completeness(), 100 * sc.vz_rms_error / std::max(sc.vz_sd, 1e-300),
+        100 * sc.vz_rms_error_window / std::max(sc.vz_sd_window, 1e-300));
     return 0;
   }
 
  private:
   std::unique_ptr<OptionBinder> binder_;
-  std::string input_, calib_, config_, output_dir_;
+  std::string input_, calib_, config_, output_dir_, truth_;
   bool suggest_ = false;
   tracking::TrackOptions o_;
 };

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -38,6 +39,116 @@ double Fit(const Cost& cost, double scale, double rel_tol, int iterations, doubl
   const auto& sum = solver.Solve(cost, &pv);
   for (int i = 0; i < kN; ++i) p[i] = pv[i];
   return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Two grains' streaks fitted as one streak q = (x, y, A, s, L, theta, b) over `pixels`, whose
+// fit left 1/2 RSS `cost1`: fits two streaks (GaussianStreakPairCost) started from the moments
+// of the pixels on either side of the single streak's centre (across and along its axis), and keeps
+// them in out[0..1] (with `det`'s other fields) when they lower the residual significantly (F
+// statistic of the 5 extra parameters above o.split_streak_f) and are two distinct streaks
+// (DetectorOptions).
+bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double cost1,
+                 const DetectorOptions& o, int radius, const Detection& det, Detection* out) {
+  const int n = static_cast<int>(pixels.size());
+  if (n <= 12) return false;
+  const double ct = std::cos(q[5]), st = std::sin(q[5]);
+  double data2 = 0;
+  for (const StreakPixel& e : pixels) data2 += e.v * e.v;
+  // Two starts: the pixels split across the single streak's axis (grains flying side by side)
+  // and along it (streaks crossing or end to end); the lower residual is kept.
+  double p[12], cost2 = std::numeric_limits<double>::infinity();
+  for (int start = 0; start < 2; ++start) {
+    const double ux = start == 0 ? -st : ct, uy = start == 0 ? ct : st;
+    double t[12];
+    bool ok = true;
+    for (int half = 0; half < 2 && ok; ++half) {
+      double m = 0, mx = 0, my = 0, mxx = 0, myy = 0, mxy = 0;
+      for (const StreakPixel& e : pixels) {
+        if (((e.x - q[0]) * ux + (e.y - q[1]) * uy >= 0) != (half == 1)) continue;
+        const double w = std::max(0.0, e.v - q[6]);
+        m += w;
+        mx += w * e.x;
+        my += w * e.y;
+      }
+      if (!(m > 0)) {
+        ok = false;
+        break;
+      }
+      mx /= m;
+      my /= m;
+      for (const StreakPixel& e : pixels) {
+        if (((e.x - q[0]) * ux + (e.y - q[1]) * uy >= 0) != (half == 1)) continue;
+        const double w = std::max(0.0, e.v - q[6]);
+        mxx += w * (e.x - mx) * (e.x - mx);
+        myy += w * (e.y - my) * (e.y - my);
+        mxy += w * (e.x - mx) * (e.y - my);
+      }
+      mxx /= m;
+      myy /= m;
+      mxy /= m;
+      const double dif = std::sqrt((mxx - myy) * (mxx - myy) + 4 * mxy * mxy);
+      double* h = t + 5 * half;
+      h[0] = mx;
+      h[1] = my;
+      h[2] = q[2];
+      h[3] = std::max(1.0, std::sqrt(12 * dif));  // the half's own second moments: 12 (l1 - l2)
+      h[4] = 0.5 * std::atan2(2 * mxy, mxx - myy);
+    }
+    if (!ok) continue;
+    // Across: the single fit's width spans both grains; start from the expected spot width.
+    t[10] = start == 0 ? std::min(q[3], o.spot_sigma_px) : q[3];
+    t[11] = q[6];
+    const double c = Fit(GaussianStreakPairCost(&pixels), data2, 1e-5, 40, t);
+    if (std::isfinite(c) && c < cost2) {
+      cost2 = c;
+      std::copy(t, t + 12, p);
+    }
+  }
+  if (!std::isfinite(cost2) || !(cost2 > 0)) return false;
+  const double f = ((cost1 - cost2) / 5) / (cost2 / (n - 12));
+  if (!(f > o.split_streak_f)) return false;
+  const double s = p[10];
+  if (!(s > 0.2 && s < 3 * radius) || !(p[2] > 0) || !(p[7] > 0)) return false;
+  const double reach = 0.5 * std::fabs(q[4]) + 1.5 * s + 1;
+  for (int half = 0; half < 2; ++half) {
+    const double* h = p + 5 * half;
+    if (std::hypot(h[0] - q[0], h[1] - q[1]) > reach || std::fabs(h[3]) > 2 * std::fabs(q[4]) + 2) {
+      return false;
+    }
+  }
+  // Distinct: axes more than 15 degrees apart (crossing), or a centre off the other's axis.
+  double dth = std::fmod(std::fabs(p[4] - p[9]), M_PI);
+  dth = std::min(dth, M_PI - dth);
+  auto off_axis = [&](const double* a, const double* b) {
+    return std::fabs(-(b[0] - a[0]) * std::sin(a[4]) + (b[1] - a[1]) * std::cos(a[4]));
+  };
+  if (!(dth > 15 * M_PI / 180 || off_axis(p, p + 5) > 1.5 * s || off_axis(p + 5, p) > 1.5 * s)) {
+    return false;
+  }
+  const double m1 = p[2] * std::sqrt(2 * M_PI) * s * std::fabs(p[3]);
+  const double m2 = p[7] * std::sqrt(2 * M_PI) * s * std::fabs(p[8]);
+  const double rms = std::sqrt(2 * cost2 / n);
+  for (int half = 0; half < 2; ++half) {
+    const double* h = p + 5 * half;
+    Detection e = det;
+    e.x = h[0];
+    e.y = h[1];
+    e.amplitude = h[2];
+    e.sigma_fit = s;
+    e.size = s;
+    e.streak_length = std::fabs(h[3]);
+    double deg = std::fmod(h[4] * 180 / M_PI, 180.0);
+    if (deg > 90) deg -= 180;
+    if (deg <= -90) deg += 180;
+    e.streak_angle = deg;
+    const double l2 = e.streak_length * e.streak_length / 12;  // along-axis variance
+    e.ecc = l2 / (l2 + 2 * s * s);
+    e.mass = half == 0 ? m1 : m2;
+    e.raw_mass = det.raw_mass * e.mass / std::max(m1 + m2, 1e-12);
+    e.fit_rms = rms;
+    out[half] = e;
+  }
+  return true;
 }
 
 // Per-thread buffers reused across frames: fresh multi-megabyte images each frame cost more in
@@ -78,6 +189,10 @@ core::Status DetectorOptions::Validate() const {
   if (!(min_streak_sigmas >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.min_streak_sigmas must be >= 0");
   }
+  if (!(split_streak_chi2 > 0) || !(split_streak_f >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.split_streak_chi2 must be > 0 and detect.split_streak_f >= 0");
+  }
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
@@ -106,6 +221,15 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   for (float& v : sample) v = std::fabs(v - static_cast<float>(med));
   const double sigma_n = std::max(1.4826 * Median(sample), 1e-6);
   if (noise_out) *noise_out = {med, sigma_n};
+  // Noise of the unsmoothed image (MAD on the same subsample), for the fits' residuals.
+  sample.clear();
+  for (int r = 0; r < sub.rows; r += stride) {
+    const float* p = sub.ptr<float>(r);
+    for (int c = 0; c < sub.cols; c += stride) sample.push_back(p[c]);
+  }
+  const double med_raw = Median(sample);
+  for (float& v : sample) v = std::fabs(v - static_cast<float>(med_raw));
+  const double sigma_raw = std::max(1.4826 * Median(sample), 1e-6);
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
@@ -192,10 +316,19 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       }
     }
   }
-  auto refine = [&](int k_cand, Detection* result) -> bool {
+  // Refines candidate k_cand into result[0] (and result[1] when its image is two grains'
+  // streaks); returns the number of detections. `poor` (if given) is set when the single
+  // detection's fit is doubtful: a round spot much wider than spot_sigma_px, or a streak whose
+  // fit failed or left a residual above split_streak_chi2 x the noise. With `voronoi` false the
+  // separate neighbours' pixels are used too; with `force_streak` the image is measured as a
+  // streak however round it looks in the window.
+  auto refine = [&](int k_cand, Detection* result, bool voronoi, bool force_streak,
+                    bool* poor) -> int {
     const int r = candidates[k_cand].first, c = candidates[k_cand].second;
+    if (poor) *poor = false;
     // Pixel (row, col) belongs to this grain unless it is nearer to a separate neighbour.
-    const std::vector<int>& others = separate[k_cand];
+    static const std::vector<int> kNone;
+    const std::vector<int>& others = voronoi ? separate[k_cand] : kNone;
     auto mine = [&](int row, int col) {
       const int d0 = (row - r) * (row - r) + (col - c) * (col - c);
       for (int q : others) {
@@ -262,7 +395,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     det.raw_mass = raw;
     det.size = std::sqrt(std::max(0.0, tr / 2));
     det.ecc = tr > 0 ? dif / tr : 0;
-    if (det.ecc > o.streak_ecc) {
+    if (det.ecc > o.streak_ecc || force_streak) {
       // Perhaps a streak (one longer than the window looks round in it): grow the window to
       // cover it and recompute centroid and moments from the smoothed image, using only pixels
       // above 5 noise sigmas. The smoothing widens the image by the same sigma in every
@@ -351,6 +484,13 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
               25, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
+      // Poor: the fit failed, is much wider than a grain, or leaves more than split_streak_chi2
+      // x the noise (as for streaks below): perhaps a piece of two streaks side by side.
+      if (poor && (!sane || p[3] > 1.5 * o.spot_sigma_px ||
+                   2 * final_cost >
+                       o.split_streak_chi2 * used * (sigma_raw * sigma_raw + 1e-4 * p[2] * p[2]))) {
+        *poor = true;
+      }
       if (sane) {
         x = p[0];
         y = p[1];
@@ -367,7 +507,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
       const int c0 = std::max(0, ccx - half), c1 = std::min(sub.cols - 1, ccx + half);
       const int r0 = std::max(0, ccy - half), r1 = std::min(sub.rows - 1, ccy + half);
-      const double reach = 3 * o.spot_sigma_px + 1;
+      // (Measured over the whole image, as wide as the moments found it: two streaks side by side.)
+      const double reach =
+          3 * (voronoi ? o.spot_sigma_px : std::max(o.spot_sigma_px, det.size)) + 1;
       thread_local std::vector<StreakPixel> pixels;
       pixels.clear();
       double data2 = 0, peak = 0;
@@ -400,9 +542,38 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         det.streak_angle = deg;
         det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
+      // Two grains' streaks? Where the single streak fits badly: its residual above
+      // split_streak_chi2 x the noise (the raw image's, and 1 % of the peak for the model's own
+      // mismatch: a camera's spot is not exactly Gaussian), or its fit failed (two ridges side
+      // by side, with a valley along the moments' axis; then compared with no grain at all).
+      const double a_ref = sane ? q[2] : std::max(peak, 1e-6);
+      const double floor2 = sigma_raw * sigma_raw + 1e-4 * a_ref * a_ref;
+      const bool bad_fit = !sane || 2 * final_cost > o.split_streak_chi2 * used * floor2;
+      if (poor && bad_fit) *poor = true;
+      if (o.split_streak_f > 0 && used > 24 && bad_fit) {
+        const double q_moments[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+        Detection pair[2];
+        if (SplitStreak(pixels, sane ? q : q_moments, sane ? final_cost : 0.5 * data2, o, radius,
+                        det, pair)) {
+          int kept_pair = 0;
+          bool owned = true;  // both centres on this candidate's pixels, not a neighbour's
+          for (Detection& e : pair) {
+            const int ex = static_cast<int>(std::lround(e.x)),
+                      ey = static_cast<int>(std::lround(e.y));
+            if (e.x < 0 || e.y < 0 || e.x > sub.cols - 1 || e.y > sub.rows - 1) continue;
+            if (!mine(ey, ex)) owned = false;
+            e.signal = smooth.at<float>(ey, ex);
+            e.ep = sigma_raw * std::sqrt(2 * M_PI) * e.sigma_fit * e.sigma_fit /
+                   std::max(e.mass, 1e-12);
+            if (e.mass < o.min_mass || e.size > o.max_size_px) continue;
+            result[kept_pair++] = e;
+          }
+          if (owned && kept_pair > 0) return kept_pair;
+        }
+      }
     }
     // A grain whose centre lies outside the frame (only its flank is in view) is not reported.
-    if (x < 0 || y < 0 || x > sub.cols - 1 || y > sub.rows - 1) return false;
+    if (x < 0 || y < 0 || x > sub.cols - 1 || y > sub.rows - 1) return 0;
     det.x = x;
     det.y = y;
     if (det.amplitude == 0) {
@@ -413,29 +584,68 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     det.ep = sigma_n * std::sqrt(static_cast<double>(npix)) * det.size / std::max(m, 1e-12);
     if (det.mass < o.min_mass || det.size > o.max_size_px ||
         det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
-      return false;
+      return 0;
     }
     *result = det;
-    return true;
+    return 1;
   };
-  std::vector<Detection> refined(candidates.size());
-  std::vector<char> ok(candidates.size(), 0);
+  std::vector<std::array<Detection, 2>> refined(candidates.size());
+  std::vector<char> count(candidates.size(), 0);
 #pragma omp parallel for schedule(dynamic, 16)
   for (size_t k = 0; k < candidates.size(); ++k) {
-    ok[k] = refine(static_cast<int>(k), &refined[k]) ? 1 : 0;
+    bool poor = false;
+    count[k] =
+        static_cast<char>(refine(static_cast<int>(k), refined[k].data(), true, false, &poor));
+    // Two streaks side by side look round in the window (its radius cuts them short while they
+    // are wide across: a round fit that is poor), or hold several maxima alternating between the
+    // two ridges, found separate (their Voronoi cells then cut across both streaks: a streak
+    // with separate neighbours). There the split of two streaks measured over the whole image
+    // replaces the detection. (A streak without separate neighbours has had its split tried on
+    // the same pixels; round grains touching are split well by their Voronoi cells, and
+    // retrying them tripled the detector's time on the benchmark frame.)
+    const bool round = count[k] == 0 || refined[k][0].streak_length == 0;
+    if (((poor && round) || (!round && !separate[k].empty())) && count[k] <= 1 &&
+        o.split_streak_f > 0) {
+      std::array<Detection, 2> pair;
+      if (refine(static_cast<int>(k), pair.data(), false, true, nullptr) == 2) {
+        refined[k] = pair;
+        count[k] = 2;
+      }
+    }
+  }
+  // Split streaks first in the suppression below, brightest pair first: where one candidate's
+  // image was found to be two grains, another candidate's single streak over the same image must
+  // not hide them. The two streaks of one split (which may cross) never suppress each other.
+  std::vector<int> order_split, order_single;
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    if (count[k] == 2) order_split.push_back(static_cast<int>(k));
+    if (count[k] == 1) order_single.push_back(static_cast<int>(k));
+  }
+  auto brightest = [&](int k) {
+    return count[k] == 2 ? std::max(refined[k][0].signal, refined[k][1].signal)
+                         : refined[k][0].signal;
+  };
+  for (std::vector<int>* v : {&order_split, &order_single}) {
+    std::stable_sort(v->begin(), v->end(),
+                     [&](int a, int b) { return brightest(a) > brightest(b); });
   }
   std::vector<Detection> out;
-  for (size_t k = 0; k < candidates.size(); ++k) {
-    if (ok[k]) out.push_back(refined[k]);
+  std::vector<int> group;  // the split's candidate, -1 for a single detection
+  for (const std::vector<int>* v : {&order_split, &order_single}) {
+    for (int k : *v) {
+      for (int e = 0; e < count[k]; ++e) {
+        out.push_back(refined[k][e]);
+        group.push_back(count[k] == 2 ? k : -1);
+      }
+    }
   }
   // Non-maximum suppression: one detection per image, also along a streak (whose smoothed image
-  // can hold several maxima). Brightest first; a detection is dropped when its centre lies on the
-  // image of a kept one (within `near` of the kept one's segment) or the kept one's centre lies
-  // on its image. (A radius of the window plus both half-lengths around the centre also dropped
-  // grains flying beside a streak: 0.7 points of the fast preset's in-sheet grain-frames.)
-  std::sort(out.begin(), out.end(),
-            [](const Detection& a, const Detection& b) { return a.signal > b.signal; });
+  // can hold several maxima). A detection is dropped when its centre lies on the image of a kept
+  // one (within `near` of the kept one's segment) or the kept one's centre lies on its image.
+  // (A radius of the window plus both half-lengths around the centre also dropped grains flying
+  // beside a streak: 0.7 points of the fast preset's in-sheet grain-frames.)
   std::vector<Detection> kept;
+  std::vector<int> kept_group;
   kept.reserve(out.size());
   const double near = std::max(0.5 * radius, 1.5 * o.spot_sigma_px);
   auto on_image = [&](const Detection& seg, const Detection& p) {
@@ -445,9 +655,12 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     const double ex = dx - along * std::cos(th), ey = dy - along * std::sin(th);
     return ex * ex + ey * ey < near * near;
   };
-  for (const Detection& d : out) {
+  for (size_t i = 0; i < out.size(); ++i) {
+    const Detection& d = out[i];
     bool suppressed = false;
-    for (const Detection& k : kept) {
+    for (size_t j = 0; j < kept.size(); ++j) {
+      const Detection& k = kept[j];
+      if (group[i] >= 0 && kept_group[j] == group[i]) continue;
       // Neither centre can lie on the other's image when they are farther apart than the longer
       // half-length plus `near` (the cheap test first: most pairs are far apart).
       const double reach = 0.5 * std::max(k.streak_length, d.streak_length) + near;
@@ -457,7 +670,10 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         break;
       }
     }
-    if (!suppressed) kept.push_back(d);
+    if (!suppressed) {
+      kept.push_back(d);
+      kept_group.push_back(group[i]);
+    }
   }
   std::sort(kept.begin(), kept.end(), [](const Detection& a, const Detection& b) {
     return a.y != b.y ? a.y < b.y : a.x < b.x;

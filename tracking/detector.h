@@ -39,6 +39,13 @@ struct DetectorOptions {
   // grown along them; at least min_streak_sigmas spot sigmas long, they are streaks.
   double streak_ecc = 0.3;
   double min_streak_sigmas = 2.0;
+  // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
+  // more than split_streak_chi2 x the noise variance per pixel, a fit of two streaks is tried
+  // and kept when it lowers the residual significantly (F statistic above split_streak_f) and
+  // the two streaks are distinct (not one streak cut in two: axes more than 15 degrees apart or
+  // a centre more than 1.5 widths off the other's axis). split_streak_f 0: never.
+  double split_streak_chi2 = 1.5;
+  double split_streak_f = 20;
   double min_mass = 0;  // filters (full-scale units * px^2)
   double max_size_px = 6.0;
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)

@@ -36,9 +36,11 @@ const Frame& F() {
   return f;
 }
 
+// Argument: 1 with the split of two grains' streaks (the default), 0 without.
 void BM_DetectGrains1Mpx(benchmark::State& state) {
   DetectorOptions o;
   o.spot_sigma_px = 1.3;
+  if (state.range(0) == 0) o.split_streak_f = 0;
   size_t n = 0;
   for (auto _ : state) n = DetectGrains(F().image, F().background, 0, o).size();
   state.counters["detections"] = static_cast<double>(n);
@@ -46,7 +48,7 @@ void BM_DetectGrains1Mpx(benchmark::State& state) {
   state.counters["frames_per_s"] =
       benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_DetectGrains1Mpx)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectGrains1Mpx)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 void BM_Link(benchmark::State& state) {
   // 300 ballistic grains per frame for 200 frames (60 000 detections), re-spawned when they

@@ -167,6 +167,134 @@ TEST(DetectorTest, ParallelStreaksSideBySideAreBothDetected) {
   }
 }
 
+// Pairs of grains flying side by side, their streaks `gap_px` apart across their length (closer
+// than the window, so the smoothed image has one maximum) or crossing at `cross_deg`, at SNR 20-60
+// of the streak's peak (as above): how many of the 2 x `pairs` streaks are found within 0.5 px,
+// and the worst length (relative) and angle (degrees) error among those found. `split` off: the
+// fit of one streak over both.
+struct PairResult {
+  int streaks = 0, found = 0, detections = 0;
+  double worst_len = 0, worst_angle = 0;
+};
+PairResult RunStreakPairs(double gap_px, double cross_deg, bool split, uint64_t seed) {
+  SceneOptions o = StreakScene(true);
+  o.noise.snr = 160;
+  o.seed = seed;
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  DetectorOptions d;
+  d.spot_sigma_px = 1.3;
+  if (!split) d.split_streak_f = 0;
+  PairResult res;
+  for (int f = 0; f < 4; ++f) {
+    std::vector<Grain> grains;
+    std::vector<std::array<double, 4>> truth;
+    for (int k = 0; k < 25; ++k) {
+      const double x = 40 + 75 * (k % 5) + u(rng), y = 40 + 75 * (k / 5) + u(rng);
+      const double ang = -60 + 120 * u(rng), len1 = 14 + 8 * u(rng), len2 = 14 + 8 * u(rng);
+      const double a = ang * M_PI / 180;
+      // Centres offset by half the gap either side across the axis, and a little along it.
+      const double along = 2 * (u(rng) - 0.5);
+      const double x2 = x - gap_px * std::sin(a) + along * std::cos(a);
+      const double y2 = y + gap_px * std::cos(a) + along * std::sin(a);
+      grains.push_back(StreakGrain(o, x, y, len1, ang));
+      grains.push_back(StreakGrain(o, x2, y2, len2, ang + cross_deg));
+      truth.push_back({x, y, len1, ang});
+      truth.push_back({x2, y2, len2, ang + cross_deg});
+    }
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    const auto dets = DetectGrains(frame, r.background(), f, d);
+    res.detections += static_cast<int>(dets.size());
+    for (const auto& [x, y, len, ang] : truth) {
+      ++res.streaks;
+      const Detection* best = nullptr;
+      for (const Detection& det : dets) {
+        if (std::hypot(det.x - x, det.y - y) < 0.5 &&
+            (!best || std::hypot(det.x - x, det.y - y) < std::hypot(best->x - x, best->y - y))) {
+          best = &det;
+        }
+      }
+      if (!best) continue;
+      ++res.found;
+      res.worst_len = std::max(res.worst_len, std::fabs(best->streak_length / len - 1));
+      double dang = std::fmod(std::fabs(best->streak_angle - ang), 180.0);
+      res.worst_angle = std::max(res.worst_angle, std::min(dang, 180 - dang));
+    }
+  }
+  return res;
+}
+
+// Streaks side by side, 2.5-6 px apart across their length (at 20 um/px, 0.2-0.5 grain
+// diameters: grains flying together). Closer than the window, the smoothed image has one ridge
+// (round in the window, or with several maxima along it); farther, maxima alternate between the
+// two ridges and are found separate, and their Voronoi cells cut across both streaks. Both
+// streaks are found, each centre within 0.5 px for at least 95 % of them, length within 5 % and
+// angle within 2 degrees. Without the split, 0-43 % are (the single streak fitted over both, or
+// pieces of them).
+TEST(DetectorTest, SideBySideStreaksAreSplit) {
+  for (double gap : {2.5, 3.5, 4.5, 6.0}) {
+    const PairResult on = RunStreakPairs(gap, 0, true, 21);
+    const PairResult off = RunStreakPairs(gap, 0, false, 21);
+    std::printf(
+        "side by side %.1f px: split finds %d of %d (%d detections; worst length %.2f %%, angle "
+        "%.2f deg), without %d\n",
+        gap, on.found, on.streaks, on.detections, 100 * on.worst_len, on.worst_angle, off.found);
+    EXPECT_GE(on.found, 0.95 * on.streaks) << gap;
+    EXPECT_LE(on.detections, on.streaks + 4) << gap;
+    EXPECT_LT(on.worst_len, 0.05) << gap;
+    EXPECT_LT(on.worst_angle, 2.0) << gap;
+    EXPECT_LT(off.found, 0.5 * off.streaks) << gap;
+  }
+}
+
+// Two streaks crossing at 30 and 45 degrees, their centres 2 px apart (one maximum where they
+// cross): split too (at least 95 % and 85 % of them found within 0.5 px; 100 % and 90.5 %
+// measured), and the two never suppress each other although each centre lies on the other's
+// image. Without the split only one of each pair is found.
+TEST(DetectorTest, CrossingStreaksAreSplit) {
+  for (const auto& [cross, min_found] : {std::pair{30.0, 0.95}, std::pair{45.0, 0.85}}) {
+    const PairResult on = RunStreakPairs(2.0, cross, true, 22);
+    const PairResult off = RunStreakPairs(2.0, cross, false, 22);
+    std::printf(
+        "crossing at %.0f deg: split finds %d of %d (worst length %.2f %%, angle %.2f deg), "
+        "without %d\n",
+        cross, on.found, on.streaks, 100 * on.worst_len, on.worst_angle, off.found);
+    EXPECT_GE(on.found, min_found * on.streaks) << cross;
+    EXPECT_LT(on.worst_len, 0.05) << cross;
+    EXPECT_LT(on.worst_angle, 2.0) << cross;
+    EXPECT_LE(off.found, 0.5 * off.streaks) << cross;
+  }
+}
+
+// Single streaks are not split: on 216 streaks 8-24 px long at SNR 20-60, one detection each.
+TEST(DetectorTest, SingleStreaksAreNotSplit) {
+  SceneOptions o = StreakScene(true);
+  o.noise.snr = 160;
+  o.seed = 23;
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0, 1);
+  DetectorOptions d;
+  d.spot_sigma_px = 1.3;
+  int streaks = 0, detections = 0;
+  for (int f = 0; f < 6; ++f) {
+    std::vector<Grain> grains;
+    for (int k = 0; k < 36; ++k) {
+      grains.push_back(StreakGrain(o, 40 + 60 * (k % 6) + u(rng), 40 + 60 * (k / 6) + u(rng),
+                                   8 + 16 * u(rng), -90 + 180 * u(rng)));
+    }
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    streaks += static_cast<int>(grains.size());
+    detections += static_cast<int>(DetectGrains(frame, r.background(), f, d).size());
+  }
+  EXPECT_EQ(detections, streaks);
+}
+
 // Dim streaks (peak ~5 noise sigmas of the raw image; 16 px long): measured as streaks, not as
 // round spots on one part of them, whose centres would lie up to half a length off. Centre
 // within 1.5 px (the evaluation's match radius) for at least 90 % of them, and a length within
@@ -248,6 +376,7 @@ TEST(DetectorTest, TouchingGrainsAreSplit) {
     DetectorOptions o;
     o.spot_sigma_px = sig;
     o.split_saddle = split;
+    o.split_streak_f = split > 0 ? o.split_streak_f : 0;  // no split of any kind
     double best = 1e9;
     for (const Detection& d : DetectGrains(img, bg, 0, o)) {
       best = std::min(best, std::hypot(d.x - sx[1], d.y - sy[1]));

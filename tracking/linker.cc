@@ -119,6 +119,10 @@ core::Status LinkerOptions::Validate() const {
   if (!(backward_sigma >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.backward_sigma must be >= 0");
   }
+  if (!(streak_prior_rel >= 0) || !(streak_prior_min_px >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "link.streak_prior_rel and link.streak_prior_min_px must be >= 0");
+  }
   if (max_component < 2) {
     return core::Fail(ErrorCode::kInvalidArgument, "link.max_component must be >= 2");
   }
@@ -181,6 +185,25 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
   const int k = frame - t.last_frame;
   const TrackPoint& a = pts.back();
   if (pts.size() == 1) {
+    const double prior = std::hypot(prior_dx_, prior_dy_);
+    if (o_.streak_prior_rel > 0 && o_.exposure_frames > 0 &&
+        a.streak_length >= o_.streak_prior_min_px && prior > 0) {
+      const double th = a.streak_angle * M_PI / 180;
+      double ux = std::cos(th), uy = std::sin(th);
+      const double along = (ux * prior_dx_ + uy * prior_dy_) / prior;
+      if (std::fabs(along) >= 0.5) {  // within 60 degrees of the mean flow: the sign is known
+        if (along < 0) {
+          ux = -ux;
+          uy = -uy;
+        }
+        const double step = a.streak_length / o_.exposure_frames;  // px per frame
+        *px = a.x + ux * step * k;
+        *py = a.y + uy * step * k + 0.5 * o_.gravity_px * k * k;
+        *gate = std::min(o_.new_track_radius_px, o_.search_radius_px + o_.streak_prior_rel * step) +
+                o_.gap_radius_growth_px * (k - 1);
+        return;
+      }
+    }
     *px = a.x + prior_dx_ * k;
     *py = a.y + prior_dy_ * k;
     *gate = o_.new_track_radius_px + o_.gap_radius_growth_px * (k - 1);
@@ -416,7 +439,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         t.innovation2 += a * (e2 - t.innovation2);
         ++t.innovations;
       }
-      t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length});
+      t.track.points.push_back(
+          {frame, j, dets[j].x, dets[j].y, dets[j].streak_length, dets[j].streak_angle});
       t.last_frame = frame;
       next.push_back(std::move(t));
     } else if (frame - t.last_frame > o_.max_gap) {
@@ -429,7 +453,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     if (det_to_track[j] >= 0) continue;
     Live t;
     t.track.id = next_id_++;
-    t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length});
+    t.track.points.push_back(
+        {frame, j, dets[j].x, dets[j].y, dets[j].streak_length, dets[j].streak_angle});
     t.last_frame = frame;
     ++stats_.tracks_started;
     next.push_back(std::move(t));

@@ -52,6 +52,15 @@ struct LinkerOptions {
   double streak_excess_rel = 0.2;
   double end_streak_excess_px = 2;
   double end_streak_excess_rel = 0.1;
+  // Streak prior of one-point tracks: a detection drawn as a streak of length L at angle theta
+  // gives its own displacement per frame, L / exposure_frames along theta, with the sign
+  // nearer the mean-flow prior. A one-point track then predicts from it with the gate
+  // search_radius_px + streak_prior_rel x the displacement (at most new_track_radius_px), when
+  // the streak is at least streak_prior_min_px long and its axis lies within 60 degrees of the
+  // mean-flow prior (otherwise the sign is not known: the mean-flow prior and its wide gate).
+  // Needs exposure_frames > 0; streak_prior_rel 0: off.
+  double streak_prior_rel = 0.15;
+  double streak_prior_min_px = 4;
   bool established_first = false;  // assign tracks with >= 2 points before one-point tracks
   // Costs of the assignment: (distance / gate)^2 per link and 1 per track left unlinked or
   // detection starting a track (default), or distance^2 and gate^2 (false). With the latter a
@@ -82,6 +91,7 @@ struct TrackPoint {
   int detection;  // index into the detections of that frame (as passed to AddFrame)
   double x, y;
   double streak_length = 0;  // px, the detection's
+  double streak_angle = 0;   // degrees, the detection's (image axes: x right, y down)
 };
 
 struct Track {

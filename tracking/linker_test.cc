@@ -404,6 +404,47 @@ TEST(LinkerTest, StreakLengthMustFitTheTracksSpeed) {
   EXPECT_EQ(off.second, 0);
 }
 
+// Two grains start side by side in frame 0: A fast (20 px/frame, drawing a 10 px streak in half
+// a frame's exposure), B slow (5 px/frame, a 2.5 px image: no streak prior). Around the
+// mean-flow prior (12 px/frame) neither first link is made (the cheaper assignment would swap
+// them, and the swapped streak lengths do not fit the speeds), so both tracks lose frame 0; A's
+// own streak predicts it where it is, and both tracks are whole.
+TEST(LinkerTest, OnePointTracksPredictFromTheirOwnStreak) {
+  auto track_lengths = [](double streak_prior_rel) {
+    LinkerOptions o;
+    o.prior_dx_px = 12;
+    o.exposure_frames = 0.5;
+    o.streak_prior_rel = streak_prior_rel;
+    Linker linker(o);
+    for (int f = 0; f < 6; ++f) {
+      Detection a, b;
+      a.frame = b.frame = f;
+      a.x = 10 + 20.0 * f;
+      a.y = 50;
+      a.streak_length = 10;
+      a.streak_angle = 0;
+      b.x = 12 + 5.0 * f;
+      b.y = 53;
+      b.streak_length = 2.5;
+      linker.AddFrame(f, {a, b});
+    }
+    linker.Finish();
+    // Points of the tracks starting on A's and on B's image in frame 0 that keep their grain (0:
+    // none).
+    std::pair<size_t, size_t> n{0, 0};
+    for (const Track& t : linker.TakeFinished()) {
+      if (t.points[0].frame != 0) continue;
+      const int grain = t.points[0].detection;
+      bool pure = true;
+      for (const TrackPoint& p : t.points) pure = pure && p.detection == grain;
+      if (pure) (grain == 0 ? n.first : n.second) = t.points.size();
+    }
+    return n;
+  };
+  EXPECT_EQ(track_lengths(0.15), std::make_pair(size_t{6}, size_t{6}));
+  EXPECT_EQ(track_lengths(0), std::make_pair(size_t{0}, size_t{0}));  // frame 0 in neither
+}
+
 // The last two links have no three points after them for the backward prediction: a track whose
 // last point (or last two) is a neighbour's image inside the forward gate ends before it.
 TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {

@@ -77,6 +77,42 @@ struct StreakPixel {
   double v;     // image value
 };
 
+// One streak's constants (its width s and angle theta) and its value and derivatives at a pixel:
+// the shared part of the streak costs below.
+struct StreakShape {
+  double s, ct, st, inv2s2, is2, isq2s, k;
+  StreakShape(double sigma, double theta)
+      : s(std::max(sigma, 0.05)),
+        ct(std::cos(theta)),
+        st(std::sin(theta)),
+        inv2s2(1.0 / (2 * s * s)),
+        is2(1.0 / (s * s)),
+        isq2s(1.0 / (M_SQRT2 * s)),
+        k(1.0 / (std::sqrt(2 * M_PI) * s)) {}  // d erf((l +- L/2)/(sqrt2 s))/dl / 2
+  // The streak A g hh centred on (x0, y0) at pixel e: returns its value; with `d` non-null, also
+  // its derivatives with respect to (x0, y0, A, s, L, theta) in d[0..5].
+  double Eval(const StreakPixel& e, double x0, double y0, double a, double len, double* d) const {
+    const double dx = e.x - x0, dy = e.y - y0;
+    const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
+    const double g = std::exp(-q * q * inv2s2);
+    const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
+    const double hh = 0.5 * (std::erf(ap) - std::erf(am));
+    if (d) {
+      const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
+      const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
+      const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
+      const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;
+      d[0] = a * (dg_dq * st * hh - g * dh_dl * ct);
+      d[1] = a * (-dg_dq * ct * hh - g * dh_dl * st);
+      d[2] = g * hh;
+      d[3] = a * (dg_ds * hh + g * dh_ds);
+      d[4] = a * g * dh_dlen;
+      d[5] = a * (-dg_dq * l * hh + g * dh_dl * q);
+    }
+    return a * g * hh;
+  }
+};
+
 struct GaussianStreakCost {
   using Scalar = double;
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 7 };
@@ -84,31 +120,48 @@ struct GaussianStreakCost {
   const std::vector<StreakPixel>* px;
   int NumResiduals() const { return static_cast<int>(px->size()); }
   bool operator()(const double* p, double* residuals, double* jacobian) const {
-    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), len = p[4], b = p[6];
-    const double ct = std::cos(p[5]), st = std::sin(p[5]);
-    const double inv2s2 = 1.0 / (2 * s * s), is2 = 1.0 / (s * s), isq2s = 1.0 / (M_SQRT2 * s);
-    const double k = 1.0 / (std::sqrt(2 * M_PI) * s);  // d erf((l +- L/2)/(sqrt2 s))/dl / 2
+    const StreakShape shape(p[3], p[5]);
     const int n = NumResiduals();
+    double d[6];
     for (int i = 0; i < n; ++i) {
       const StreakPixel& e = (*px)[i];
-      const double dx = e.x - x0, dy = e.y - y0;
-      const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
-      const double g = std::exp(-q * q * inv2s2);
-      const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
-      const double hh = 0.5 * (std::erf(ap) - std::erf(am));
-      residuals[i] = a * g * hh + b - e.v;
+      residuals[i] = shape.Eval(e, p[0], p[1], p[2], p[4], jacobian ? d : nullptr) + p[6] - e.v;
       if (jacobian) {
-        const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
-        const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
-        const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
-        const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;
-        jacobian[i] = a * (dg_dq * st * hh - g * dh_dl * ct);
-        jacobian[n + i] = a * (-dg_dq * ct * hh - g * dh_dl * st);
-        jacobian[2 * n + i] = g * hh;
-        jacobian[3 * n + i] = a * (dg_ds * hh + g * dh_ds);
-        jacobian[4 * n + i] = a * g * dh_dlen;
-        jacobian[5 * n + i] = a * (-dg_dq * l * hh + g * dh_dl * q);
+        for (int q = 0; q < 6; ++q) jacobian[q * n + i] = d[q];
         jacobian[6 * n + i] = 1;
+      }
+    }
+    return true;
+  }
+};
+
+// Two Gaussian streaks of one width s over a common background b (two grains whose images
+// overlap): p = (x1, y1, A1, L1, theta1, x2, y2, A2, L2, theta2, s, b). Analytic Jacobian,
+// column-major.
+struct GaussianStreakPairCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 12 };
+  explicit GaussianStreakPairCost(const std::vector<StreakPixel>* pixels) : px(pixels) {}
+  const std::vector<StreakPixel>* px;
+  int NumResiduals() const { return static_cast<int>(px->size()); }
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
+    const StreakShape one(p[10], p[4]), two(p[10], p[9]);
+    const int n = NumResiduals();
+    double d1[6], d2[6];
+    for (int i = 0; i < n; ++i) {
+      const StreakPixel& e = (*px)[i];
+      residuals[i] = one.Eval(e, p[0], p[1], p[2], p[3], jacobian ? d1 : nullptr) +
+                     two.Eval(e, p[5], p[6], p[7], p[8], jacobian ? d2 : nullptr) + p[11] - e.v;
+      if (jacobian) {
+        // (x0, y0, A, s, L, theta) of each streak into its columns; s is shared.
+        const int col[6] = {0, 1, 2, 10, 3, 4};
+        for (int q = 0; q < 6; ++q) {
+          if (q == 3) continue;
+          jacobian[col[q] * n + i] = d1[q];
+          jacobian[(col[q] + 5) * n + i] = d2[q];
+        }
+        jacobian[10 * n + i] = d1[3] + d2[3];
+        jacobian[11 * n + i] = 1;
       }
     }
     return true;

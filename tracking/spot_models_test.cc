@@ -54,6 +54,25 @@ TEST(SpotModelsTest, StreakJacobianIsTheDerivative) {
   }
 }
 
+// The pair model is the sum of two single streaks of the same width over one background, and
+// its Jacobian is the derivative.
+TEST(SpotModelsTest, StreakPairIsTwoStreaksAndItsJacobianIsTheDerivative) {
+  const std::vector<StreakPixel> px = Pixels(31, 31, 0.1);
+  const std::vector<double> p = {12.2, 14.1, 0.5, 9.0, -0.1, 19.6, 17.3, 0.8, 6.5, 0.3, 1.4, 0.02};
+  ExpectJacobianMatchesDifferences(GaussianStreakPairCost(&px), p, 1e-7);
+  std::vector<double> r(px.size()), r1(px.size()), r2(px.size());
+  const double one[7] = {p[0], p[1], p[2], p[10], p[3], p[4], p[11]};
+  const double two[7] = {p[5], p[6], p[7], p[10], p[8], p[9], 0.0};
+  ASSERT_TRUE(GaussianStreakPairCost(&px)(p.data(), r.data(), nullptr));
+  ASSERT_TRUE(GaussianStreakCost(&px)(one, r1.data(), nullptr));
+  ASSERT_TRUE(GaussianStreakCost(&px)(two, r2.data(), nullptr));
+  double worst = 0;
+  for (size_t i = 0; i < px.size(); ++i) {  // (m1 + b - v) + (m2 - v) + v = m1 + m2 + b - v
+    worst = std::max(worst, std::fabs(r[i] - (r1[i] + r2[i] + px[i].v)));
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
 // The streak model against its definition: a spot integrated along the segment (numerically,
 // 4000 points), and its long-streak peak A + b at the centre.
 TEST(SpotModelsTest, StreakIsTheIntegratedSpot) {
