@@ -45,10 +45,11 @@ double Fit(const Cost& cost, double scale, double rel_tol, int iterations, doubl
 // fit left 1/2 RSS `cost1`: fits two streaks (GaussianStreakPairCost) started from the moments
 // of the pixels on either side of the single streak's centre (across and along its axis), and keeps
 // them in out[0..1] (with `det`'s other fields) when they lower the residual significantly (F
-// statistic of the 5 extra parameters above o.split_streak_f) and are two distinct streaks
-// (DetectorOptions).
+// statistic of the 5 extra parameters above o.split_streak_f), leave at most
+// o.split_streak_chi2 x `noise2` per pixel, and are two distinct streaks (DetectorOptions).
 bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double cost1,
-                 const DetectorOptions& o, int radius, const Detection& det, Detection* out) {
+                 double noise2, const DetectorOptions& o, int radius, const Detection& det,
+                 Detection* out) {
   const int n = static_cast<int>(pixels.size());
   if (n <= 12) return false;
   const double ct = std::cos(q[5]), st = std::sin(q[5]);
@@ -98,7 +99,7 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
     // Across: the single fit's width spans both grains; start from the expected spot width.
     t[10] = start == 0 ? std::min(q[3], o.spot_sigma_px) : q[3];
     t[11] = q[6];
-    const double c = Fit(GaussianStreakPairCost(&pixels), data2, 1e-5, 40, t);
+    const double c = Fit(GaussianStreakPairCost(&pixels), data2, 1e-5, 20, t);
     if (std::isfinite(c) && c < cost2) {
       cost2 = c;
       std::copy(t, t + 12, p);
@@ -107,6 +108,11 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
   if (!std::isfinite(cost2) || !(cost2 > 0)) return false;
   const double f = ((cost1 - cost2) / 5) / (cost2 / (n - 12));
   if (!(f > o.split_streak_f)) return false;
+  // ... and explain the image: a pair that still leaves more than split_streak_chi2 x the noise is
+  // not two grains' streaks (a third grain, a wrong start), and its positions are not to be
+  // trusted (kept, it raised the rms vz error of a 10 000-frame fine-sand recording from 1.67 to
+  // 2.41 % of sd(vz); rejected, 1.62 %).
+  if (!(2 * cost2 <= o.split_streak_chi2 * n * noise2)) return false;
   const double s = p[10];
   if (!(s > 0.2 && s < 3 * radius) || !(p[2] > 0) || !(p[7] > 0)) return false;
   const double reach = 0.5 * std::fabs(q[4]) + 1.5 * s + 1;
@@ -553,8 +559,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       if (o.split_streak_f > 0 && used > 24 && bad_fit) {
         const double q_moments[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
         Detection pair[2];
-        if (SplitStreak(pixels, sane ? q : q_moments, sane ? final_cost : 0.5 * data2, o, radius,
-                        det, pair)) {
+        if (SplitStreak(pixels, sane ? q : q_moments, sane ? final_cost : 0.5 * data2, floor2, o,
+                        radius, det, pair)) {
           int kept_pair = 0;
           bool owned = true;  // both centres on this candidate's pixels, not a neighbour's
           for (Detection& e : pair) {
@@ -602,10 +608,20 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     // with separate neighbours). There the split of two streaks measured over the whole image
     // replaces the detection. (A streak without separate neighbours has had its split tried on
     // the same pixels; round grains touching are split well by their Voronoi cells, and
-    // retrying them tripled the detector's time on the benchmark frame.)
+    // retrying them, or streaks whose separate neighbours lie beyond their ends, made the
+    // detector 2.6x slower on the benchmark frame instead of 1.5x.)
     const bool round = count[k] == 0 || refined[k][0].streak_length == 0;
-    if (((poor && round) || (!round && !separate[k].empty())) && count[k] <= 1 &&
-        o.split_streak_f > 0) {
+    bool beside = false;  // a separate neighbour beside the streak, not beyond its ends
+    if (!round) {
+      const Detection& d = refined[k][0];
+      const double th = d.streak_angle * M_PI / 180, ct = std::cos(th), st = std::sin(th);
+      for (int q : separate[k]) {
+        const double dx = candidates[q].second - d.x, dy = candidates[q].first - d.y;
+        beside = beside || (std::fabs(dx * ct + dy * st) < 0.5 * d.streak_length &&
+                            std::fabs(-dx * st + dy * ct) > 1.5 * d.sigma_fit);
+      }
+    }
+    if (((poor && round) || beside) && count[k] <= 1 && o.split_streak_f > 0) {
       std::array<Detection, 2> pair;
       if (refine(static_cast<int>(k), pair.data(), false, true, nullptr) == 2) {
         refined[k] = pair;

@@ -40,10 +40,13 @@ struct DetectorOptions {
   double streak_ecc = 0.3;
   double min_streak_sigmas = 2.0;
   // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
-  // more than split_streak_chi2 x the noise variance per pixel, a fit of two streaks is tried
-  // and kept when it lowers the residual significantly (F statistic above split_streak_f) and
-  // the two streaks are distinct (not one streak cut in two: axes more than 15 degrees apart or
-  // a centre more than 1.5 widths off the other's axis). split_streak_f 0: never.
+  // more than split_streak_chi2 x the noise variance per pixel (the raw image's noise plus 1 %
+  // of the peak for the model's own mismatch), or a round fit is poor, a fit of two streaks
+  // with a shared width is tried. It is kept when it lowers the residual significantly (F
+  // statistic of its 5 extra parameters above split_streak_f), leaves at most split_streak_chi2
+  // x the noise itself, and the two streaks are distinct (not one streak cut in two: axes more
+  // than 15 degrees apart or a centre more than 1.5 widths off the other's axis).
+  // split_streak_f 0: never.
   double split_streak_chi2 = 1.5;
   double split_streak_f = 20;
   double min_mass = 0;  // filters (full-scale units * px^2)
