@@ -21,6 +21,20 @@ double Median(std::vector<float>& v) {
   return v[mid];
 }
 
+// Robust noise of `img` (CV_32F) from every `stride`-th pixel of every `stride`-th row: 1.4826 x
+// the median absolute deviation (at least 1e-6); the median itself in *median. `sample` is a
+// reused buffer.
+double MadNoise(const cv::Mat& img, int stride, std::vector<float>* sample, double* median) {
+  sample->clear();
+  for (int r = 0; r < img.rows; r += stride) {
+    const float* p = img.ptr<float>(r);
+    for (int c = 0; c < img.cols; c += stride) sample->push_back(p[c]);
+  }
+  *median = Median(*sample);
+  for (float& v : *sample) v = std::fabs(v - static_cast<float>(*median));
+  return std::max(1.4826 * Median(*sample), 1e-6);
+}
+
 // Fits the cost's parameters p in place (Levenberg-Marquardt, at most `iterations` steps) until
 // the cost changes by less than `rel_tol` x `scale` (the sum of squared pixel values:
 // TinySolver's function tolerance is absolute); returns the final cost 1/2 sum r^2, NaN when the
@@ -216,26 +230,14 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   // each direction, sparser on large frames so that ~16 000 values are sorted (the MAD's
   // relative standard error is then ~1 %).
   std::vector<float>& sample = ws.sample;
-  sample.clear();
   const int stride =
       std::max(4, static_cast<int>(std::sqrt(static_cast<double>(smooth.total()) / 16384)));
-  for (int r = 0; r < smooth.rows; r += stride) {
-    const float* p = smooth.ptr<float>(r);
-    for (int c = 0; c < smooth.cols; c += stride) sample.push_back(p[c]);
-  }
-  const double med = Median(sample);
-  for (float& v : sample) v = std::fabs(v - static_cast<float>(med));
-  const double sigma_n = std::max(1.4826 * Median(sample), 1e-6);
+  double med = 0;
+  const double sigma_n = MadNoise(smooth, stride, &sample, &med);
   if (noise_out) *noise_out = {med, sigma_n};
-  // Noise of the unsmoothed image (MAD on the same subsample), for the fits' residuals.
-  sample.clear();
-  for (int r = 0; r < sub.rows; r += stride) {
-    const float* p = sub.ptr<float>(r);
-    for (int c = 0; c < sub.cols; c += stride) sample.push_back(p[c]);
-  }
-  const double med_raw = Median(sample);
-  for (float& v : sample) v = std::fabs(v - static_cast<float>(med_raw));
-  const double sigma_raw = std::max(1.4826 * Median(sample), 1e-6);
+  // Noise of the unsmoothed image (on the same subsample), for the fits' residuals.
+  double med_raw = 0;
+  const double sigma_raw = MadNoise(sub, stride, &sample, &med_raw);
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
