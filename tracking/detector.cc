@@ -22,16 +22,17 @@ double Median(std::vector<float>& v) {
 }
 
 // Robust noise of `img` (CV_32F) from every `stride`-th pixel of every `stride`-th row: 1.4826 x
-// the median absolute deviation (at least 1e-6); the median itself in *median. `sample` is a
-// reused buffer.
+// the median absolute deviation (at least 1e-6); the median itself in *median if given.
+// `sample` is a reused buffer.
 double MadNoise(const cv::Mat& img, int stride, std::vector<float>* sample, double* median) {
   sample->clear();
   for (int r = 0; r < img.rows; r += stride) {
     const float* p = img.ptr<float>(r);
     for (int c = 0; c < img.cols; c += stride) sample->push_back(p[c]);
   }
-  *median = Median(*sample);
-  for (float& v : *sample) v = std::fabs(v - static_cast<float>(*median));
+  const double med = Median(*sample);
+  if (median) *median = med;
+  for (float& v : *sample) v = std::fabs(v - static_cast<float>(med));
   return std::max(1.4826 * Median(*sample), 1e-6);
 }
 
@@ -236,8 +237,10 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   const double sigma_n = MadNoise(smooth, stride, &sample, &med);
   if (noise_out) *noise_out = {med, sigma_n};
   // Noise of the unsmoothed image (on the same subsample), for the fits' residuals.
-  double med_raw = 0;
-  const double sigma_raw = MadNoise(sub, stride, &sample, &med_raw);
+  const double sigma_raw = MadNoise(sub, stride, &sample, nullptr);
+  // Residual variance per pixel a fit of peak `a` is held to: the raw image's noise, and 1 % of
+  // the peak for the model's own mismatch (a camera's spot is not exactly Gaussian).
+  auto fit_noise2 = [&](double a) { return sigma_raw * sigma_raw + 1e-4 * a * a; };
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
@@ -495,8 +498,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       // Poor: the fit failed, is much wider than a grain, or leaves more than split_streak_chi2
       // x the noise (as for streaks below): perhaps a piece of two streaks side by side.
       if (poor && (!sane || p[3] > 1.5 * o.spot_sigma_px ||
-                   2 * final_cost >
-                       o.split_streak_chi2 * used * (sigma_raw * sigma_raw + 1e-4 * p[2] * p[2]))) {
+                   2 * final_cost > o.split_streak_chi2 * used * fit_noise2(p[2]))) {
         *poor = true;
       }
       if (sane) {
@@ -551,11 +553,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
       // Two grains' streaks? Where the single streak fits badly: its residual above
-      // split_streak_chi2 x the noise (the raw image's, and 1 % of the peak for the model's own
-      // mismatch: a camera's spot is not exactly Gaussian), or its fit failed (two ridges side
+      // split_streak_chi2 x fit_noise2, or its fit failed (two ridges side
       // by side, with a valley along the moments' axis; then compared with no grain at all).
-      const double a_ref = sane ? q[2] : std::max(peak, 1e-6);
-      const double floor2 = sigma_raw * sigma_raw + 1e-4 * a_ref * a_ref;
+      const double floor2 = fit_noise2(sane ? q[2] : std::max(peak, 1e-6));
       const bool bad_fit = !sane || 2 * final_cost > o.split_streak_chi2 * used * floor2;
       if (poor && bad_fit) *poor = true;
       if (o.split_streak_f > 0 && used > 24 && bad_fit) {
@@ -609,9 +609,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     // two ridges, found separate (their Voronoi cells then cut across both streaks: a streak
     // with separate neighbours). There the split of two streaks measured over the whole image
     // replaces the detection. (A streak without separate neighbours has had its split tried on
-    // the same pixels; round grains touching are split well by their Voronoi cells, and
-    // retrying them, or streaks whose separate neighbours lie beyond their ends, made the
-    // detector 2.6x slower on the benchmark frame instead of 1.5x.)
+    // the same pixels; round grains touching are split well by their Voronoi cells. Retrying
+    // them, or streaks whose separate neighbours lie beyond their ends, cost the benchmark
+    // frame 1.5x more detector time and found no more streaks in the tests.)
     const bool round = count[k] == 0 || refined[k][0].streak_length == 0;
     bool beside = false;  // a separate neighbour beside the streak, not beyond its ends
     if (!round) {
