@@ -1,11 +1,11 @@
 # splash_sim: the 2D DEM + 1D mixing-length fluid (docs/model.md). So far: units, drag law,
 # contact law and the quasi-steady fluid column, each pinned by analytic tests.
-add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc dem_system.cc drag.cc
+add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc contact_batch.cc dem_system.cc drag.cc
   dem_figures.cc dem_output.cc energy_balance.cc fluid_column.cc fluid_coupling.cc plane_stress.cc run_case.cc
   steady_state.cc sweep.cc threshold.cc transport_run.cc)
 target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
-splash_add_module_test(sim contact_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc
+splash_add_module_test(sim contact_test.cc contact_batch_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc
   energy_balance_test.cc fluid_coupling_test.cc sweep_test.cc threshold_test.cc
   transport_run_test.cc)
 splash_add_validation_test(sim energy_closure_study sim_validation.cc)

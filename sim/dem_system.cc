@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include "core/check.h"
+#include "sim/contact_batch.h"
 #include "sim/units.h"
 
 namespace splash::sim {
@@ -282,7 +283,8 @@ void DemSystem::BuildNeighbourList() {
   pi_.swap(new_i);
   pj_.swap(new_j);
   spring_.swap(new_spring);
-  pair_out_.resize(pi_.size());
+  for (auto* v : {&pair_fx_, &pair_fz_, &pair_ti_, &pair_tj_, &pair_overlap_, &pair_rx_, &pair_rz_})
+    v->assign(pi_.size(), 0.0);
   if (o_.contact.damping_alpha > 0) {  // per-pair damping alpha sqrt(m_eff k_n), fixed per pair
     pair_nu_.resize(pi_.size());
     for (size_t k = 0; k < pi_.size(); ++k) {
@@ -291,8 +293,6 @@ void DemSystem::BuildNeighbourList() {
       pair_nu_[k] = o_.contact.damping_alpha * std::sqrt(meff * o_.contact.k_n);
     }
   }
-  pair_force_.resize(pi_.size());
-  pair_r_.resize(pi_.size());
   x_ref_.resize(n);
   z_ref_.resize(n);
   for (size_t i = 0; i < n; ++i) {
@@ -341,82 +341,60 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
   };
   const long np = static_cast<long>(pi_.size());
   const double L = o_.length_x;
-  const ContactOptions& co = o_.contact;
-  const bool alpha = co.damping_alpha > 0;
-  const bool observe = record_contacts_;  // keep every pair's result
-  // The pair loop reads the particles and writes the pair slots through local restrict
-  // pointers: through `this`, every store reloaded the members.
-  const Particle* __restrict const P = p_.data();
+  // Every listed pair's force, branch-free and vectorised (sim/contact_batch.h), into the pair
+  // slots; then each particle's sum in pair order.
+  const ContactBatchInput in{p_.data(),
+                             pi_.data(),
+                             pj_.data(),
+                             o_.contact.damping_alpha > 0 ? pair_nu_.data() : nullptr,
+                             spring_.data(),
+                             L,
+                             dt_,
+                             o_.contact};
+  const ContactBatchOutput out{pair_fx_.data(),
+                               pair_fz_.data(),
+                               pair_ti_.data(),
+                               pair_tj_.data(),
+                               pair_overlap_.data(),
+                               record_contacts_ ? pair_rx_.data() : nullptr,
+                               record_contacts_ ? pair_rz_.data() : nullptr};
   const int32_t* __restrict const PI = pi_.data();
   const int32_t* __restrict const PJ = pj_.data();
-  Vec2* __restrict const spring = spring_.data();
-  const double* __restrict const pair_nu = pair_nu_.data();
-  ContactForce* __restrict const pair_force = pair_force_.data();
-  Vec2* __restrict const pair_r = pair_r_.data();
-  const double dt = dt_;
-  // Contact force of pair k into `cf`; false (and the spring reset) when the pair does not touch.
-  auto contact = [ =, &co ](long k, ContactForce* cf) __attribute__((always_inline))->bool {
-    const Particle& a = P[PI[k]];
-    const Particle& b = P[PJ[k]];
-    double rx = a.x - b.x;
-    if (rx > 0.5 * L) rx -= L;
-    if (rx < -0.5 * L) rx += L;
-    const double rz = a.z - b.z;
-    const double ra = 0.5 * a.d, rb = 0.5 * b.d;
-    const double d2 = rx * rx + rz * rz;
-    if (d2 >= (ra + rb) * (ra + rb) || d2 == 0) {
-      spring[k] = {};
-      if (observe) pair_force[k].overlap = 0;
-      return false;
-    }
-    *cf = ContactKernel({{a.vx, a.vz}, a.omega, ra}, {{b.vx, b.vz}, b.omega, rb}, {rx, rz},
-                        std::sqrt(d2), co, alpha ? pair_nu[k] : co.nu_n, dt, &spring[k]);
-    if (observe) {
-      pair_r[k] = {rx, rz};
-      pair_force[k] = *cf;
-    }
-    return true;
-  };
+  const double* __restrict const FX = pair_fx_.data();
+  const double* __restrict const FZ = pair_fz_.data();
+  const double* __restrict const TI = pair_ti_.data();
+  const double* __restrict const TJ = pair_tj_.data();
   double max_overlap = 0;
   if (nt == 1) {
     // Serial: scatter each pair's force at once, in pair order. A particle's sum is then
     // accumulated in the same order as the parallel gather below, so the results are the same
-    // bit for bit (pairs out of contact add exact zeros there, which change no sum here).
+    // bit for bit.
     for (long i = 0; i < n; ++i) body(i);
     for (long i = 0; i < n; ++i) start(i);
+    max_overlap = ContactBatch(in, 0, np, out);
     Vec2* __restrict const F = f_.data();
     double* __restrict const T = torque_.data();
     for (long k = 0; k < np; ++k) {
-      ContactForce cf;
-      if (!contact(k, &cf)) continue;
-      max_overlap = std::max(max_overlap, cf.overlap);
       Vec2& fi = F[PI[k]];
       Vec2& fj = F[PJ[k]];
-      fi.x += cf.on_m.x;
-      fi.z += cf.on_m.z;
-      T[PI[k]] += cf.torque_m;
-      fj.x -= cf.on_m.x;
-      fj.z -= cf.on_m.z;
-      T[PJ[k]] += cf.torque_n;
+      fi.x += FX[k];
+      fi.z += FZ[k];
+      T[PI[k]] += TI[k];
+      fj.x -= FX[k];
+      fj.z -= FZ[k];
+      T[PJ[k]] += TJ[k];
     }
   } else {
-#pragma omp parallel num_threads(nt)
+#pragma omp parallel num_threads(nt) reduction(max : max_overlap)
     {
 #pragma omp for schedule(static) nowait
       for (long i = 0; i < n; ++i) {
         body(i);
         start(i);
       }
-#pragma omp for schedule(static) reduction(max : max_overlap)
-      for (long k = 0; k < np; ++k) {
-        ContactForce cf;
-        if (contact(k, &cf)) {
-          pair_out_[k] = {cf.on_m.x, cf.on_m.z, cf.torque_m, cf.torque_n};
-          max_overlap = std::max(max_overlap, cf.overlap);
-        } else {
-          pair_out_[k] = {0, 0, 0, 0};
-        }
-      }
+      const long tid = omp_get_thread_num(), nth = omp_get_num_threads();
+      max_overlap = ContactBatch(in, np * tid / nth, np * (tid + 1) / nth, out);
+#pragma omp barrier
       // Each particle sums its pairs in pair order (the order of the serial scatter), so the
       // sums do not depend on the thread count.
 #pragma omp for schedule(static)
@@ -425,15 +403,15 @@ core::Status DemSystem::ComputeForces(const std::function<double(double)>& fluid
         double t = torque_[i];
         for (int32_t a = csr_start_[i]; a < csr_start_[i + 1]; ++a) {
           const int32_t code = csr_pair_[a];
-          const PairOut& q = pair_out_[code >> 1];
+          const long k = code >> 1;
           if (code & 1) {  // second member: the opposite force
-            f.x -= q.fx;
-            f.z -= q.fz;
-            t += q.tn;
+            f.x -= FX[k];
+            f.z -= FZ[k];
+            t += TJ[k];
           } else {
-            f.x += q.fx;
-            f.z += q.fz;
-            t += q.tm;
+            f.x += FX[k];
+            f.z += FZ[k];
+            t += TI[k];
           }
         }
         f_[i] = f;

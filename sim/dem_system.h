@@ -11,10 +11,11 @@
 // when some particle has moved more than its own h, so no contact is missed (it needs
 // |dx_i| + |dx_j| > h_i + h_j). A few fast grains in a dilute layer then stop forcing a rebuild
 // every few steps. Pairs are kept sorted by (i, j), so the forces do not depend on when the list
-// was rebuilt or on the skins. Forces: on one thread each pair's force is added to its two
-// particles at once, in pair order; on several (OpenMP) each pair's force is computed in parallel,
-// then every particle sums its pairs in pair order, so results are bit-identical for any thread
-// count. Integration is parallel per particle. Body forces: gravity + buoyancy -m g~ z^, drag in a
+// was rebuilt or on the skins. Forces: every listed pair's contact force goes into its pair slot
+// (sim/contact_batch.h: AVX2 four pairs at a time where the processor has it, bit-identical to
+// the law pair by pair), split over the threads by pair range; then on one thread each pair's
+// force is added to its two particles in pair order, on several every particle sums its pairs in
+// pair order, so results are bit-identical for any thread count and instruction set. Integration is parallel per particle. Body forces: gravity + buoyancy -m g~ z^, drag in a
 // prescribed fluid profile u(z) (sim/drag.h) and/or a body-force callback.
 //
 // Observing: with recording on, every active contact of the last step (pair, branch vector, force)
@@ -105,16 +106,21 @@ class DemSystem {
   core::Status Run(long steps, const std::function<double(double)>& fluid_u = nullptr);
 
   // Recording: every force evaluation keeps its pair slots, read in place (no per-contact call
-  // or copy): slot k is the pair (i[k] < j[k], j may be fixed) with branch vector r[k] =
-  // x_i - x_j (minimum image) and force[k] on i, which touched when force[k].overlap > 0. Slots
-  // are in pair order.
+  // or copy): slot k is the pair (i[k] < j[k], j may be fixed) with branch vector (rx[k], rz[k])
+  // = x_i - x_j (minimum image) and force (fx[k], fz[k]) on i, which touched when overlap[k] > 0
+  // (a separate pair's force is zero). Slots are in pair order.
   struct ContactSlots {
     std::span<const int32_t> i, j;
-    std::span<const Vec2> r;
-    std::span<const ContactForce> force;
+    std::span<const double> rx, rz;
+    std::span<const double> fx, fz;
+    std::span<const double> overlap;
+    Vec2 r(size_t k) const { return {rx[k], rz[k]}; }
+    Vec2 force(size_t k) const { return {fx[k], fz[k]}; }
   };
   void set_record_contacts(bool on) { record_contacts_ = on; }
-  ContactSlots contact_slots() const { return {pi_, pj_, pair_r_, pair_force_}; }
+  ContactSlots contact_slots() const {
+    return {pi_, pj_, pair_rx_, pair_rz_, pair_fx_, pair_fz_, pair_overlap_};
+  }
   void set_body_force(BodyForce f) { body_force_ = std::move(f); }
   const std::vector<Particle>& particles() const { return p_; }
   // Changing positions by more than skin/2 requires invalidate_neighbours(); diameters (and so
@@ -150,14 +156,11 @@ class DemSystem {
   // Verlet list: pairs (i < j) sorted, with their tangential springs and per-pair results.
   std::vector<int32_t> pi_, pj_;
   std::vector<Vec2> spring_;
-  struct PairOut {
-    double fx, fz, tm, tn;  // force on i, torques on i and j
-  };
-  std::vector<PairOut> pair_out_;              // parallel path only
-  std::vector<double> pair_nu_;                // per-pair normal damping (damping_alpha > 0)
-  std::vector<int32_t> csr_start_, csr_pair_;  // per particle: 2k (+1 if second member)
-  std::vector<ContactForce> pair_force_;       // full results, kept only while recording
-  std::vector<Vec2> pair_r_;
+  // Per-pair results of the last force evaluation (sim/contact_batch.h): force on i, torques on
+  // i and j, overlap; the branch vector only while recording.
+  std::vector<double> pair_fx_, pair_fz_, pair_ti_, pair_tj_, pair_overlap_, pair_rx_, pair_rz_;
+  std::vector<double> pair_nu_;                     // per-pair normal damping (damping_alpha > 0)
+  std::vector<int32_t> csr_start_, csr_pair_;       // per particle: 2k (+1 if second member)
   std::vector<double> x_ref_, z_ref_;               // positions at the last rebuild
   std::vector<double> half_skin_, inv_half_skin2_;  // per particle, from the last rebuild
   std::vector<int32_t> wide_;                       // particles with a grown half-skin

@@ -85,7 +85,7 @@ TEST(DemSystemTest, GasConservesMomentumExactly) {
   const double e0 = s->KineticEnergy();
   for (int step = 0; step < 4000; ++step) {
     ASSERT_TRUE(s->Step());
-    for (const ContactForce& f : s->contact_slots().force) contacts += f.overlap > 0;
+    for (const double overlap : s->contact_slots().overlap) contacts += overlap > 0;
   }
   const auto [px1, pz1] = momentum();
   EXPECT_GT(contacts, 0);

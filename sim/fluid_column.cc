@@ -46,6 +46,18 @@ FluidColumn::FluidColumn(const FluidOptions& options) : o_(options) {
   u_.assign(z_.size(), 0.0);
   l_.assign(z_.size(), 0.0);
   tau_f_.assign(z_.size(), 0.0);
+  // Bins as wide as the smallest cell (at most 2^20 of them): the node at or below each bin's
+  // bottom. VelocityAt is called for every grain at every step; a binary search there was 10 %
+  // of a saltation run.
+  const size_t nb = std::min<size_t>(static_cast<size_t>(std::ceil(o_.height / o_.dz0)), 1u << 20);
+  bin_inv_width_ = static_cast<double>(nb) / o_.height;
+  bin_node_.resize(nb + 1);
+  size_t k = 0;
+  for (size_t b = 0; b <= nb; ++b) {
+    const double zb = z_.front() + static_cast<double>(b) / bin_inv_width_;
+    while (k + 1 < z_.size() && z_[k + 1] <= zb) ++k;
+    bin_node_[b] = static_cast<uint32_t>(k);
+  }
 }
 
 core::Status FluidColumn::SolveQuasiSteady(const FlowParameters& flow,
@@ -177,7 +189,13 @@ core::Status FluidColumn::SolveImplicitDrag(const FlowParameters& flow,
 double FluidColumn::VelocityAt(double z) const {
   if (z <= z_.front()) return 0.0;
   if (z >= z_.back()) return u_.back();
-  const size_t k = static_cast<size_t>(std::upper_bound(z_.begin(), z_.end(), z) - z_.begin()) - 1;
+  // The cell with z_[k] <= z < z_[k + 1] (what a binary search gives), from the bin table; the
+  // walks correct the bin index's rounding.
+  const size_t b =
+      std::min(static_cast<size_t>((z - z_.front()) * bin_inv_width_), bin_node_.size() - 1);
+  size_t k = bin_node_[b];
+  while (k > 0 && z_[k] > z) --k;
+  while (z_[k + 1] <= z) ++k;
   const double t = (z - z_[k]) / (z_[k + 1] - z_[k]);
   return u_[k] + t * (u_[k + 1] - u_[k]);
 }

@@ -8,6 +8,7 @@
 // d, velocities in U); inputs come as FlowParameters. Not thread-safe per object.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/error.h"
@@ -85,6 +86,8 @@ class FluidColumn {
  private:
   FluidOptions o_;
   std::vector<double> z_, u_, l_, tau_f_;
+  std::vector<uint32_t> bin_node_;  // VelocityAt's lookup: node at or below each bin's bottom
+  double bin_inv_width_ = 0;
 };
 
 }  // namespace splash::sim

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace splash::sim {
 namespace {
@@ -104,6 +107,40 @@ TEST(FluidColumnTest, TransientSolveRelaxesToTheQuasiSteadyProfile) {
     }
     EXPECT_NEAR(transient.tau_f()[transient.num_cells() / 2],
                 steady.tau_f()[steady.num_cells() / 2], 0.01 * flow.tau());
+  }
+}
+
+// VelocityAt finds its cell from a bin table: it must give what a binary search over the nodes
+// gives, bit for bit, at nodes, just beside them, between them and outside the column, on grids
+// whose bins are narrower than, equal to and (with the 2^20 cap) wider than the smallest cell.
+TEST(FluidColumnTest, VelocityAtEqualsBinarySearchInterpolation) {
+  FlowParameters flow{2000, 10, 0.008};
+  for (const auto& [dz0, height] : {std::pair{0.05, 2000.0}, {0.3, 37.7}, {1e-4, 300.0}}) {
+    FluidOptions o;
+    o.height = height;
+    o.dz0 = dz0;
+    o.z_bottom = 0.5;
+    FluidColumn col(o);
+    ASSERT_TRUE(col.SolveQuasiSteady(flow, {}));
+    const std::vector<double>& z = col.z();
+    const std::vector<double>& u = col.u();
+    auto reference = [&](double q) {
+      if (q <= z.front()) return 0.0;
+      if (q >= z.back()) return u.back();
+      const size_t k = static_cast<size_t>(std::upper_bound(z.begin(), z.end(), q) - z.begin()) - 1;
+      const double t = (q - z[k]) / (z[k + 1] - z[k]);
+      return u[k] + t * (u[k + 1] - u[k]);
+    };
+    std::vector<double> qs = {-1.0, z.front(), z.back(), z.back() + 1, 1e9};
+    for (size_t k = 0; k < z.size(); ++k) {
+      qs.push_back(z[k]);
+      qs.push_back(std::nextafter(z[k], -1e300));
+      qs.push_back(std::nextafter(z[k], 1e300));
+      if (k + 1 < z.size()) qs.push_back(0.5 * (z[k] + z[k + 1]));
+    }
+    for (int i = 0; i <= 100000; ++i) qs.push_back(z.front() + (z.back() - z.front()) * i / 1e5);
+    for (const double q : qs) ASSERT_EQ(col.VelocityAt(q), reference(q)) << "z = " << q;
+    EXPECT_GT(u.back(), 1.0);  // a real profile
   }
 }
 

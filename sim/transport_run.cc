@@ -452,13 +452,13 @@ void TransportRun::AddContactTerms() {
   const DemSystem::ContactSlots c = sys_->contact_slots();
   // The touching slots, in pair order.
   touching_.clear();
-  for (size_t k = 0; k < c.force.size(); ++k) {
-    if (c.force[k].overlap > 0) touching_.push_back(static_cast<int32_t>(k));
+  for (size_t k = 0; k < c.overlap.size(); ++k) {
+    if (c.overlap[k] > 0) touching_.push_back(static_cast<int32_t>(k));
   }
   const size_t nc = touching_.size();
   auto add = [&](int32_t k, int p_lo, int p_hi, int e_lo, int e_hi) {
-    planes_.AddContact(c.i[k], c.j[k], c.force[k].on_m, p, p_lo, p_hi);
-    energy_.AddContact(c.i[k], c.j[k], c.r[k], c.force[k].on_m, p, e_lo, e_hi);
+    planes_.AddContact(c.i[k], c.j[k], c.force(k), p, p_lo, p_hi);
+    energy_.AddContact(c.i[k], c.j[k], c.r(k), c.force(k), p, e_lo, e_hi);
   };
   constexpr int kAll = std::numeric_limits<int>::max();
   const int nt = static_cast<int>(std::min<size_t>(sys_->threads(), nc / kContactsPerThread + 1));
