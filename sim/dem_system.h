@@ -15,8 +15,9 @@
 // (sim/contact_batch.h: AVX2 four pairs at a time where the processor has it, bit-identical to
 // the law pair by pair), split over the threads by pair range; then on one thread each pair's
 // force is added to its two particles in pair order, on several every particle sums its pairs in
-// pair order, so results are bit-identical for any thread count and instruction set. Integration is parallel per particle. Body forces: gravity + buoyancy -m g~ z^, drag in a
-// prescribed fluid profile u(z) (sim/drag.h) and/or a body-force callback.
+// pair order, so results are bit-identical for any thread count and instruction set. Integration is
+// parallel per particle. Body forces: gravity + buoyancy -m g~ z^, drag in a prescribed fluid
+// profile u(z) (sim/drag.h) and/or a body-force callback.
 //
 // Observing: with recording on, every active contact of the last step (pair, branch vector, force)
 // is readable in place through contact_slots(), so the fluctuation-energy diagnostics accumulate
