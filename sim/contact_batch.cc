@@ -24,7 +24,7 @@ void LoopScalar(const ContactBatchInput& in, long k0, long k1, const ContactBatc
     const double rz = a.z - b.z;
     const double ra = 0.5 * a.d, rb = 0.5 * b.d;
     const double d2 = rx * rx + rz * rz;
-    if (out.rx) {
+    if (out.rx && out.rz) {  // as in LoopAvx2: both or neither
       out.rx[k] = rx;
       out.rz[k] = rz;
     }
@@ -49,7 +49,7 @@ void LoopScalar(const ContactBatchInput& in, long k0, long k1, const ContactBatc
 // the scalar loop's does). A particle's (x, z, vx, vz) is one 256-bit load and (omega, d) one
 // 128-bit load, transposed across the four pairs in registers; the compiler's own vector code
 // loaded every element separately and was no faster than scalar code. Returns the end of the
-// pairs done (a multiple of four from k0); the caller finishes the rest with Loop.
+// pairs done (a multiple of four from k0); the caller finishes the rest with LoopScalar.
 #pragma GCC push_options
 #pragma GCC target("avx2")
 // mask ? if_true : if_false, per lane.
