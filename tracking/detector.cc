@@ -192,6 +192,13 @@ core::Status DetectorOptions::Validate() const {
   if (!(threshold_sigma > 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.threshold_sigma must be > 0");
   }
+  if (!(weak_threshold_sigma == 0 ||
+        (weak_threshold_sigma > 0 && weak_threshold_sigma < threshold_sigma))) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.weak_threshold_sigma must be 0 (off) or in (0, threshold_sigma = "
+                      "{}), got {}",
+                      threshold_sigma, weak_threshold_sigma);
+  }
   if (radius_px < 0)
     return core::Fail(ErrorCode::kInvalidArgument, "detect.radius_px must be >= 0");
   if (!(split_saddle >= 0 && split_saddle < 1)) {
@@ -249,7 +256,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   // independently (in parallel: the result does not depend on the thread count).
   std::vector<std::pair<int, int>>& candidates = ws.candidates;
   candidates.clear();
-  const float thr = static_cast<float>(threshold);
+  // Candidates from the weak threshold where there is one (their detections flagged below).
+  const float thr = static_cast<float>(
+      o.weak_threshold_sigma > 0 ? med + o.weak_threshold_sigma * sigma_n : threshold);
   // Candidates at least edge_margin from the frame edge (default: the fit radius, so that every
   // window is whole; with a smaller margin the windows are clipped to the image); the first and
   // last rows and columns take the bounds-checked test.
@@ -631,6 +640,14 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       }
     }
   }
+  // Weak: from a candidate below the main threshold (only with a weak threshold; the split
+  // streaks of a bright candidate stay strong whatever the smoothed image at their centres).
+  if (o.weak_threshold_sigma > 0) {
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      const bool weak = smooth.at<float>(candidates[k].first, candidates[k].second) < threshold;
+      for (int e = 0; e < count[k]; ++e) refined[k][e].weak = weak;
+    }
+  }
   // Split streaks first in the suppression below, brightest pair first: where one candidate's
   // image was found to be two grains, another candidate's single streak over the same image must
   // not hide them. The two streaks of one split (which may cross) never suppress each other.
@@ -720,6 +737,7 @@ core::Table DetectionsTable(const std::vector<Detection>& d) {
   add("streak_length", "px", false, [](const Detection& x) { return x.streak_length; });
   add("streak_angle", "deg", false, [](const Detection& x) { return x.streak_angle; });
   add("fit_rms", "full scale", false, [](const Detection& x) { return x.fit_rms; });
+  add("weak", "1", true, [](const Detection& x) { return x.weak ? 1 : 0; });
   return t;
 }
 

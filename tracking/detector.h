@@ -6,7 +6,9 @@
 // tracking/spot_models.h): a Gaussian spot for round images (it removes the centroid's pixel
 // locking) or, for elongated ones (see streak_ecc), a Gaussian streak started from the second
 // moments (length sqrt(12 (l1 - l2)), angle), which gives centre, length, angle, width and
-// amplitude; where a fit fails its sanity checks the centroid and moments are kept. Units: pixels;
+// amplitude; where a fit fails its sanity checks the centroid and moments are kept. With a weak
+// threshold (hysteresis), candidates between it and the main threshold come out flagged `weak`
+// for the linker; the other detections are the same as without it. Units: pixels;
 // image origin at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers,
 // reused across calls).
 #pragma once
@@ -23,6 +25,10 @@ namespace splash::tracking {
 struct DetectorOptions {
   double spot_sigma_px = 1.2;    // expected image sigma (smoothing and fit start)
   double threshold_sigma = 6.0;  // candidates above median + this many MADs (smoothed image)
+  // Hysteresis: candidates between weak_threshold_sigma and threshold_sigma are refined the same
+  // way and returned flagged `weak`; the linker lets them only continue established tracks,
+  // never start one (LinkerOptions). 0: off (no weak detections).
+  double weak_threshold_sigma = 0;
   int radius_px = 0;             // half-size of the fit window; 0: round(2.5 sigma) + 1
   // Candidates this far from the frame edge (px); -1: the fit radius (whole windows). Smaller
   // margins find grains cut by the edge (clipped windows) at some cost in link purity there:
@@ -69,6 +75,7 @@ struct Detection {
   double streak_length = 0;  // px (0 for round images)
   double streak_angle = 0;   // deg, from +x towards +y (image)
   double fit_rms = 0;        // rms residual of the fit
+  bool weak = false;         // signal below threshold_sigma (DetectorOptions::weak_threshold_sigma)
 };
 
 struct FrameNoise {

@@ -447,6 +447,73 @@ TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
   }
 }
 
+// Hysteresis: a spot whose smoothed peak lies between the weak and the main threshold is found
+// only with the weak threshold, flagged weak; a bright spot comes out unflagged and measured the
+// same with and without it. Spots of sigma 1.2 px smoothed at 1.2 px peak at half their
+// amplitude; the amplitudes are set from the frame's measured smoothed noise.
+TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
+  cv::Mat bg(120, 160, CV_32F, cv::Scalar(0.1));
+  cv::Mat noise(bg.size(), CV_32F);
+  cv::theRNG().state = 7;
+  cv::randn(noise, 0, 0.01);
+  FrameNoise fn;
+  DetectGrains(bg + noise, bg, 0, DetectorOptions{}, &fn);
+  ASSERT_GT(fn.sigma, 0);
+  auto spot = [](cv::Mat& m, double x0, double y0, double a) {
+    for (int r = 0; r < m.rows; ++r) {
+      for (int c = 0; c < m.cols; ++c) {
+        const double q = ((c - x0) * (c - x0) + (r - y0) * (r - y0)) / (2 * 1.2 * 1.2);
+        m.at<float>(r, c) += static_cast<float>(a * std::exp(-q));
+      }
+    }
+  };
+  cv::Mat frame = bg + noise;
+  spot(frame, 40.3, 60.6, 2 * (fn.median + 100 * fn.sigma));  // bright: 100 MADs
+  spot(frame, 110.7, 50.2, 2 * (fn.median + 5 * fn.sigma));   // dim: 5 MADs
+  DetectorOptions strong, hysteresis;
+  hysteresis.weak_threshold_sigma = 3.5;
+  const auto a = DetectGrains(frame, bg, 0, strong);
+  const auto b = DetectGrains(frame, bg, 0, hysteresis);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_FALSE(a[0].weak);
+  EXPECT_NEAR(a[0].x, 40.3, 0.05);
+  EXPECT_NEAR(a[0].y, 60.6, 0.05);
+  // With the weak threshold: the same bright detection, the dim spot flagged weak, and any
+  // other detection (a noise peak above 3.5 MADs) weak too.
+  int bright = 0, dim = 0;
+  for (const Detection& d : b) {
+    if (std::hypot(d.x - 40.3, d.y - 60.6) < 1) {
+      ++bright;
+      EXPECT_FALSE(d.weak);
+      EXPECT_EQ(d.x, a[0].x);
+      EXPECT_EQ(d.y, a[0].y);
+    } else {
+      EXPECT_TRUE(d.weak) << "at " << d.x << ", " << d.y;
+    }
+    if (std::hypot(d.x - 110.7, d.y - 50.2) < 0.5) ++dim;
+  }
+  EXPECT_EQ(bright, 1);
+  EXPECT_EQ(dim, 1);
+  const core::Table t = DetectionsTable(b);
+  const core::Column* w = t.Find("weak");
+  ASSERT_NE(w, nullptr);
+  double flagged = 0;
+  for (double v : w->values) flagged += v;
+  EXPECT_EQ(flagged, static_cast<double>(b.size() - 1));
+}
+
+TEST(DetectorTest, WeakThresholdMustLieBelowTheThreshold) {
+  DetectorOptions d;
+  d.weak_threshold_sigma = d.threshold_sigma;
+  auto st = d.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("detect.weak_threshold_sigma"), std::string::npos);
+  d.weak_threshold_sigma = -1;
+  EXPECT_FALSE(d.Validate());
+  d.weak_threshold_sigma = 4;
+  EXPECT_TRUE(d.Validate());
+}
+
 TEST(DetectorTest, EmptyFrameGivesNoDetections) {
   cv::Mat flat(100, 100, CV_32F, cv::Scalar(0.1));
   cv::Mat noise(100, 100, CV_32F);

@@ -306,6 +306,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
           if (d2 > gate2[i] || dets[j].streak_length > max_len) continue;
+          if (dets[j].weak && tp.size() < 2) continue;  // weak: established tracks only
           gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
         }
       }
@@ -426,6 +427,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       const int k = frame - t.last_frame;
       if (k > 1) ++stats_.gap_links;
       ++stats_.links;
+      if (dets[j].weak) ++stats_.weak_links;
       if (t.track.points.size() >= 2) {
         dxs.push_back((dets[j].x - t.track.points.back().x) / k);
         dys.push_back((dets[j].y - t.track.points.back().y) / k);
@@ -451,6 +453,10 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   }
   for (int j = 0; j < nd; ++j) {
     if (det_to_track[j] >= 0) continue;
+    if (dets[j].weak) {  // never starts a track
+      ++stats_.weak_unlinked;
+      continue;
+    }
     Live t;
     t.track.id = next_id_++;
     t.track.points.push_back(

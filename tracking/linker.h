@@ -15,7 +15,10 @@
 // following points rejects splits the track, and a tail link the forward prediction from the
 // three points before it rejects ends it; end points whose streak does not fit the speed are
 // dropped. Ended tracks wait a few frames to be joined to a track starting after a longer gap
-// (stitch_max_gap), so finished tracks come out up to ~10 frames late. Not thread-safe.
+// (stitch_max_gap), so finished tracks come out up to ~10 frames late. Weak detections
+// (Detection::weak, below the detector's main threshold) are gated only to tracks with >= 2
+// points and never start a track: they bridge a grain's dim frames without adding tracks of
+// noise. Not thread-safe.
 #pragma once
 
 #include <vector>
@@ -106,6 +109,8 @@ struct LinkStats {
   long tail_cuts = 0;      // last links removed by the forward check of the track's tail
   long stitches = 0;       // ended tracks joined to a later one (stitch_max_gap)
   long partial_ends = 0;   // first or last points dropped as partly lit streaks
+  long weak_links = 0;     // links to weak detections (DetectorOptions::weak_threshold_sigma)
+  long weak_unlinked = 0;  // weak detections no track took (they start none)
 };
 
 class Linker {

@@ -79,6 +79,48 @@ TEST(LinkerTest, LinksCrossingBallisticGrainsAndBridgesAGap) {
   EXPECT_EQ(linker.stats().gap_links, 1);
 }
 
+// Weak detections continue established tracks and start none: grain A is strong in frames
+// 0-2 and 6-9 and weak in 3-5 (one track of all ten points, three weak links); grain B is weak
+// in every frame (no track); a weak detection one frame after a new track's first point is not
+// linked to it (one point is no prediction to trust), so grain C's track bridges frame 1 as a
+// gap.
+TEST(LinkerTest, WeakDetectionsContinueTracksButStartNone) {
+  LinkerOptions o;
+  o.prior_dx_px = 5;
+  Linker linker(o);
+  for (int f = 0; f < 10; ++f) {
+    std::vector<Detection> dets(3);
+    dets[0].x = 10 + 5 * f;  // A
+    dets[0].y = 50;
+    dets[0].weak = f >= 3 && f <= 5;
+    dets[1].x = 10 + 5 * f;  // B
+    dets[1].y = 150;
+    dets[1].weak = true;
+    dets[2].x = 10 + 5 * f;  // C
+    dets[2].y = 250;
+    dets[2].weak = f == 1;
+    for (Detection& d : dets) d.frame = f;
+    linker.AddFrame(f, dets);
+  }
+  linker.Finish();
+  auto tracks = linker.TakeFinished();
+  ASSERT_EQ(tracks.size(), 2u);
+  for (const Track& t : tracks) {
+    const bool a = t.points[0].y == 50;
+    EXPECT_EQ(t.points.size(), a ? 10u : 9u);
+    for (const TrackPoint& p : t.points) {
+      EXPECT_EQ(p.y, a ? 50 : 250);
+      EXPECT_EQ(p.x, 10 + 5 * p.frame);
+      if (!a) {
+        EXPECT_NE(p.frame, 1);
+      }
+    }
+  }
+  EXPECT_EQ(linker.stats().weak_links, 3);
+  EXPECT_EQ(linker.stats().weak_unlinked, 11);  // B's ten and C's one
+  EXPECT_EQ(linker.stats().tracks_started, 2);
+}
+
 TEST(VelocityFitTest, RecoversAQuadraticExactly) {
   Track t;
   for (int f = 0; f < 12; ++f) {

@@ -53,22 +53,17 @@ struct ToSi {
   }
 };
 
+// The columns of DetectionsTable (tracking/detector.h), in its order.
 const std::vector<core::ExtendibleTable::ColumnSpec>& DetectionSpecs() {
-  static const std::vector<core::ExtendibleTable::ColumnSpec> s = {
-      {"frame", "frame", true},
-      {"x", "px", false},
-      {"y", "px", false},
-      {"mass", "full scale px^2", false},
-      {"size", "px", false},
-      {"ecc", "1", false},
-      {"signal", "full scale", false},
-      {"raw_mass", "full scale px^2", false},
-      {"ep", "px", false},
-      {"amplitude", "full scale", false},
-      {"sigma_fit", "px", false},
-      {"streak_length", "px", false},
-      {"streak_angle", "deg", false},
-      {"fit_rms", "full scale", false}};
+  static const std::vector<core::ExtendibleTable::ColumnSpec> s = [] {
+    std::vector<core::ExtendibleTable::ColumnSpec> v;
+    const std::vector<Detection> none;
+    const core::Table t = DetectionsTable(none);
+    for (const core::Column& c : t.columns()) {
+      v.push_back({c.name, c.unit, c.integer});
+    }
+    return v;
+  }();
   return s;
 }
 
@@ -126,7 +121,9 @@ std::string TrackSummary::ToJson() const {
                 {"backward_cuts", link.backward_cuts},
                 {"tail_cuts", link.tail_cuts},
                 {"stitches", link.stitches},
-                {"partial_ends", link.partial_ends}};
+                {"partial_ends", link.partial_ends},
+                {"weak_links", link.weak_links},
+                {"weak_unlinked", link.weak_unlinked}};
   j["track_length_histogram"] = {{"bins", {"1", "2", "3-4", "5-9", "10-19", "20-49", ">=50"}},
                                  {"counts", length_histogram}};
   j["median_sigma_vz_m_s"] = median_sigma_vz;
