@@ -44,8 +44,7 @@ class TrackCommand : public Command {
                  "expected spot sigma, px (0: measured from the first frames)");
     binder_->Add("detect.threshold_sigma", "--threshold", &o.detect.threshold_sigma,
                  "threshold in noise MADs");
-    binder_->Add("detect.weak_threshold_sigma", "--weak-threshold",
-                 &o.detect.weak_threshold_sigma,
+    binder_->Add("detect.weak_threshold_sigma", "--weak-threshold", &o.detect.weak_threshold_sigma,
                  "weak detections (continue tracks, start none) above this many MADs (0: off)");
     binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
     binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit,

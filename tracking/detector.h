@@ -29,7 +29,7 @@ struct DetectorOptions {
   // way and returned flagged `weak`; the linker lets them only continue established tracks,
   // never start one (LinkerOptions). 0: off (no weak detections).
   double weak_threshold_sigma = 0;
-  int radius_px = 0;             // half-size of the fit window; 0: round(2.5 sigma) + 1
+  int radius_px = 0;  // half-size of the fit window; 0: round(2.5 sigma) + 1
   // Candidates this far from the frame edge (px); -1: the fit radius (whole windows). Smaller
   // margins find grains cut by the edge (clipped windows) at some cost in link purity there:
   // 2 px found 1 point more of the presets' bright grain-frames than the fit radius at the same
