@@ -291,10 +291,15 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     w.pred_y[i] = py;
     // The longest streak this grain can leave: its speed times the exposure, plus the margin.
     double max_len = std::numeric_limits<double>::infinity();
+    double weak_min_len = 0;
     const auto& tp = live_[i].track.points;
     if (o_.exposure_frames > 0 && tp.size() >= 2) {
       const double k = frame - live_[i].last_frame;
-      max_len = MaxStreakLength(std::hypot(px - tp.back().x, py - tp.back().y) / k);
+      const double speed = std::hypot(px - tp.back().x, py - tp.back().y) / k;
+      max_len = MaxStreakLength(speed);
+      // A weak streak must also be as long as the speed implies: a shorter one is a grain lit
+      // for part of the exposure or measured off its centre (the test of a track's ends).
+      weak_min_len = speed * o_.exposure_frames * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
     }
     const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
     const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
@@ -306,7 +311,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
           const double dx = dets[j].x - px, dy = dets[j].y - py;
           const double d2 = dx * dx + dy * dy;
           if (d2 > gate2[i] || dets[j].streak_length > max_len) continue;
-          if (dets[j].weak && tp.size() < 2) continue;  // weak: established tracks only
+          // Weak detections: established tracks only, with a streak of the expected length.
+          if (dets[j].weak && (tp.size() < 2 || dets[j].streak_length < weak_min_len)) continue;
           gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
         }
       }

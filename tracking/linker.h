@@ -17,8 +17,9 @@
 // dropped. Ended tracks wait a few frames to be joined to a track starting after a longer gap
 // (stitch_max_gap), so finished tracks come out up to ~10 frames late. Weak detections
 // (Detection::weak, below the detector's main threshold) are gated only to tracks with >= 2
-// points and never start a track: they bridge a grain's dim frames without adding tracks of
-// noise. Not thread-safe.
+// points, and with exposure_frames > 0 only when their streak is at least as long as the
+// track's speed implies (the lower bound of the end-point test below); they never start a
+// track. They bridge a grain's dim frames without adding tracks of noise. Not thread-safe.
 #pragma once
 
 #include <vector>

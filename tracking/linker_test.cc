@@ -83,42 +83,45 @@ TEST(LinkerTest, LinksCrossingBallisticGrainsAndBridgesAGap) {
 // 0-2 and 6-9 and weak in 3-5 (one track of all ten points, three weak links); grain B is weak
 // in every frame (no track); a weak detection one frame after a new track's first point is not
 // linked to it (one point is no prediction to trust), so grain C's track bridges frame 1 as a
-// gap.
+// gap; grain D's weak detection in frame 4 has a streak far shorter than its speed implies (5 px
+// per frame over one frame of exposure), so it is not linked either and D's track bridges it.
 TEST(LinkerTest, WeakDetectionsContinueTracksButStartNone) {
   LinkerOptions o;
   o.prior_dx_px = 5;
+  o.exposure_frames = 1;
   Linker linker(o);
   for (int f = 0; f < 10; ++f) {
-    std::vector<Detection> dets(3);
-    dets[0].x = 10 + 5 * f;  // A
-    dets[0].y = 50;
-    dets[0].weak = f >= 3 && f <= 5;
-    dets[1].x = 10 + 5 * f;  // B
-    dets[1].y = 150;
-    dets[1].weak = true;
-    dets[2].x = 10 + 5 * f;  // C
-    dets[2].y = 250;
-    dets[2].weak = f == 1;
-    for (Detection& d : dets) d.frame = f;
+    std::vector<Detection> dets(4);
+    for (size_t g = 0; g < dets.size(); ++g) {
+      dets[g].frame = f;
+      dets[g].x = 10 + 5 * f;
+      dets[g].y = 50 + 100 * g;
+      dets[g].streak_length = 5;
+    }
+    dets[0].weak = f >= 3 && f <= 5;  // A
+    dets[1].weak = true;              // B
+    dets[2].weak = f == 1;            // C
+    dets[3].weak = f == 4;            // D
+    if (f == 4) dets[3].streak_length = 0.5;
     linker.AddFrame(f, dets);
   }
   linker.Finish();
   auto tracks = linker.TakeFinished();
-  ASSERT_EQ(tracks.size(), 2u);
+  ASSERT_EQ(tracks.size(), 3u);
   for (const Track& t : tracks) {
-    const bool a = t.points[0].y == 50;
-    EXPECT_EQ(t.points.size(), a ? 10u : 9u);
+    const double y = t.points[0].y;
+    const int missing = y == 50 ? -1 : y == 250 ? 1 : 4;
+    EXPECT_NE(y, 150);
+    EXPECT_EQ(t.points.size(), missing < 0 ? 10u : 9u);
     for (const TrackPoint& p : t.points) {
-      EXPECT_EQ(p.y, a ? 50 : 250);
+      EXPECT_EQ(p.y, y);
       EXPECT_EQ(p.x, 10 + 5 * p.frame);
-      if (!a) {
-        EXPECT_NE(p.frame, 1);
-      }
+      EXPECT_NE(p.frame, missing);
     }
   }
   EXPECT_EQ(linker.stats().weak_links, 3);
-  EXPECT_EQ(linker.stats().weak_unlinked, 11);  // B's ten and C's one
-  EXPECT_EQ(linker.stats().tracks_started, 2);
+  EXPECT_EQ(linker.stats().weak_unlinked, 12);  // B's ten, C's and D's one each
+  EXPECT_EQ(linker.stats().tracks_started, 3);
 }
 
 TEST(VelocityFitTest, RecoversAQuadraticExactly) {
