@@ -77,6 +77,60 @@ struct StreakPixel {
   double v;     // image value
 };
 
+// erf(x), with exp(-x^2) written to *gauss: the streak model needs both (erf for its value,
+// the Gaussian for its derivatives), and erfc(|x|) is exp(-x^2) times a rational function, so
+// the one exponential serves both. W. J. Cody's rational Chebyshev approximations (Math. Comp.
+// 23, 631-637, 1969; the coefficients of his CALERF): x R1(x^2) for |x| <= 0.46875,
+// erfc = exp(-x^2) R2(|x|) up to 4 and exp(-x^2) (1/sqrt(pi) - R3(1/x^2)/x^2) / |x| beyond.
+// Agrees with std::erf to about 1e-16 absolute (tested); exp(-x^2) is the plain exp.
+inline double ErfWithGaussian(double x, double* gauss) {
+  const double y = std::fabs(x), ysq = x * x;
+  *gauss = std::exp(-ysq);
+  if (y <= 0.46875) {
+    constexpr double a[5] = {3.16112374387056560e00, 1.13864154151050156e02, 3.77485237685302021e02,
+                             3.20937758913846947e03, 1.85777706184603153e-1};
+    constexpr double b[4] = {2.36012909523441209e01, 2.44024637934444173e02, 1.28261652607737228e03,
+                             2.84423683343917062e03};
+    double num = a[4] * ysq, den = ysq;
+    for (int i = 0; i < 3; ++i) {
+      num = (num + a[i]) * ysq;
+      den = (den + b[i]) * ysq;
+    }
+    return x * (num + a[3]) / (den + b[3]);
+  }
+  double r;  // erfc(y) / exp(-y^2)
+  if (y <= 4) {
+    constexpr double c[9] = {
+        5.64188496988670089e-1, 8.88314979438837594e00, 6.61191906371416295e01,
+        2.98635138197400131e02, 8.81952221241769090e02, 1.71204761263407058e03,
+        2.05107837782607147e03, 1.23033935479799725e03, 2.15311535474403846e-8};
+    constexpr double d[8] = {1.57449261107098347e01, 1.17693950891312499e02, 5.37181101862009858e02,
+                             1.62138957456669019e03, 3.29079923573345963e03, 4.36261909014324716e03,
+                             3.43936767414372164e03, 1.23033935480374942e03};
+    double num = c[8] * y, den = y;
+    for (int i = 0; i < 7; ++i) {
+      num = (num + c[i]) * y;
+      den = (den + d[i]) * y;
+    }
+    r = (num + c[7]) / (den + d[7]);
+  } else {
+    constexpr double p[6] = {3.05326634961232344e-1, 3.60344899949804439e-1,
+                             1.25781726111229246e-1, 1.60837851487422766e-2,
+                             6.58749161529837803e-4, 1.63153871373020978e-2};
+    constexpr double q[5] = {2.56852019228982242e00, 1.87295284992346047e00, 5.27905102951428412e-1,
+                             6.05183413124413191e-2, 2.33520497626869185e-3};
+    const double z = 1 / ysq;
+    double num = p[5] * z, den = z;
+    for (int i = 0; i < 4; ++i) {
+      num = (num + p[i]) * z;
+      den = (den + q[i]) * z;
+    }
+    r = (0.56418958354775628695 - z * (num + p[4]) / (den + q[4])) / y;  // 1/sqrt(pi) - ...
+  }
+  const double erfc = *gauss * r;
+  return x > 0 ? (0.5 - erfc) + 0.5 : (erfc - 0.5) - 0.5;
+}
+
 // One streak's constants (its width s and angle theta) and its value and derivatives at a pixel:
 // the shared part of the streak costs below.
 struct StreakShape {
@@ -96,9 +150,9 @@ struct StreakShape {
     const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
     const double g = std::exp(-q * q * inv2s2);
     const double ap = (l + 0.5 * len) * isq2s, am = (l - 0.5 * len) * isq2s;
-    const double hh = 0.5 * (std::erf(ap) - std::erf(am));
+    double ep, em;  // exp(-ap^2), exp(-am^2)
+    const double hh = 0.5 * (ErfWithGaussian(ap, &ep) - ErfWithGaussian(am, &em));
     if (d) {
-      const double ep = std::exp(-ap * ap), em = std::exp(-am * am);
       const double dh_dl = k * (ep - em), dh_dlen = 0.5 * k * (ep + em);
       const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
       const double dg_dq = -q * is2 * g, dg_ds = q * q * is2 / s * g;

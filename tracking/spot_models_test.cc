@@ -31,6 +31,31 @@ void ExpectJacobianMatchesDifferences(const Cost& cost, std::vector<double> p, d
   EXPECT_LT(worst, tol);
 }
 
+// Cody's erf against the C library's on a fine grid over [-8, 8] (every branch: |x| <= 0.46875,
+// up to 4, beyond) and at the branch ends, and the Gaussian it returns against exp(-x^2).
+TEST(SpotModelsTest, ErfWithGaussianIsErfAndTheGaussian) {
+  double worst = 0, worst_g = 0;
+  auto check = [&](double x) {
+    double g = -1;
+    const double e = ErfWithGaussian(x, &g);
+    worst = std::max(worst, std::fabs(e - std::erf(x)));
+    worst_g = std::max(worst_g, std::fabs(g - std::exp(-x * x)));
+  };
+  for (int k = -80000; k <= 80000; ++k) check(k * 1e-4 + 1.234567e-6);
+  for (double x :
+       {0.0, 0.46875, std::nextafter(0.46875, 1.0), 4.0, std::nextafter(4.0, 5.0), 30.0}) {
+    check(x);
+    check(-x);
+  }
+  EXPECT_LT(worst, 5e-16);
+  EXPECT_EQ(worst_g, 0.0);
+  double g;
+  EXPECT_EQ(ErfWithGaussian(40, &g), 1.0);
+  EXPECT_EQ(ErfWithGaussian(-40, &g), -1.0);
+  EXPECT_EQ(ErfWithGaussian(0, &g), 0.0);
+  EXPECT_EQ(g, 1.0);
+}
+
 TEST(SpotModelsTest, SpotJacobianIsTheDerivative) {
   cv::Mat img(15, 15, CV_32F, cv::Scalar(0.1));
   ExpectJacobianMatchesDifferences(GaussianSpotCost(&img, 0, 0, 15, 15), {7.3, 6.8, 0.6, 1.4, 0.02},
