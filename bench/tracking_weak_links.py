@@ -8,7 +8,6 @@ for links with a weak end, and where the wrong weak links lie.
 Usage: /usr/bin/python3 bench/tracking_weak_links.py TRACK_DIR REC_DIR
 (TRACK_DIR holds track.h5, REC_DIR the recording's truth.h5). Needs python3-h5py, python3-scipy.
 """
-import h5py, numpy as np, sys
 import sys
 
 import h5py

@@ -178,6 +178,7 @@ struct Workspace {
   cv::Mat sub, smooth;
   std::vector<float> sample;
   std::vector<std::pair<int, int>> candidates;
+  std::vector<char> is_weak;
   std::vector<std::vector<int>> separate;
 };
 
@@ -306,6 +307,18 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     }
   }
 
+  // Weak candidates (below the main threshold; DetectorOptions::weak_threshold_sigma). A strong
+  // candidate is measured as if they were not there: it takes no weak neighbour as separate
+  // (below), and every strong detection comes before every weak one in the suppression, so the
+  // strong detections are those of the same frame without a weak threshold.
+  const float thr_strong = static_cast<float>(threshold);
+  std::vector<char>& is_weak = ws.is_weak;
+  is_weak.assign(candidates.size(), 0);
+  if (o.weak_threshold_sigma > 0) {
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      is_weak[k] = smooth.at<float>(candidates[k].first, candidates[k].second) < thr_strong;
+    }
+  }
   // Touching grains: two candidates closer than the fit window whose smoothed image dips between
   // them below split_saddle x the lower peak are distinct grains (along one streak the smoothed
   // image stays high between its maxima). Each then uses only the pixels nearer to itself than
@@ -330,8 +343,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
           low = std::min(low, smooth.at<float>(rr, cc));
         }
         if (low < o.split_saddle * std::min(pi, pj)) {
-          separate[i].push_back(static_cast<int>(j));
-          separate[j].push_back(static_cast<int>(i));
+          if (is_weak[i] || !is_weak[j]) separate[i].push_back(static_cast<int>(j));
+          if (is_weak[j] || !is_weak[i]) separate[j].push_back(static_cast<int>(i));
         }
       }
     }
@@ -425,7 +438,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       // the fast preset's in-sheet grain-frames, seed 12). A streak when it is at least
       // min_streak_sigmas spot sigmas long; otherwise the round-window values stand.
       const double x_round = x, y_round = y, ecc_round = det.ecc, size_round = det.size;
-      const double floor_v = 5 * sigma_n;
+      // (A weak candidate's peak may lie below 5 sigmas: its floor is the weak threshold.)
+      const double floor_v =
+          (is_weak[k_cand] ? std::min(5.0, o.weak_threshold_sigma) : 5.0) * sigma_n;
       double len = std::sqrt(std::max(0.0, 12 * 0.5 * dif));
       for (int it = 0; it < 6; ++it) {
         const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
@@ -640,33 +655,27 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       }
     }
   }
-  // Weak: from a candidate below the main threshold (only with a weak threshold; the split
-  // streaks of a bright candidate stay strong whatever the smoothed image at their centres).
-  if (o.weak_threshold_sigma > 0) {
-    for (size_t k = 0; k < candidates.size(); ++k) {
-      const bool weak = smooth.at<float>(candidates[k].first, candidates[k].second) < threshold;
-      for (int e = 0; e < count[k]; ++e) refined[k][e].weak = weak;
-    }
-  }
   // Split streaks first in the suppression below, brightest pair first: where one candidate's
   // image was found to be two grains, another candidate's single streak over the same image must
   // not hide them. The two streaks of one split (which may cross) never suppress each other.
-  std::vector<int> order_split, order_single;
+  // Weak candidates' detections (flagged) follow all strong ones, in the same order.
+  std::vector<int> order_split, order_single, weak_split, weak_single;
   for (size_t k = 0; k < candidates.size(); ++k) {
-    if (count[k] == 2) order_split.push_back(static_cast<int>(k));
-    if (count[k] == 1) order_single.push_back(static_cast<int>(k));
+    for (int e = 0; e < count[k]; ++e) refined[k][e].weak = is_weak[k];
+    if (count[k] == 2) (is_weak[k] ? weak_split : order_split).push_back(static_cast<int>(k));
+    if (count[k] == 1) (is_weak[k] ? weak_single : order_single).push_back(static_cast<int>(k));
   }
   auto brightest = [&](int k) {
     return count[k] == 2 ? std::max(refined[k][0].signal, refined[k][1].signal)
                          : refined[k][0].signal;
   };
-  for (std::vector<int>* v : {&order_split, &order_single}) {
+  for (std::vector<int>* v : {&order_split, &order_single, &weak_split, &weak_single}) {
     std::stable_sort(v->begin(), v->end(),
                      [&](int a, int b) { return brightest(a) > brightest(b); });
   }
   std::vector<Detection> out;
   std::vector<int> group;  // the split's candidate, -1 for a single detection
-  for (const std::vector<int>* v : {&order_split, &order_single}) {
+  for (const std::vector<int>* v : {&order_split, &order_single, &weak_split, &weak_single}) {
     for (int k : *v) {
       for (int e = 0; e < count[k]; ++e) {
         out.push_back(refined[k][e]);

@@ -8,7 +8,9 @@
 // moments (length sqrt(12 (l1 - l2)), angle), which gives centre, length, angle, width and
 // amplitude; where a fit fails its sanity checks the centroid and moments are kept. With a weak
 // threshold (hysteresis), candidates between it and the main threshold come out flagged `weak`
-// for the linker; the other detections are the same as without it. Units: pixels;
+// for the linker; strong candidates ignore them (no Voronoi split against a weak neighbour,
+// suppression of weak detections only after all strong ones), so the strong detections are
+// those without the weak threshold. Units: pixels;
 // image origin at the centre of the top-left pixel, y down. Thread-safe (per-thread work buffers,
 // reused across calls).
 #pragma once
@@ -25,9 +27,11 @@ namespace splash::tracking {
 struct DetectorOptions {
   double spot_sigma_px = 1.2;    // expected image sigma (smoothing and fit start)
   double threshold_sigma = 6.0;  // candidates above median + this many MADs (smoothed image)
-  // Hysteresis: candidates between weak_threshold_sigma and threshold_sigma are refined the same
-  // way and returned flagged `weak`; the linker lets them only continue established tracks,
-  // never start one (LinkerOptions). 0: off (no weak detections).
+  // Hysteresis, in the same units (MADs of the smoothed image above its median): candidates
+  // between weak_threshold_sigma and threshold_sigma are refined the same way and returned
+  // flagged `weak`; the linker lets them only continue established tracks, never start one
+  // (LinkerOptions). The strong detections are the same as without it. 0: off; otherwise it
+  // must lie in (0, threshold_sigma) (Validate).
   double weak_threshold_sigma = 0;
   int radius_px = 0;  // half-size of the fit window; 0: round(2.5 sigma) + 1
   // Candidates this far from the frame edge (px); -1: the fit radius (whole windows). Smaller

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <random>
 
+#include <opencv2/imgproc.hpp>
+
 #include "tracking/renderer.h"
 #include "tracking/spot_test_util.h"
 
@@ -449,13 +451,15 @@ TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
 
 // Hysteresis: a spot whose smoothed peak lies between the weak and the main threshold is found
 // only with the weak threshold, flagged weak; a bright spot comes out unflagged and measured the
-// same with and without it. Spots of sigma 1.2 px smoothed at 1.2 px peak at half their
-// amplitude; the amplitudes are set from the frame's measured smoothed noise.
+// same with and without it. Spots of sigma 1.2 px smoothed at 1.2 px peak at about half their
+// amplitude; the amplitudes are set from the frame's measured smoothed noise, and the noise is
+// left out around the dim spot so that its smoothed peak is where it is meant to be (checked).
 TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
   cv::Mat bg(120, 160, CV_32F, cv::Scalar(0.1));
   cv::Mat noise(bg.size(), CV_32F);
   cv::theRNG().state = 7;
   cv::randn(noise, 0, 0.01);
+  noise(cv::Rect(100, 40, 22, 22)).setTo(0);  // around the dim spot at (110.7, 50.2)
   FrameNoise fn;
   DetectGrains(bg + noise, bg, 0, DetectorOptions{}, &fn);
   ASSERT_GT(fn.sigma, 0);
@@ -470,6 +474,15 @@ TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
   cv::Mat frame = bg + noise;
   spot(frame, 40.3, 60.6, 2 * (fn.median + 100 * fn.sigma));  // bright: 100 MADs
   spot(frame, 110.7, 50.2, 2 * (fn.median + 5 * fn.sigma));   // dim: 5 MADs
+  // Precondition: the dim spot's smoothed peak lies between the weak (3.5) and the main (6)
+  // threshold, in the detector's units (median + k MADs of the smoothed image).
+  cv::Mat smooth;
+  cv::GaussianBlur(frame - bg, smooth, cv::Size(0, 0), DetectorOptions{}.spot_sigma_px);
+  double peak = 0;
+  cv::minMaxLoc(smooth(cv::Rect(100, 40, 22, 22)), nullptr, &peak);
+  const double k = (peak - fn.median) / fn.sigma;
+  ASSERT_GT(k, 4.0);
+  ASSERT_LT(k, 5.5);
   DetectorOptions strong, hysteresis;
   hysteresis.weak_threshold_sigma = 3.5;
   const auto a = DetectGrains(frame, bg, 0, strong);
@@ -490,7 +503,10 @@ TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
     } else {
       EXPECT_TRUE(d.weak) << "at " << d.x << ", " << d.y;
     }
-    if (std::hypot(d.x - 110.7, d.y - 50.2) < 0.5) ++dim;
+    if (std::hypot(d.x - 110.7, d.y - 50.2) < 0.2) {
+      ++dim;
+      EXPECT_NEAR(d.sigma_fit, 1.2, 0.1);
+    }
   }
   EXPECT_EQ(bright, 1);
   EXPECT_EQ(dim, 1);
@@ -500,6 +516,48 @@ TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
   double flagged = 0;
   for (double v : w->values) flagged += v;
   EXPECT_EQ(flagged, static_cast<double>(b.size() - 1));
+}
+
+// Strong detections do not depend on the weak threshold, also in a crowded frame of streaks
+// (touching images, split streaks, dim neighbours beside bright ones): the detections without
+// a weak threshold are exactly the unflagged ones with it.
+TEST(DetectorTest, WeakThresholdLeavesTheStrongDetectionsAlone) {
+  SceneOptions o = StreakScene(true);
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  long weak = 0, strong = 0;
+  for (int frame = 0; frame < 4; ++frame) {
+    std::vector<Grain> grains;
+    for (int k = 0; k < 120; ++k) {
+      const double x = 20 + u(rng) * (o.camera.width_px - 40);
+      const double y = 20 + u(rng) * (o.camera.bed_row_px - 40);
+      Grain g = StreakGrain(o, x, y, 4 + 16 * u(rng), -80 + 160 * u(rng));
+      g.state.y = (u(rng) - 0.5) * 4 * o.optics.sheet_sigma_m;  // bright to dim across the sheet
+      grains.push_back(g);
+    }
+    cv::Mat img;
+    r.Finish(r.RenderSignal(grains, m), frame).convertTo(img, CV_32F, 1.0 / 255);
+    DetectorOptions off, on;
+    on.weak_threshold_sigma = 4;
+    const auto a = DetectGrains(img, r.background(), frame, off);
+    const auto b = DetectGrains(img, r.background(), frame, on);
+    std::vector<Detection> b_strong;
+    for (const Detection& d : b) (d.weak ? weak : strong) += 1;
+    for (const Detection& d : b) {
+      if (!d.weak) b_strong.push_back(d);
+    }
+    ASSERT_EQ(a.size(), b_strong.size()) << "frame " << frame;
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k].x, b_strong[k].x);
+      EXPECT_EQ(a[k].y, b_strong[k].y);
+      EXPECT_EQ(a[k].streak_length, b_strong[k].streak_length);
+      EXPECT_EQ(a[k].mass, b_strong[k].mass);
+    }
+  }
+  EXPECT_GT(weak, 20);  // the scene does hold dim grains
+  EXPECT_GT(strong, 200);
 }
 
 TEST(DetectorTest, WeakThresholdMustLieBelowTheThreshold) {

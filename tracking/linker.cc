@@ -447,8 +447,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         t.innovation2 += a * (e2 - t.innovation2);
         ++t.innovations;
       }
-      t.track.points.push_back(
-          {frame, j, dets[j].x, dets[j].y, dets[j].streak_length, dets[j].streak_angle});
+      t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length,
+                                dets[j].streak_angle, dets[j].weak});
       t.last_frame = frame;
       next.push_back(std::move(t));
     } else if (frame - t.last_frame > o_.max_gap) {
@@ -465,8 +465,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     }
     Live t;
     t.track.id = next_id_++;
-    t.track.points.push_back(
-        {frame, j, dets[j].x, dets[j].y, dets[j].streak_length, dets[j].streak_angle});
+    t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length,
+                              dets[j].streak_angle, dets[j].weak});
     t.last_frame = frame;
     ++stats_.tracks_started;
     next.push_back(std::move(t));
@@ -640,7 +640,17 @@ Track Linker::SplitBackward(Track&& t) {
 
 std::vector<Track> Linker::TakeFinished() {
   std::vector<Track> out;
-  out.swap(finished_);
+  out.reserve(finished_.size());
+  for (Track& t : finished_) {
+    std::vector<TrackPoint>& p = t.points;
+    size_t lead = 0;
+    while (lead < p.size() && p[lead].weak) ++lead;
+    stats_.weak_trimmed += static_cast<long>(lead);
+    if (lead == p.size()) continue;
+    p.erase(p.begin(), p.begin() + static_cast<long>(lead));
+    out.push_back(std::move(t));
+  }
+  finished_.clear();
   return out;
 }
 

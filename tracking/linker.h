@@ -19,7 +19,8 @@
 // (Detection::weak, below the detector's main threshold) are gated only to tracks with >= 2
 // points, and with exposure_frames > 0 only when their streak is at least as long as the
 // track's speed implies (the lower bound of the end-point test below); they never start a
-// track. They bridge a grain's dim frames without adding tracks of noise. Not thread-safe.
+// track, and a finished track's leading weak points are cut (see TakeFinished). They bridge a
+// grain's dim frames without adding tracks of noise. Not thread-safe.
 #pragma once
 
 #include <vector>
@@ -96,6 +97,7 @@ struct TrackPoint {
   double x, y;
   double streak_length = 0;  // px, the detection's
   double streak_angle = 0;   // degrees, the detection's (image axes: x right, y down)
+  bool weak = false;         // the detection's (Detection::weak)
 };
 
 struct Track {
@@ -112,13 +114,16 @@ struct LinkStats {
   long partial_ends = 0;   // first or last points dropped as partly lit streaks
   long weak_links = 0;     // links to weak detections (DetectorOptions::weak_threshold_sigma)
   long weak_unlinked = 0;  // weak detections no track took (they start none)
+  long weak_trimmed = 0;   // weak points cut from the start of finished tracks (and pieces)
 };
 
 class Linker {
  public:
   explicit Linker(const LinkerOptions& o) : o_(o) {}
   void AddFrame(int frame, const std::vector<Detection>& detections);
-  // Tracks that can no longer grow (returned once each); Finish() closes all the others.
+  // Tracks that can no longer grow (returned once each); Finish() closes all the others. Every
+  // track returned starts with a strong point: weak points at the start of a piece left by the
+  // checks below are cut (weak_trimmed), and a piece of weak points only is not returned.
   std::vector<Track> TakeFinished();
   void Finish();
   const LinkStats& stats() const { return stats_; }

@@ -82,7 +82,9 @@ struct StreakPixel {
 // the one exponential serves both. W. J. Cody's rational Chebyshev approximations (Math. Comp.
 // 23, 631-637, 1969; the coefficients of his CALERF): x R1(x^2) for |x| <= 0.46875,
 // erfc = exp(-x^2) R2(|x|) up to 4 and exp(-x^2) (1/sqrt(pi) - R3(1/x^2)/x^2) / |x| beyond.
-// Agrees with std::erf to about 1e-16 absolute (tested); exp(-x^2) is the plain exp.
+// Agrees with std::erf within 5e-16 absolute (tested); exp(-x^2) is the plain exp (relative
+// error about x^2 ulp). NaN gives NaN, +-inf give +-1 with a Gaussian of 0. `gauss` must not be
+// null.
 inline double ErfWithGaussian(double x, double* gauss) {
   const double y = std::fabs(x), ysq = x * x;
   *gauss = std::exp(-ysq);

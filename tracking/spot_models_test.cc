@@ -32,14 +32,16 @@ void ExpectJacobianMatchesDifferences(const Cost& cost, std::vector<double> p, d
 }
 
 // Cody's erf against the C library's on a fine grid over [-8, 8] (every branch: |x| <= 0.46875,
-// up to 4, beyond) and at the branch ends, and the Gaussian it returns against exp(-x^2).
+// up to 4, beyond) and at the branch ends, and the Gaussian it returns against exp(-x^2) in long
+// double; NaN stays NaN, +-inf give +-1 and a Gaussian of 0.
 TEST(SpotModelsTest, ErfWithGaussianIsErfAndTheGaussian) {
   double worst = 0, worst_g = 0;
   auto check = [&](double x) {
     double g = -1;
     const double e = ErfWithGaussian(x, &g);
     worst = std::max(worst, std::fabs(e - std::erf(x)));
-    worst_g = std::max(worst_g, std::fabs(g - std::exp(-x * x)));
+    const long double ref = std::exp(-static_cast<long double>(x) * x);
+    if (ref > 1e-300L) worst_g = std::max(worst_g, static_cast<double>(std::fabs(g / ref - 1)));
   };
   for (int k = -80000; k <= 80000; ++k) check(k * 1e-4 + 1.234567e-6);
   for (double x :
@@ -48,12 +50,16 @@ TEST(SpotModelsTest, ErfWithGaussianIsErfAndTheGaussian) {
     check(-x);
   }
   EXPECT_LT(worst, 5e-16);
-  EXPECT_EQ(worst_g, 0.0);
+  EXPECT_LT(worst_g, 1e-14);  // exp(-x^2) rounded from x^2: about x^2 ulp
   double g;
   EXPECT_EQ(ErfWithGaussian(40, &g), 1.0);
   EXPECT_EQ(ErfWithGaussian(-40, &g), -1.0);
   EXPECT_EQ(ErfWithGaussian(0, &g), 0.0);
   EXPECT_EQ(g, 1.0);
+  EXPECT_EQ(ErfWithGaussian(INFINITY, &g), 1.0);
+  EXPECT_EQ(g, 0.0);
+  EXPECT_EQ(ErfWithGaussian(-INFINITY, &g), -1.0);
+  EXPECT_TRUE(std::isnan(ErfWithGaussian(NAN, &g)));
 }
 
 TEST(SpotModelsTest, SpotJacobianIsTheDerivative) {

@@ -123,7 +123,8 @@ std::string TrackSummary::ToJson() const {
                 {"stitches", link.stitches},
                 {"partial_ends", link.partial_ends},
                 {"weak_links", link.weak_links},
-                {"weak_unlinked", link.weak_unlinked}};
+                {"weak_unlinked", link.weak_unlinked},
+                {"weak_trimmed", link.weak_trimmed}};
   j["track_length_histogram"] = {{"bins", {"1", "2", "3-4", "5-9", "10-19", "20-49", ">=50"}},
                                  {"counts", length_histogram}};
   j["median_sigma_vz_m_s"] = median_sigma_vz;

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <tuple>
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
@@ -271,6 +272,63 @@ TEST(TrackPipelineTest, DropsTheRequestedTrackEndPoints) {
     EXPECT_GT(static_cast<long>(sp.size()), previous) << drop;
     previous = static_cast<long>(sp.size());
   }
+}
+
+// The hysteresis threshold end to end: the detections table carries the weak flag, the summary
+// its link counts, every track starts at a strong detection, and the strong detections are
+// those of the run without a weak threshold (the same rows, bit for bit).
+TEST(TrackPipelineTest, WeakThresholdReachesTheOutputs) {
+  SceneOptions o = FineSmall(29);
+  o.frames = 40;
+  const auto rec = Render(o, "weak");
+  ASSERT_TRUE(rec);
+  const core::Provenance p = core::Provenance::Current("test", "");
+  TrackOptions off, on;
+  on.detect.weak_threshold_sigma = 4;
+  auto s_off = RunTracking(rec->frames, rec->cal, off, rec->dir / "off", p);
+  auto s_on = RunTracking(rec->frames, rec->cal, on, rec->dir / "on", p);
+  ASSERT_TRUE(s_off && s_on);
+  EXPECT_EQ(s_off->link.weak_links, 0);
+  EXPECT_GT(s_on->link.weak_links, 0);
+  EXPECT_GT(s_on->link.weak_unlinked, 0);
+  auto read = [](const std::filesystem::path& dir, const char* table) {
+    auto f = core::H5File::Open(dir / "track.h5");
+    EXPECT_TRUE(f);
+    return *f->root().ReadTable(table);
+  };
+  const core::Table d_off = read(rec->dir / "off", "detections");
+  const core::Table d_on = read(rec->dir / "on", "detections");
+  using Key = std::tuple<double, double, double>;  // frame, x, y
+  std::map<Key, bool> weak_on;
+  long strong_on = 0;
+  for (size_t i = 0; i < d_on.num_rows(); ++i) {
+    const bool w = d_on.Get("weak").values[i] != 0;
+    weak_on[{d_on.Get("frame").values[i], d_on.Get("x").values[i], d_on.Get("y").values[i]}] = w;
+    strong_on += !w;
+  }
+  ASSERT_EQ(strong_on, static_cast<long>(d_off.num_rows()));
+  for (size_t i = 0; i < d_off.num_rows(); ++i) {
+    EXPECT_EQ(d_off.Get("weak").values[i], 0.0);
+    const Key k{d_off.Get("frame").values[i], d_off.Get("x").values[i], d_off.Get("y").values[i]};
+    ASSERT_TRUE(weak_on.count(k)) << "strong detection lost or moved in frame " << std::get<0>(k);
+    EXPECT_FALSE(weak_on[k]);
+  }
+  // Every track's first point (tracks are written in point order) is a strong detection.
+  const core::Table t_on = read(rec->dir / "on", "tracks");
+  std::map<double, Key> first;
+  for (size_t i = 0; i < t_on.num_rows(); ++i) {
+    first.try_emplace(
+        t_on.Get("particle").values[i],
+        Key{t_on.Get("frame").values[i], t_on.Get("x").values[i], t_on.Get("y").values[i]});
+  }
+  ASSERT_FALSE(first.empty());
+  for (const auto& [id, k] : first) {
+    ASSERT_TRUE(weak_on.count(k)) << "track " << id;
+    EXPECT_FALSE(weak_on[k]) << "track " << id << " starts at a weak detection";
+  }
+  const std::string json = s_on->ToJson();
+  EXPECT_NE(json.find("\"weak_links\""), std::string::npos);
+  EXPECT_NE(json.find("\"weak_trimmed\""), std::string::npos);
 }
 
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
