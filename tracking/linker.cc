@@ -297,9 +297,8 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       const double k = frame - live_[i].last_frame;
       const double speed = std::hypot(px - tp.back().x, py - tp.back().y) / k;
       max_len = MaxStreakLength(speed);
-      // A weak streak must also be as long as the speed implies: a shorter one is a grain lit
-      // for part of the exposure or measured off its centre (the test of a track's ends).
-      weak_min_len = speed * o_.exposure_frames * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
+      // A weak streak must also be as long as the speed implies (the test of a track's ends).
+      weak_min_len = MinStreakLength(speed);
     }
     const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
     const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
@@ -489,13 +488,17 @@ double Linker::MaxStreakLength(double speed) const {
   return speed * o_.exposure_frames * (1 + o_.streak_excess_rel) + o_.streak_excess_px;
 }
 
+double Linker::MinStreakLength(double speed) const {
+  return speed * o_.exposure_frames * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
+}
+
 void Linker::Emit(Track&& t) {
   std::vector<TrackPoint>& p = t.points;
   if (o_.exposure_frames > 0) {
     // Partly lit streaks at the ends (see LinkerOptions::exposure_frames).
     auto partial = [&](const TrackPoint& end, const TrackPoint& a, const TrackPoint& b) {
-      const double expected = Speed(a, b) * o_.exposure_frames;
-      const double min_len = expected * (1 - o_.streak_excess_rel) - o_.streak_excess_px;
+      const double speed = Speed(a, b), expected = speed * o_.exposure_frames;
+      const double min_len = MinStreakLength(speed);
       const double max_len = expected * (1 + o_.end_streak_excess_rel) + o_.end_streak_excess_px;
       return end.streak_length < min_len || end.streak_length > max_len;
     };

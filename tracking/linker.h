@@ -153,6 +153,9 @@ class Linker {
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
   // The longest streak a grain moving `speed` px/frame may draw (LinkerOptions::exposure_frames).
   double MaxStreakLength(double speed) const;
+  // The shortest streak a grain moving `speed` px/frame lit for the whole exposure draws: a
+  // shorter one was lit for part of it or measured off its centre.
+  double MinStreakLength(double speed) const;
   void Emit(Track&& t);  // tail cut and split (below); the last piece to Park
   // Split where forward and backward disagree: the earlier pieces to finished_, the last returned.
   Track SplitBackward(Track&& t);
