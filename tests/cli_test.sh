@@ -115,7 +115,7 @@ expect_rc 2 "track: empty folder" "$SPLASH" track "$tmp/nofr" --calib "$tmp/rec/
 expect_text "$tmp/err" "no image files found" "empty folder is named"
 grep -v pixel_size_m "$tmp/rec/calibration.toml" > "$tmp/nopx.toml"
 expect_rc 2 "track: calibration without pixel size" "$SPLASH" track "$tmp/rec/frames" --calib "$tmp/nopx.toml" -o "$tmp/t2"
-expect_text "$tmp/err" "calibration.pixel_size_m must be > 0" "missing field is named"
+expect_text "$tmp/err" "required key calibration.pixel_size_m is missing" "missing field is named"
 cp -r "$tmp/rec/frames" "$tmp/badfr"
 head -c 100 "$tmp/rec/frames/frame_000005.png" > "$tmp/badfr/frame_000005.png"
 expect_rc 1 "track: truncated frame" "$SPLASH" track "$tmp/badfr" --calib "$tmp/rec/calibration.toml" -o "$tmp/t3"

@@ -1,6 +1,9 @@
 // `splash track FRAMES --calib CALIB --output-dir DIR`: image sequence -> detections -> tracks
 // -> calibrated samples (tracking/track_pipeline.h).
+#include <omp.h>
 #include <spdlog/spdlog.h>
+
+#include <optional>
 
 #include "core/hdf5_file.h"
 #include "core/provenance.h"
@@ -21,8 +24,9 @@ class TrackCommand : public Command {
     sub->add_option("frames", input_,
                     "folder of PNG/TIFF frames, 'dir/prefix*', a multipage TIFF or a video")
         ->required();
-    sub->add_option("--calib", calib_, "calibration.toml (docs/formats/calibration.md)")
-        ->required();
+    sub->add_option("--calib", calib_,
+                    "calibration.toml (docs/formats/calibration.md); without it: pixel mode "
+                    "(positions in px, velocities in px/frame, no heights, no samples)");
     sub->add_option("--config", config_, "TOML configuration file");
     sub->add_option("--truth", truth_,
                     "truth.h5 of a `splash synth` recording: also score the tracking against it "
@@ -35,7 +39,22 @@ class TrackCommand : public Command {
     binder_->Add("input.stride", "--stride", &o.input.stride, "use every n-th frame");
     binder_->Add("input.dark_particles", "--dark", &o.input.dark_particles,
                  "dark particles on a bright background");
-    binder_->Add("input.channel", "--channel", &o.input.channel, "colour channel (-1: grey)");
+    binder_->Add("input.channel", "--channel", &o.input.channel,
+                 "colour channel, counted R = 0, G = 1, B = 2 (-1: grey)");
+    binder_->Add("threads", "--threads", &threads_, "OpenMP threads (0: all cores)");
+    binder_->Add("link.motion", "--motion", &o.motion,
+                 "motion model: ballistic, constant-velocity, nearest (auto: ballistic with a "
+                 "calibration, constant-velocity in pixel mode)");
+    binder_->Add("background.mode", "--background", &o.background,
+                 "background: median (temporal), bandpass (spatial, trackpy's), none (auto: "
+                 "median with a calibration and enough frames, else bandpass)");
+    binder_->Add("background.bandpass_px", "--bandpass-px", &o.bandpass_px,
+                 "band-pass box half-width, px (0: the fit window's diameter)");
+    binder_->Add("detect.streaks", "--streaks", &o.streaks,
+                 "streak fitting: auto (where the first frames show streaks), on, off");
+    binder_->Add("detect.streak_noise_sigmas", "", &o.detect.streak_noise_sigmas,
+                 "an image is elongated only beyond this many rms of the eccentricity noise alone "
+                 "gives (0: the streak_ecc rule alone)");
     binder_->Add("input.skip_bad", "--skip-bad", &o.input.skip_bad,
                  "skip unreadable frames (counted) instead of failing");
     binder_->Add("background.window", "--bg-window", &o.background_window, "median window");
@@ -46,7 +65,11 @@ class TrackCommand : public Command {
                  "threshold in noise MADs");
     binder_->Add("detect.weak_threshold_sigma", "--weak-threshold", &o.detect.weak_threshold_sigma,
                  "weak detections (continue tracks, start none) above this many MADs (0: off)");
-    binder_->Add("detect.radius_px", "", &o.detect.radius_px, "fit window half-size (0: auto)");
+    binder_->Add("detect.radius_px", "--radius", &o.detect.radius_px,
+                 "fit and mass window half-size, px (trackpy: diameter // 2; 0: auto)");
+    binder_->Add("detect.separation_px", "--separation", &o.detect.separation_px,
+                 "of maxima closer than this, px, keep the brightest (trackpy's separation; 0: "
+                 "off)");
     binder_->Add("detect.gaussian_fit", "", &o.detect.gaussian_fit,
                  "least-squares fit of a Gaussian spot or streak (false: centroid and moments)");
     binder_->Add("detect.streak_ecc", "", &o.detect.streak_ecc,
@@ -63,7 +86,8 @@ class TrackCommand : public Command {
                  "per pixel");
     binder_->Add("detect.split_streak_f", "", &o.detect.split_streak_f,
                  "keep two streaks when their F statistic exceeds this (0: never split streaks)");
-    binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass, "minimum mass");
+    binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass,
+                 "minimum mass, in the camera's counts (trackpy's minmass)");
     binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");
     binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
                  "gate around the prediction, px");
@@ -117,43 +141,79 @@ class TrackCommand : public Command {
 
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    std::optional<tracking::CameraCalibration> cal;
+    if (!calib_.empty()) {
+      auto c = tracking::ReadCalibrationFile(calib_);
+      if (!c) {
+        core::Error e = c.error();
+        if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
+        return ReportError(e);
+      }
+      cal = *c;
+    }
+    if (!truth_.empty() && !cal) {
+      return ReportError({core::ErrorCode::kInvalidArgument, "--truth needs --calib"});
+    }
+    if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    if (threads_ < 0) {
+      return ReportError({core::ErrorCode::kInvalidArgument, "--threads must be >= 0"});
+    }
+    if (threads_ > 0) omp_set_num_threads(threads_);
+    if (suggest_) {
+      auto sg = tracking::SuggestDetector(input_, o_, cal.has_value());
+      if (!sg) return ReportError(sg.error());
+      // (The polarity of the frames as the detector sees them: inverted with --dark.)
+      const bool dark_look = sg->polarity < tracking::kWrongPolarity;
+      const bool bright_look = sg->polarity > -tracking::kWrongPolarity;
+      fmt::print(
+          "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
+          "suggestion, {:.0f} % of the strong ones streaks: {}\n"
+          "polarity {:.2f}: {}\n"
+          "suggested: --spot-sigma {:.2f} --threshold {:.1f}{}\n"
+          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
+          "{:.2f}, streaks = \"{}\")\n",
+          sg->frames, sg->background, sg->noise, sg->detections, 100 * sg->streak_fraction,
+          sg->streaks ? "streaked images (streak fits on)" : "round images (streak fits off)",
+          sg->polarity,
+          dark_look ? (o_.input.dark_particles
+                           ? "with --dark these look like bright particles on a dark "
+                             "background: drop --dark"
+                           : "these look like dark particles on a bright background: use --dark")
+                    : (bright_look ? (o_.input.dark_particles
+                                          ? "dark particles on a bright background (--dark: right)"
+                                          : "bright particles on a dark background")
+                                   : "unclear (as many dark as bright outliers)"),
+          sg->spot_sigma_px, sg->threshold_sigma, sg->streaks ? "" : " --streaks off",
+          sg->spot_sigma_px, sg->threshold_sigma, sg->streak_ecc, sg->streaks ? "on" : "off");
+      return 0;
+    }
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
-    auto cal = tracking::ReadCalibrationFile(calib_);
-    if (!cal) {
-      core::Error e = cal.error();
-      if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
-      return ReportError(e);
-    }
-    if (auto st = o_.Validate(); !st) return ReportError(st.error());
-    if (suggest_) {
-      auto sg = tracking::SuggestDetector(input_, o_);
-      if (!sg) return ReportError(sg.error());
-      fmt::print(
-          "looked at {} frames: noise {:.3g} (smoothed), {} detections at the suggestion, {:.0f} % "
-          "of the strong ones streaks\n"
-          "suggested: --spot-sigma {:.2f} --threshold {:.1f}\n"
-          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
-          "{:.2f})\n",
-          sg->frames, sg->noise, sg->detections, 100 * sg->streak_fraction, sg->spot_sigma_px,
-          sg->threshold_sigma, sg->spot_sigma_px, sg->threshold_sigma, sg->streak_ecc);
-      return 0;
+    if (cal) {
+      for (const std::string& d : cal->defaulted) spdlog::info("default used: {}", d);
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
-    auto s = tracking::RunTracking(input_, *cal, o_, output_dir_, prov, !global.quiet);
+    auto s = tracking::RunTracking(input_, cal, o_, output_dir_, prov, !global.quiet);
     if (!s) return ReportError(s.error());
     for (const std::string& w : s->warnings) spdlog::warn("{}", w);
     fmt::print(
-        "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames), "
-        "{} samples ({} flagged)\nbed line: row {:.2f} + {:.5f} x{}; spot sigma {:.2f} px{}; "
-        "median "
-        "sigma_vz = {:.3g} m/s\nwrote {}/track.h5 and {}/summary.json\n",
+        "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames)\n"
+        "{}: background {}, motion model {}, streak fits {} ({}); spot sigma {:.2f} px{}\n",
         s->frames, s->skipped_frames, s->detections,
         s->frames > 0 ? static_cast<double>(s->detections) / s->frames : 0.0, s->tracks,
-        s->tracks_kept, o_.min_track_length, s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
-        s->bed_estimated ? " (estimated)" : "", s->spot_sigma_px,
-        s->spot_sigma_estimated ? " (measured)" : "", s->median_sigma_vz, output_dir_, output_dir_);
+        s->tracks_kept, o_.min_track_length,
+        s->pixel_mode ? "pixel mode (px, px/frame; no heights, no samples)" : "calibrated",
+        s->background, s->motion, s->streaks ? "on" : "off", s->streaks_reason, s->spot_sigma_px,
+        s->spot_sigma_estimated ? " (measured)" : "");
+    if (!s->pixel_mode) {
+      fmt::print(
+          "{} samples ({} flagged); bed line: row {:.2f} + {:.5f} x{}; median sigma_vz = "
+          "{:.3g} m/s\n",
+          s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
+          s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz);
+    }
+    fmt::print("wrote {}/track.h5 and {}/summary.json\n", output_dir_, output_dir_);
     if (!truth_.empty()) return Score(cal->d_m);
     return 0;
   }
@@ -187,6 +247,7 @@ class TrackCommand : public Command {
   std::unique_ptr<OptionBinder> binder_;
   std::string input_, calib_, config_, output_dir_, truth_;
   bool suggest_ = false;
+  int threads_ = 0;
   tracking::TrackOptions o_;
 };
 

@@ -1,7 +1,7 @@
 # splash_tracking: the experiment side. So far: synthetic recordings with exact truth
 # (`splash synth`) and the calibration file; detection and linking are issue 4.
 add_library(splash_tracking STATIC
-  calibration_file.cc dem_render.cc detector.cc frame_source.cc grain_flight.cc linker.cc renderer.cc
+  background.cc calibration_file.cc dem_render.cc detector.cc frame_source.cc grain_flight.cc linker.cc renderer.cc
   saltation_scene.cc scene_options.cc synth.cc synth_io.cc track_evaluation.cc track_pipeline.cc velocity_fit.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -23,6 +23,16 @@ core::Status CameraCalibration::Validate() const {
   if (!(rho_p > rho_f)) {
     return core::Fail(ErrorCode::kInvalidArgument, "calibration.rho_p must exceed rho_f");
   }
+  if (!(exposure_s >= 0) || !std::isfinite(exposure_s)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "calibration.exposure_s must be >= 0, got {}",
+                      exposure_s);
+  }
+  if (exposure_s > 1.0 / frame_rate_hz * (1 + 1e-9)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "calibration.exposure_s = {} s is longer than the frame interval 1 / "
+                      "frame_rate_hz = {} s",
+                      exposure_s, 1.0 / frame_rate_hz);
+  }
   if (flow_direction != "+x" && flow_direction != "-x") {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "calibration.flow_direction must be \"+x\" or \"-x\", got \"{}\"",
@@ -70,17 +80,45 @@ core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path&
   if (!cf) return tl::unexpected(cf.error());
   CameraCalibration c;
   const std::string p = "calibration.";
+  // Keys the physics needs: required, none filled in silently.
   for (auto [key, dst] :
        {std::pair{"pixel_size_m", &c.pixel_size_m}, std::pair{"frame_rate_hz", &c.frame_rate_hz},
-        std::pair{"exposure_s", &c.exposure_s}, std::pair{"bed_row_px", &c.bed_row_px},
-        std::pair{"bed_tilt", &c.bed_tilt}, std::pair{"d_m", &c.d_m}, std::pair{"rho_p", &c.rho_p},
-        std::pair{"rho_f", &c.rho_f}, std::pair{"g", &c.g}, std::pair{"u_star", &c.u_star}}) {
+        std::pair{"exposure_s", &c.exposure_s}, std::pair{"d_m", &c.d_m},
+        std::pair{"rho_p", &c.rho_p}, std::pair{"rho_f", &c.rho_f}, std::pair{"g", &c.g}}) {
+    if (!cf->Has(p + key)) {
+      return core::Fail(core::ErrorCode::kConfig,
+                        "{}: required key calibration.{} is missing (docs/formats/calibration.md; "
+                        "without a calibration, `splash track` tracks in pixels)",
+                        path.string(), key);
+    }
     SPLASH_RETURN_IF_ERROR(cf->Get(p + key, dst));
   }
-  SPLASH_RETURN_IF_ERROR(cf->Get(p + "width_px", &c.width_px));
-  SPLASH_RETURN_IF_ERROR(cf->Get(p + "height_px", &c.height_px));
-  SPLASH_RETURN_IF_ERROR(cf->Get(p + "flow_direction", &c.flow_direction));
-  SPLASH_RETURN_IF_ERROR(cf->Get(p + "up", &c.up));
+  // Keys with a documented default: each one left out is recorded (and reported by the caller).
+  auto optional = [&](const char* key, auto* dst, const std::string& what) -> core::Status {
+    if (!cf->Has(p + key)) {
+      c.defaulted.push_back(fmt::format("calibration.{} = {}", key, what));
+      return core::Ok();
+    }
+    return cf->Get(p + key, dst);
+  };
+  SPLASH_RETURN_IF_ERROR(optional("width_px", &c.width_px, "0 (frame width not checked)"));
+  SPLASH_RETURN_IF_ERROR(optional("height_px", &c.height_px, "0 (frame height not checked)"));
+  SPLASH_RETURN_IF_ERROR(
+      optional("flow_direction", &c.flow_direction, "\"+x\" (downstream to the right)"));
+  SPLASH_RETURN_IF_ERROR(optional("up", &c.up, "\"-y\" (up towards row 0)"));
+  SPLASH_RETURN_IF_ERROR(optional("u_star", &c.u_star, "0 (unknown)"));
+  // The bed line: both keys, or neither (then both are estimated from the images). A bed row
+  // without its tilt would shift heights across the image.
+  const bool has_row = cf->Has(p + "bed_row_px"), has_tilt = cf->Has(p + "bed_tilt");
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "bed_row_px", &c.bed_row_px));
+  SPLASH_RETURN_IF_ERROR(cf->Get(p + "bed_tilt", &c.bed_tilt));
+  if (has_row && c.bed_row_px >= 0 && !has_tilt) {
+    return core::Fail(core::ErrorCode::kConfig,
+                      "{}: calibration.bed_row_px is given but calibration.bed_tilt is missing "
+                      "(give both, 0 for a level bed, or neither to estimate the bed line)",
+                      path.string());
+  }
+  if (!has_row) c.defaulted.push_back("calibration.bed_row_px = -1 (estimated from the images)");
   SPLASH_RETURN_IF_ERROR(cf->CheckNoUnknownKeys());
   SPLASH_RETURN_IF_ERROR(
       c.Validate().map_error([&](const core::Error& e) { return e.WithContext(path.string()); }));

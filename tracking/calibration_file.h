@@ -1,11 +1,15 @@
 // The camera calibration file (`calibration.toml`) that `splash synth` writes and `splash track`
 // reads (docs/formats/calibration.md): pixel size, frame rate, exposure, image size, flow
 // direction and which way is up, the bed surface line, the sand (d, rho_p, rho_f, g) and u*.
-// SI units. Unknown keys are an error naming the key and line. Value type.
+// SI units. Unknown keys are an error naming the key and line. pixel_size_m, frame_rate_hz,
+// exposure_s, d_m, rho_p, rho_f and g are required (kConfig naming the key when missing); the
+// other keys have documented defaults, and every default used is listed in `defaulted`, which
+// `splash track` prints and stores in its summary. Value type.
 #pragma once
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/samples.h"
@@ -23,7 +27,8 @@ struct CameraCalibration {
   double bed_row_px = -1;             // bed surface row at x_px = 0; < 0: unknown (estimate it)
   double bed_tilt = 0;                // rows per column
   double d_m = 0, rho_p = 2650, rho_f = 1.2, g = 9.81;
-  double u_star = 0;  // m/s (0: unknown)
+  double u_star = 0;                   // m/s (0: unknown)
+  std::vector<std::string> defaulted;  // "calibration.key = value (why)" for each default used
 
   core::Status Validate() const;
   core::Calibration ToSamplesCalibration() const;  // SI samples calibration

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 
+#include "tracking/small_lm.h"
 #include "tracking/spot_models.h"
 
 namespace splash::tracking {
@@ -172,6 +173,20 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
   return true;
 }
 
+// trackpy's static error (Savin & Doyle 2005 as trackpy computes it, uncertainty.py): the noise
+// over the mass times the root of the sum of x^2 over a disc of radius `reach` (px), the mask
+// the mass is integrated over. Units of noise and mass cancel.
+double StaticError(double noise, double mass, double reach) {
+  const int r = std::max(1, static_cast<int>(std::lround(reach)));
+  double sx2 = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      if (dx * dx + dy * dy <= r * r) sx2 += dx * dx;
+    }
+  }
+  return mass > 0 ? noise * std::sqrt(sx2) / mass : std::numeric_limits<double>::quiet_NaN();
+}
+
 // Per-thread buffers reused across frames: fresh multi-megabyte images each frame cost more in
 // page faults than the filtering itself.
 struct Workspace {
@@ -200,6 +215,9 @@ core::Status DetectorOptions::Validate() const {
                       "{}), got {}",
                       threshold_sigma, weak_threshold_sigma);
   }
+  if (!(separation_px >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.separation_px must be >= 0");
+  }
   if (radius_px < 0)
     return core::Fail(ErrorCode::kInvalidArgument, "detect.radius_px must be >= 0");
   if (!(split_saddle >= 0 && split_saddle < 1)) {
@@ -214,6 +232,9 @@ core::Status DetectorOptions::Validate() const {
   if (!(streak_ecc >= 0 && streak_ecc < 1)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.streak_ecc must be in [0, 1), got {}",
                       streak_ecc);
+  }
+  if (!(streak_noise_sigmas >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "detect.streak_noise_sigmas must be >= 0");
   }
   if (!(min_streak_sigmas >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.min_streak_sigmas must be >= 0");
@@ -307,6 +328,32 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     }
   }
 
+  // trackpy's `separation`: of candidates closer than separation_px, only the brightest (in the
+  // smoothed image; ties: the first in raster order) is kept.
+  if (o.separation_px > 0) {
+    const double sep2 = o.separation_px * o.separation_px;
+    const int reach = static_cast<int>(std::ceil(o.separation_px));
+    std::vector<char> drop(candidates.size(), 0);
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      const auto [ri, ci] = candidates[i];
+      const float vi = smooth.at<float>(ri, ci);
+      for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
+        const auto [rj, cj] = candidates[j];
+        const double d2 = static_cast<double>(rj - ri) * (rj - ri) + (cj - ci) * (cj - ci);
+        if (d2 >= sep2) continue;
+        if (smooth.at<float>(rj, cj) > vi) {
+          drop[i] = 1;
+        } else {
+          drop[j] = 1;
+        }
+      }
+    }
+    size_t n = 0;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (!drop[i]) candidates[n++] = candidates[i];
+    }
+    candidates.resize(n);
+  }
   // Weak candidates (below the main threshold; DetectorOptions::weak_threshold_sigma). A strong
   // candidate is measured as if they were not there: it takes no weak neighbour as separate
   // (below), and every strong detection comes before every weak one in the suppression, so the
@@ -402,7 +449,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     const int wr0 = std::max(-radius, -cy), wr1 = std::min(radius, sub.rows - 1 - cy);
     const int wc0 = std::max(-radius, -cx), wc1 = std::min(radius, sub.cols - 1 - cx);
     // Moments in the window around the refined centre.
-    double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0;
+    double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0, sr4 = 0;
     int npix = 0;
     for (int rr = wr0; rr <= wr1; ++rr) {
       const float* row = sub.ptr<float>(cy + rr);
@@ -417,6 +464,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         sxx += vp * dx * dx;
         syy += vp * dy * dy;
         sxy += vp * dx * dy;
+        sr4 += (dx * dx + dy * dy) * (dx * dx + dy * dy);
         ++npix;
       }
     }
@@ -428,7 +476,16 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     det.raw_mass = raw;
     det.size = std::sqrt(std::max(0.0, tr / 2));
     det.ecc = tr > 0 ? dif / tr : 0;
-    if (det.ecc > o.streak_ecc || force_streak) {
+    // The eccentricity noise alone gives a round image: under pixel noise sigma_raw the two
+    // components of (ixx - iyy, 2 ixy) / tr scatter with a combined rms of
+    // sigma_raw sqrt(sum r^4) / sum(v r^2), so ecc is Rayleigh-distributed with that rms; an image
+    // is elongated only beyond streak_noise_sigmas of it (2: one round spot in ~55 is looked at
+    // again, where the grown window and the shortest streak decide).
+    const double ecc_noise = tr > 0 ? sigma_raw * std::sqrt(sr4) / (tr * mp) : 1.0;
+    const bool elongated =
+        o.streaks && det.ecc > o.streak_ecc &&
+        (o.streak_noise_sigmas == 0 || det.ecc > o.streak_noise_sigmas * ecc_noise);
+    if (elongated || force_streak) {
       // Perhaps a streak (one longer than the window looks round in it): grow the window to
       // cover it and recompute centroid and moments from the smoothed image, using only pixels
       // above 5 noise sigmas. The smoothing widens the image by the same sigma in every
@@ -514,9 +571,12 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
           ++used;
         }
       }
-      const double final_cost =
-          Fit(GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), data2, 1e-5,
-              25, p);
+      SmallLmOptions lm;  // Fit's settings
+      lm.max_num_iterations = 25;
+      lm.function_tolerance = 1e-5 * std::max(data2, 1e-30);
+      lm.gradient_tolerance = 1e-14 * std::max(data2, 1e-30);
+      const double final_cost = SolveSmallLm(
+          GaussianSpotCost(&sub, c0, r0, w, h, others.empty() ? nullptr : &use), lm, p);
       const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
                         std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
       // Poor: the fit failed, is much wider than a grain, or leaves more than split_streak_chi2
@@ -595,8 +655,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
             if (e.x < 0 || e.y < 0 || e.x > sub.cols - 1 || e.y > sub.rows - 1) continue;
             if (!mine(ey, ex)) owned = false;
             e.signal = smooth.at<float>(ey, ex);
-            e.ep = sigma_raw * std::sqrt(2 * M_PI) * e.sigma_fit * e.sigma_fit /
-                   std::max(e.mass, 1e-12);
+            e.ep = StaticError(sigma_raw, e.mass, radius + 0.5 * e.streak_length);
             if (e.mass < o.min_mass || e.size > o.max_size_px) continue;
             result[kept_pair++] = e;
           }
@@ -612,8 +671,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       det.amplitude = s[c];
       det.sigma_fit = det.size;
     }
-    // Static error: noise over the spot, relative to the integrated signal (trackpy's ep).
-    det.ep = sigma_n * std::sqrt(static_cast<double>(npix)) * det.size / std::max(m, 1e-12);
+    det.ep = StaticError(sigma_raw, det.mass, radius + 0.5 * det.streak_length);
     if (det.mass < o.min_mass || det.size > o.max_size_px ||
         det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
       return 0;
@@ -647,7 +705,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
                             std::fabs(-dx * st + dy * ct) > 1.5 * d.sigma_fit);
       }
     }
-    if (((poor && round) || beside) && count[k] <= 1 && o.split_streak_f > 0) {
+    if (((poor && round) || beside) && count[k] <= 1 && o.split_streak_f > 0 && o.streaks) {
       std::array<Detection, 2> pair;
       if (refine(static_cast<int>(k), pair.data(), false, true, nullptr) == 2) {
         refined[k] = pair;
@@ -725,7 +783,16 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   return kept;
 }
 
-core::Table DetectionsTable(const std::vector<Detection>& d) {
+double RadiusOfGyration(const Detection& d) {
+  if (d.streak_length > 0) {
+    const double s = d.sigma_fit > 0 ? d.sigma_fit : d.size;
+    return std::sqrt(2 * s * s + d.streak_length * d.streak_length / 12);
+  }
+  return std::sqrt(2.0) * d.size;
+}
+
+core::Table DetectionsTable(const std::vector<Detection>& d, double full_scale) {
+  const double fs = full_scale;
   core::Table t;
   auto add = [&](const char* name, const char* unit, bool integer, auto get) {
     auto& v = t.AddColumn(name, unit, integer).values;
@@ -735,71 +802,19 @@ core::Table DetectionsTable(const std::vector<Detection>& d) {
   add("frame", "frame", true, [](const Detection& x) { return x.frame; });
   add("x", "px", false, [](const Detection& x) { return x.x; });
   add("y", "px", false, [](const Detection& x) { return x.y; });
-  add("mass", "full scale px^2", false, [](const Detection& x) { return x.mass; });
-  add("size", "px", false, [](const Detection& x) { return x.size; });
+  add("mass", "counts", false, [&](const Detection& x) { return fs * x.mass; });
+  add("size", "px", false, [](const Detection& x) { return RadiusOfGyration(x); });
   add("ecc", "1", false, [](const Detection& x) { return x.ecc; });
-  add("signal", "full scale", false, [](const Detection& x) { return x.signal; });
-  add("raw_mass", "full scale px^2", false, [](const Detection& x) { return x.raw_mass; });
+  add("signal", "counts", false, [&](const Detection& x) { return fs * x.signal; });
+  add("raw_mass", "counts", false, [&](const Detection& x) { return fs * x.raw_mass; });
   add("ep", "px", false, [](const Detection& x) { return x.ep; });
-  add("amplitude", "full scale", false, [](const Detection& x) { return x.amplitude; });
+  add("amplitude", "counts", false, [&](const Detection& x) { return fs * x.amplitude; });
   add("sigma_fit", "px", false, [](const Detection& x) { return x.sigma_fit; });
   add("streak_length", "px", false, [](const Detection& x) { return x.streak_length; });
   add("streak_angle", "deg", false, [](const Detection& x) { return x.streak_angle; });
-  add("fit_rms", "full scale", false, [](const Detection& x) { return x.fit_rms; });
+  add("fit_rms", "counts", false, [&](const Detection& x) { return fs * x.fit_rms; });
   add("weak", "1", true, [](const Detection& x) { return x.weak ? 1 : 0; });
   return t;
-}
-
-void BackgroundModel::Add(const cv::Mat& frame) {
-  if (static_cast<int>(frames_.size()) < window_) {
-    frames_.push_back(frame.clone());
-  } else {
-    frame.copyTo(frames_[next_]);
-    next_ = (next_ + 1) % frames_.size();
-  }
-  if (++since_update_ >= update_ || median_.empty()) stale_ = true;
-}
-
-const cv::Mat& BackgroundModel::Current() {
-  if (!stale_ && !median_.empty()) return median_;
-  since_update_ = 0;
-  stale_ = false;
-  const int n = static_cast<int>(frames_.size());
-  median_.create(frames_[0].size(), CV_32F);
-  // Per row, blocks of kBlock pixels: the n values of each pixel are sorted by an odd-even
-  // transposition network of branch-free min/max steps that the compiler vectorises across the
-  // block (n passes; the result is the exact upper median, as std::nth_element gives).
-  constexpr int kBlock = 64;
-  const int cols = median_.cols;
-#pragma omp parallel
-  {
-    std::vector<float> buf(static_cast<size_t>(n) * kBlock);
-#pragma omp for schedule(static)
-    for (int r = 0; r < median_.rows; ++r) {
-      float* out = median_.ptr<float>(r);
-      for (int c0 = 0; c0 < cols; c0 += kBlock) {
-        const int bw = std::min(kBlock, cols - c0);
-        for (int k = 0; k < n; ++k) {
-          const float* src = frames_[k].ptr<float>(r) + c0;
-          std::copy(src, src + bw, buf.begin() + static_cast<size_t>(k) * kBlock);
-        }
-        for (int pass = 0; pass < n; ++pass) {
-          for (int i = pass % 2; i + 1 < n; i += 2) {
-            float* a = buf.data() + static_cast<size_t>(i) * kBlock;
-            float* b = a + kBlock;
-            for (int c = 0; c < kBlock; ++c) {
-              const float lo = std::min(a[c], b[c]), hi = std::max(a[c], b[c]);
-              a[c] = lo;
-              b[c] = hi;
-            }
-          }
-        }
-        const float* mid = buf.data() + static_cast<size_t>(n / 2) * kBlock;
-        std::copy(mid, mid + bw, out + c0);
-      }
-    }
-  }
-  return median_;
 }
 
 }  // namespace splash::tracking

@@ -34,6 +34,10 @@ struct DetectorOptions {
   // must lie in (0, threshold_sigma) (Validate).
   double weak_threshold_sigma = 0;
   int radius_px = 0;  // half-size of the fit window; 0: round(2.5 sigma) + 1
+  // trackpy's `separation` (its default is the diameter + 1): of candidate maxima closer than
+  // this (px), only the brightest is refined. 0: off (touching grains are separated by
+  // split_saddle instead).
+  double separation_px = 0;
   // Candidates this far from the frame edge (px); -1: the fit radius (whole windows). Smaller
   // margins find grains cut by the edge (clipped windows) at some cost in link purity there:
   // 2 px found 1 point more of the presets' bright grain-frames than the fit radius at the same
@@ -49,6 +53,12 @@ struct DetectorOptions {
   // grown along them; at least min_streak_sigmas spot sigmas long, they are streaks.
   double streak_ecc = 0.3;
   double min_streak_sigmas = 2.0;
+  // ... and only when the eccentricity is also beyond streak_noise_sigmas x the rms that pixel
+  // noise alone gives a round image (0: the streak_ecc rule alone). `streaks` false: no image is
+  // measured or fitted as a streak, and no two-streak split is tried (recordings of round
+  // particles; `splash track` decides it from the first frames).
+  double streak_noise_sigmas = 2;
+  bool streaks = true;
   // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
   // more than split_streak_chi2 x the noise variance per pixel (the raw image's noise plus 1 %
   // of the peak for the model's own mismatch), or a round fit is poor, a fit of two streaks
@@ -67,13 +77,15 @@ struct DetectorOptions {
 
 struct Detection {
   int frame = 0;
-  double x = 0, y = 0;       // px
+  double x = 0, y = 0;  // px
+  // Intensities in full scale of the input (1 = the brightest value the format holds); the
+  // detections table gives them in the camera's counts (DetectionsTable).
   double mass = 0;           // integrated background-subtracted intensity in the window
-  double size = 0;           // radius of gyration, px
+  double size = 0;           // width: per-axis rms radius of a round image, sigma across a streak
   double ecc = 0;            // 0 round .. 1 line
   double signal = 0;         // peak of the smoothed image
   double raw_mass = 0;       // integrated raw intensity
-  double ep = 0;             // static position error estimate, px
+  double ep = 0;             // static position error, px (trackpy's: noise / mass x sqrt(sum x^2))
   double amplitude = 0;      // fitted peak (of a streak: of its middle part)
   double sigma_fit = 0;      // fitted width, px
   double streak_length = 0;  // px (0 for round images)
@@ -90,26 +102,14 @@ struct FrameNoise {
 std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
                                     const DetectorOptions& options, FrameNoise* noise = nullptr);
 
-// Detections as a table with trackpy's columns (frame, x, y, mass, size, ecc, signal,
-// raw_mass, ep) plus amplitude, sigma_fit, streak_length, streak_angle, fit_rms.
-core::Table DetectionsTable(const std::vector<Detection>& d);
+// trackpy's `size`: the radius of gyration sqrt(<r^2>) of the image (sqrt(2) x the per-axis
+// width of a round spot; sqrt(2 s^2 + L^2 / 12) of a streak of width s and length L), px.
+double RadiusOfGyration(const Detection& d);
 
-// Background: the per-pixel temporal median of a sliding window of frames, recomputed every
-// `update` frames. Not thread-safe.
-class BackgroundModel {
- public:
-  BackgroundModel(int window, int update) : window_(window), update_(update) {}
-  void Add(const cv::Mat& frame);
-  const cv::Mat& Current();  // median of the frames in the window
-  bool empty() const { return frames_.empty(); }
-
- private:
-  int window_, update_;
-  std::vector<cv::Mat> frames_;
-  size_t next_ = 0;
-  int since_update_ = 0;
-  cv::Mat median_;
-  bool stale_ = true;
-};
+// Detections as a table with trackpy's columns and conventions (frame, x, y, mass, size, ecc,
+// signal, raw_mass, ep; mass, signal and raw_mass in the camera's counts: full scale x
+// `full_scale`, 255 for 8-bit frames; size the radius of gyration) plus amplitude, sigma_fit,
+// streak_length, streak_angle, fit_rms (counts), weak.
+core::Table DetectionsTable(const std::vector<Detection>& d, double full_scale = 1);
 
 }  // namespace splash::tracking

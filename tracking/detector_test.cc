@@ -1,4 +1,5 @@
 #include "tracking/detector.h"
+#include "tracking/background.h"
 
 #include <gtest/gtest.h>
 

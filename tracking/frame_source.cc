@@ -165,8 +165,10 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
   cv::Mat grey;
   if (raw.channels() == 1) {
     grey = raw;
-  } else if (options_.channel >= 0 && options_.channel < raw.channels()) {
-    cv::extractChannel(raw, grey, options_.channel);
+  } else if (options_.channel >= 0 && options_.channel < std::min(raw.channels(), 3)) {
+    // Channels are counted in RGB(A) order, as trackpy, PIL and users count them; OpenCV
+    // decodes colour images as BGR(A).
+    cv::extractChannel(raw, grey, 2 - options_.channel);
   } else {
     cv::cvtColor(raw, grey, raw.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   }
@@ -184,6 +186,7 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
     default:
       return core::Fail(ErrorCode::kData, "{}: unsupported pixel type (use 8 or 16 bit)", where);
   }
+  if (full_scale_ == 0) full_scale_ = 1.0 / scale;
   grey.convertTo(*out, CV_32F, scale);
   if (options_.dark_particles) *out = 1.0 - *out;
   if (size_.area() == 0) {

@@ -22,7 +22,7 @@ struct FrameSourceOptions {
   int last = -1;  // last frame (inclusive); -1: to the end
   int stride = 1;
   bool dark_particles = false;  // dark grains on a bright background: invert
-  int channel = -1;             // -1: convert colour to grey; 0, 1, 2: use that channel (BGR)
+  int channel = -1;             // -1: convert colour to grey; 0, 1, 2: use that channel (R, G, B)
   bool skip_bad = false;        // skip unreadable frames (counted) instead of failing
   core::Status Validate() const;
 };
@@ -41,11 +41,16 @@ class FrameSource {
   virtual core::Result<bool> Next(cv::Mat* frame, int* frame_index) = 0;
   virtual int size() const = 0;  // frames to be read (after range and stride), -1 if unknown
   int skipped() const { return skipped_; }
+  // The raw value of full scale (255 for 8-bit input, 65535 for 16-bit, 1 for float) of the
+  // frames read so far; 0 before the first frame. Frames are divided by it: multiplying a
+  // measured intensity by it gives the camera's counts (trackpy's units).
+  double full_scale() const { return full_scale_; }
 
  protected:
   core::Status Convert(const cv::Mat& raw, const std::string& where, cv::Mat* out);
   FrameSourceOptions options_;
   int skipped_ = 0;
+  double full_scale_ = 0;
   cv::Size size_{0, 0};
 };
 

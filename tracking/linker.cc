@@ -41,11 +41,12 @@ void Extrapolate(const TrackPoint& a, const TrackPoint& b, const TrackPoint* c, 
   *py = a.y + vy * k + 0.5 * ay * k * k;
 }
 
-// Backward prediction error of point k of a track from points k+1, k+2, k+3, per frame.
-double BackwardResidual(const std::vector<TrackPoint>& p, size_t k) {
+// Backward prediction error of point k of a track from points k+1, k+2, k+3, per frame: constant
+// acceleration (ballistic) or constant velocity.
+double BackwardResidual(const std::vector<TrackPoint>& p, size_t k, bool accel) {
   const double kk = p[k + 1].frame - p[k].frame;
   double px, py;
-  Extrapolate(p[k + 1], p[k + 2], &p[k + 3], 0, kk, &px, &py);
+  Extrapolate(p[k + 1], p[k + 2], accel ? &p[k + 3] : nullptr, 0, kk, &px, &py);
   return std::hypot(p[k].x - px, p[k].y - py) / kk;
 }
 
@@ -80,14 +81,56 @@ double Speed(const TrackPoint& a, const TrackPoint& b) {
 }
 
 // Forward prediction error of point k+1 of a track from points k, k-1, k-2, per frame.
-double ForwardResidual(const std::vector<TrackPoint>& p, size_t k) {
+double ForwardResidual(const std::vector<TrackPoint>& p, size_t k, bool accel) {
   const double kk = p[k + 1].frame - p[k].frame;
   double px, py;
-  Extrapolate(p[k], p[k - 1], &p[k - 2], 0, kk, &px, &py);
+  Extrapolate(p[k], p[k - 1], accel ? &p[k - 2] : nullptr, 0, kk, &px, &py);
   return std::hypot(p[k + 1].x - px, p[k + 1].y - py) / kk;
 }
 
 }  // namespace
+
+core::Result<MotionModel> ParseMotionModel(const std::string& name, const std::string& key) {
+  if (name == "ballistic") return MotionModel::kBallistic;
+  if (name == "constant-velocity") return MotionModel::kConstantVelocity;
+  if (name == "nearest") return MotionModel::kNearest;
+  return core::Fail(core::ErrorCode::kInvalidArgument,
+                    "{} must be \"ballistic\", \"constant-velocity\" or \"nearest\", got \"{}\"",
+                    key, name);
+}
+
+const char* MotionModelName(MotionModel m) {
+  switch (m) {
+    case MotionModel::kBallistic:
+      return "ballistic";
+    case MotionModel::kConstantVelocity:
+      return "constant-velocity";
+    case MotionModel::kNearest:
+      return "nearest";
+  }
+  return "?";
+}
+
+std::string MotionAdvice(const LinkStats& s, MotionModel chosen) {
+  if (s.predictions < 200) return "";
+  const double n = static_cast<double>(s.predictions);
+  const std::pair<MotionModel, double> miss[3] = {
+      {MotionModel::kBallistic, 1 - s.hits_ballistic / n},
+      {MotionModel::kConstantVelocity, 1 - s.hits_constant_velocity / n},
+      {MotionModel::kNearest, 1 - s.hits_nearest / n}};
+  double mine = 0;
+  std::pair<MotionModel, double> best = miss[0];
+  for (const auto& m : miss) {
+    if (m.first == chosen) mine = m.second;
+    if (m.second < best.second) best = m;
+  }
+  if (best.first == chosen || !(mine > 2 * best.second && mine > best.second + 0.1)) return "";
+  return fmt::format(
+      "the {} motion model's predictions missed {:.0f} % of the time (no detection within the "
+      "search radius), a {} prediction would have missed {:.0f} %: try --motion {}",
+      MotionModelName(chosen), 100 * mine, MotionModelName(best.first), 100 * best.second,
+      MotionModelName(best.first));
+}
 
 core::Status LinkerOptions::Validate() const {
   using core::ErrorCode;
@@ -184,6 +227,14 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
   const auto& pts = t.track.points;
   const int k = frame - t.last_frame;
   const TrackPoint& a = pts.back();
+  if (o_.motion == MotionModel::kNearest) {
+    *px = a.x;
+    *py = a.y;
+  }
+  if (pts.size() == 1 && o_.motion == MotionModel::kNearest) {
+    *gate = o_.search_radius_px + o_.gap_radius_growth_px * (k - 1);
+    return;
+  }
   if (pts.size() == 1) {
     const double prior = std::hypot(prior_dx_, prior_dy_);
     if (o_.streak_prior_rel > 0 && o_.exposure_frames > 0 &&
@@ -209,8 +260,12 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
     *gate = o_.new_track_radius_px + o_.gap_radius_growth_px * (k - 1);
     return;
   }
-  const TrackPoint* c = pts.size() >= 3 ? &pts[pts.size() - 3] : nullptr;
-  Extrapolate(a, pts[pts.size() - 2], c, o_.gravity_px, k, px, py);
+  if (o_.motion == MotionModel::kBallistic) {
+    const TrackPoint* c = pts.size() >= 3 ? &pts[pts.size() - 3] : nullptr;
+    Extrapolate(a, pts[pts.size() - 2], c, o_.gravity_px, k, px, py);
+  } else if (o_.motion == MotionModel::kConstantVelocity) {
+    Extrapolate(a, pts[pts.size() - 2], nullptr, 0, k, px, py);
+  }
   double base = o_.search_radius_px;
   if (o_.gate_sigma > 0 && t.innovations >= 2) {
     base = std::clamp(o_.gate_sigma * std::sqrt(t.innovation2), o_.min_search_radius_px,
@@ -316,6 +371,36 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         }
       }
     }
+  }
+  // The motion check (LinkStats::hits_*): would each model's prediction have found a detection?
+  auto any_within = [&](double px, double py, double r) {
+    const long x0 = std::max(0L, cell_x(px - r)), x1 = std::min(gnx - 1, cell_x(px + r));
+    const long y0 = std::max(0L, cell_y(py - r)), y1 = std::min(gny - 1, cell_y(py + r));
+    for (long gy = y0; gy <= y1; ++gy) {
+      for (long gx = x0; gx <= x1; ++gx) {
+        const long c = gy * gnx + gx;
+        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
+          const int j = w.cell_items[q];
+          const double dx = dets[j].x - px, dy = dets[j].y - py;
+          if (dx * dx + dy * dy <= r * r) return true;
+        }
+      }
+    }
+    return false;
+  };
+  for (int i = 0; i < nt; ++i) {
+    const auto& tp = live_[i].track.points;
+    if (tp.size() < 2 || !any) continue;
+    const int k = frame - live_[i].last_frame;
+    const double r = o_.search_radius_px + o_.gap_radius_growth_px * (k - 1);
+    const TrackPoint* c = tp.size() >= 3 ? &tp[tp.size() - 3] : nullptr;
+    double bx, by, vx, vy;
+    Extrapolate(tp.back(), tp[tp.size() - 2], c, o_.gravity_px, k, &bx, &by);
+    Extrapolate(tp.back(), tp[tp.size() - 2], nullptr, 0, k, &vx, &vy);
+    ++stats_.predictions;
+    stats_.hits_ballistic += any_within(bx, by, r);
+    stats_.hits_constant_velocity += any_within(vx, vy, r);
+    stats_.hits_nearest += any_within(tp.back().x, tp.back().y, r);
   }
   // The assignment in two stages (a matching cascade): tracks with >= 2 points first, then
   // one-point tracks for the detections left, so that a new track's wide gate cannot take a
@@ -511,7 +596,7 @@ void Linker::Emit(Track&& t) {
       ++stats_.partial_ends;
     }
   }
-  if (!(o_.backward_sigma > 0) || p.size() < 5) {
+  if (!(o_.backward_sigma > 0) || p.size() < 5 || o_.motion == MotionModel::kNearest) {
     Park(std::move(t));
     return;
   }
@@ -522,12 +607,13 @@ void Linker::Emit(Track&& t) {
   // neighbour's image carried its velocity fit away at the end points.)
   const size_t n = p.size();
   std::vector<double> fwd;
-  for (size_t k = 2; k + 1 < n; ++k) fwd.push_back(ForwardResidual(p, k));
+  const bool accel = o_.motion == MotionModel::kBallistic;
+  for (size_t k = 2; k + 1 < n; ++k) fwd.push_back(ForwardResidual(p, k, accel));
   const double fwd_gate = std::clamp(o_.backward_sigma * 1.2011 * MedianOf(fwd),
                                      o_.min_search_radius_px, o_.search_radius_px);
   std::vector<TrackPoint> tail;
   for (size_t k = std::max<size_t>(2, n - 3); k + 1 < n; ++k) {
-    if (ForwardResidual(p, k) <= fwd_gate) continue;
+    if (ForwardResidual(p, k, accel) <= fwd_gate) continue;
     tail.assign(p.begin() + k + 1, p.end());
     p.resize(k + 1);
     ++stats_.tail_cuts;
@@ -571,8 +657,16 @@ void Linker::Stitch(int frame, const std::vector<int>& young) {
       }
       const double gate = o_.stitch_radius_px + o_.stitch_radius_growth_px * (missing + 1);
       double fx, fy, bx, by;
-      FitLine(a, /*from_end=*/true, b.front().frame, o_.gravity_px, &fx, &fy);
-      FitLine(b, /*from_end=*/false, a.back().frame, o_.gravity_px, &bx, &by);
+      if (o_.motion == MotionModel::kNearest) {  // no motion: the pieces' own ends
+        fx = a.back().x;
+        fy = a.back().y;
+        bx = b.front().x;
+        by = b.front().y;
+      } else {
+        const double g = o_.motion == MotionModel::kBallistic ? o_.gravity_px : 0.0;
+        FitLine(a, /*from_end=*/true, b.front().frame, g, &fx, &fy);
+        FitLine(b, /*from_end=*/false, a.back().frame, g, &bx, &by);
+      }
       const double d2f = std::pow(fx - b.front().x, 2) + std::pow(fy - b.front().y, 2);
       const double d2b = std::pow(bx - a.back().x, 2) + std::pow(by - a.back().y, 2);
       if (d2f > gate * gate || d2b > gate * gate) continue;
@@ -617,7 +711,8 @@ Track Linker::SplitBackward(Track&& t) {
   // median), between min_search_radius_px and search_radius_px. A failed link splits the track.
   const size_t nl = p.size() - 3;  // links k -> k+1 with three points after k
   std::vector<double> r(nl);
-  for (size_t k = 0; k < nl; ++k) r[k] = BackwardResidual(p, k);
+  const bool accel = o_.motion == MotionModel::kBallistic;
+  for (size_t k = 0; k < nl; ++k) r[k] = BackwardResidual(p, k, accel);
   // For a 2D Gaussian error the rms of |e| is 1.20 x its median.
   const double rms = 1.2011 * MedianOf(r);
   const double gate =

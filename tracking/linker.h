@@ -1,9 +1,11 @@
 // Linking detections into tracks, frame by frame (streaming).
 //
-// Each live track predicts its next position with a constant-acceleration model: its own recent
-// acceleration (second difference of the last three points) when it has three points, gravity
-// (g~ in px/frame^2, +y down) otherwise; one-point tracks use the mean-flow displacement prior
-// (the running median of established links). Candidates are gated around the prediction (radius
+// Each live track predicts its next position with its motion model (MotionModel): ballistic, a
+// constant-acceleration model: its own recent acceleration (second difference of the last three
+// points) when it has three points, gravity (g~ in px/frame^2, +y down) otherwise; constant
+// velocity; or nearest, the last position. One-point tracks use the mean-flow displacement prior
+// (the running median of established links), or with nearest their own position and
+// search_radius_px. Candidates are gated around the prediction (radius
 // growing with the gap; for tracks with a history, gate_sigma times the rms of their own
 // prediction errors, between min_search_radius_px and search_radius_px) through a uniform grid;
 // each frame pair is solved as a global sparse linear assignment problem: connected components of
@@ -23,6 +25,7 @@
 // grain's dim frames without adding tracks of noise. Not thread-safe.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "core/error.h"
@@ -30,7 +33,23 @@
 
 namespace splash::tracking {
 
+// How a track predicts its next position (LinkerOptions::motion).
+enum class MotionModel {
+  // Constant acceleration: the track's own from its last three points, gravity (gravity_px) with
+  // two; saltating grains in a calibrated recording.
+  kBallistic,
+  // Constant velocity from the last two points, no acceleration: tracers carried by a flow.
+  kConstantVelocity,
+  // No motion: the last position (trackpy's default); Brownian or slow tracers. The
+  // forward-backward check (backward_sigma) is off, and track pieces are joined at their ends.
+  kNearest,
+};
+// "ballistic", "constant-velocity", "nearest"; kInvalidArgument naming `key` otherwise.
+core::Result<MotionModel> ParseMotionModel(const std::string& name, const std::string& key);
+const char* MotionModelName(MotionModel m);
+
 struct LinkerOptions {
+  MotionModel motion = MotionModel::kBallistic;
   double search_radius_px = 4.0;      // gate for tracks with >= 2 points
   double new_track_radius_px = 25.0;  // gate for one-point tracks (around the prior)
   int max_gap = 2;                    // missing frames a track may bridge
@@ -115,7 +134,17 @@ struct LinkStats {
   long weak_links = 0;     // links to weak detections (DetectorOptions::weak_threshold_sigma)
   long weak_unlinked = 0;  // weak detections no track took (they start none)
   long weak_trimmed = 0;   // weak points cut from the start of finished tracks (and pieces)
+  // The motion check: for tracks with >= 2 points, how often a detection lay within
+  // search_radius_px (+ the gap growth) of each model's prediction ("hits"), out of `predictions`.
+  // A chosen model that hits much less often than another is the wrong one (MotionAdvice).
+  long predictions = 0;
+  long hits_ballistic = 0, hits_constant_velocity = 0, hits_nearest = 0;
 };
+
+// A warning when the chosen motion model's predictions miss much more often than another
+// model's would (misses of the chosen > 2 x the best one's, and 10 points more, over at least
+// 200 predictions), naming the model to try; empty otherwise.
+std::string MotionAdvice(const LinkStats& s, MotionModel chosen);
 
 class Linker {
  public:

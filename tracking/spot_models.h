@@ -64,6 +64,46 @@ struct GaussianSpotCost {
     }
     return true;
   }
+  // The same model for SolveSmallLm (tracking/small_lm.h): 1/2 sum r^2 and, with jtj, the normal
+  // equations summed pixel by pixel (J^T J row-major 5 x 5, J^T r).
+  static constexpr int kN = 5;
+  double Normal(const double* p, double* jtj, double* jtr) const {
+    const double x0 = p[0], y0 = p[1], a = p[2], s = std::max(p[3], 0.05), b = p[4];
+    const double inv = 1.0 / (2 * s * s), inv_s2 = 1.0 / (s * s);
+    for (int c = 0; c < w; ++c) ex[c] = std::exp(-(c0 + c - x0) * (c0 + c - x0) * inv);
+    for (int r = 0; r < h; ++r) ey[r] = std::exp(-(r0 + r - y0) * (r0 + r - y0) * inv);
+    double cost = 0;
+    double m[15] = {0}, v[5] = {0};  // upper triangle of J^T J, J^T r
+    int k = 0;
+    for (int r = 0; r < h; ++r) {
+      const float* row = img->ptr<float>(r0 + r);
+      const double dy = r0 + r - y0;
+      for (int c = 0; c < w; ++c, ++k) {
+        if (mask && !(*mask)[k]) continue;
+        const double dx = c0 + c - x0;
+        const double e = ex[c] * ey[r];
+        const double res = a * e + b - row[c0 + c];
+        cost += res * res;
+        if (!jtj) continue;
+        const double ae = a * e * inv_s2;
+        const double j[5] = {ae * dx, ae * dy, e, ae * (dx * dx + dy * dy) / s, 1.0};
+        int q = 0;
+        for (int i = 0; i < 5; ++i) {
+          v[i] += j[i] * res;
+          for (int l = i; l < 5; ++l) m[q++] += j[i] * j[l];
+        }
+      }
+    }
+    if (jtj) {
+      int q = 0;
+      for (int i = 0; i < 5; ++i) {
+        jtr[i] = v[i];
+        for (int l = i; l < 5; ++l, ++q) jtj[i * 5 + l] = jtj[l * 5 + i] = m[q];
+      }
+    }
+    return 0.5 * cost;
+  }
+  double Value(const double* p) const { return Normal(p, nullptr, nullptr); }
 };
 
 // Residuals of a Gaussian streak, a spot of width s integrated along a segment of length L at

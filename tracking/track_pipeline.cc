@@ -6,8 +6,10 @@
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <optional>
 
 #include "core/atomic_file.h"
@@ -19,6 +21,20 @@ namespace splash::tracking {
 namespace {
 
 using core::ErrorCode;
+
+// Wall-clock laps, s.
+class Stopwatch {
+ public:
+  double Lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
 
 int LengthBin(size_t n) {
   if (n <= 1) return 0;
@@ -77,6 +93,17 @@ core::Status TrackOptions::Validate() const {
   if (background_window < 3) {
     return core::Fail(ErrorCode::kInvalidArgument, "background.window must be >= 3");
   }
+  SPLASH_RETURN_IF_ERROR(ParseBackgroundMode(background, "background.mode").map([](auto) {}));
+  if (motion != "auto") {
+    SPLASH_RETURN_IF_ERROR(ParseMotionModel(motion, "link.motion").map([](auto) {}));
+  }
+  if (streaks != "auto" && streaks != "on" && streaks != "off") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.streaks must be \"auto\", \"on\" or \"off\", got \"{}\"", streaks);
+  }
+  if (bandpass_px < 0) {
+    return core::Fail(ErrorCode::kInvalidArgument, "background.bandpass_px must be >= 0");
+  }
   if (background_update < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "background.update must be >= 1");
   }
@@ -105,6 +132,12 @@ DetectorOptions TrackOptions::StartDetector() const {
 
 std::string TrackSummary::ToJson() const {
   nlohmann::json j;
+  j["units"] = pixel_mode ? "pixel" : "calibrated";
+  j["background"] = background;
+  j["motion"] = motion;
+  j["streaks"] = {{"on", streaks}, {"why", streaks_reason}};
+  j["polarity"] = polarity;
+  j["calibration_defaults"] = calibration_defaults;
   j["frames"] = frames;
   j["skipped_frames"] = skipped_frames;
   j["detections"] = detections;
@@ -125,16 +158,26 @@ std::string TrackSummary::ToJson() const {
                 {"weak_links", link.weak_links},
                 {"weak_unlinked", link.weak_unlinked},
                 {"weak_trimmed", link.weak_trimmed}};
+  j["motion_check"] = {{"predictions", link.predictions},
+                       {"hits_ballistic", link.hits_ballistic},
+                       {"hits_constant_velocity", link.hits_constant_velocity},
+                       {"hits_nearest", link.hits_nearest}};
   j["track_length_histogram"] = {{"bins", {"1", "2", "3-4", "5-9", "10-19", "20-49", ">=50"}},
                                  {"counts", length_histogram}};
   j["median_sigma_vz_m_s"] = median_sigma_vz;
   j["median_detector_noise"] = median_noise;
   j["bed_line"] = {{"row_px", bed_row_px}, {"tilt", bed_tilt}, {"estimated", bed_estimated}};
   j["spot_sigma_px"] = {{"value", spot_sigma_px}, {"estimated", spot_sigma_estimated}};
-  j["streaks"] = {
-      {"streak_ecc", streak_ecc},
-      {"fraction_of_strong_detections",
-       streak_fraction >= 0 ? nlohmann::json(streak_fraction) : nlohmann::json(nullptr)}};
+  j["streaks"]["streak_ecc"] = streak_ecc;
+  j["streaks"]["fraction_of_strong_detections"] =
+      streak_fraction >= 0 ? nlohmann::json(streak_fraction) : nlohmann::json(nullptr);
+  j["seconds"] = {{"read", seconds_read},
+                  {"measure", seconds_measure},
+                  {"background", seconds_background},
+                  {"detect", seconds_detect},
+                  {"link", seconds_link},
+                  {"fit_and_write", seconds_fit_write + seconds_write},
+                  {"total", seconds_total}};
   j["warnings"] = warnings;
   return j.dump(2);
 }
@@ -210,20 +253,102 @@ core::Status ReadFirstFrames(FrameSource* source, const std::filesystem::path& i
   return core::Ok();
 }
 
+// The background of the chosen mode (tracking/background.h) for the frame processed.
+class FrameBackground {
+ public:
+  FrameBackground(BackgroundMode mode, int window, int update, int half_width)
+      : mode_(mode), median_(window, update), half_width_(half_width) {}
+  BackgroundMode mode() const { return mode_; }
+  void set_half_width(int h) { half_width_ = h; }
+  void Add(const cv::Mat& frame) {
+    if (mode_ == BackgroundMode::kMedian) median_.Add(frame);
+  }
+  // The temporal median of the frames added, or `frame`'s own spatial background.
+  const cv::Mat& For(const cv::Mat& frame) {
+    if (mode_ == BackgroundMode::kMedian) return median_.Current();
+    if (mode_ == BackgroundMode::kBandpass) {
+      BandpassBackground(frame, half_width_, &own_);
+    } else {
+      UniformBackground(frame, &own_);
+    }
+    return own_;
+  }
+  // Frames the median reads ahead of the one processed.
+  size_t Lookahead(int window) const {
+    return mode_ == BackgroundMode::kMedian ? static_cast<size_t>(window / 2) : 0;
+  }
+
+ private:
+  BackgroundMode mode_;
+  BackgroundModel median_;
+  int half_width_;
+  cv::Mat own_;
+};
+
+// The band-pass half-width: given, or the fit window's diameter (trackpy: the feature diameter).
+int BandpassHalfWidth(const TrackOptions& o, double spot_sigma_px) {
+  if (o.bandpass_px > 0) return o.bandpass_px;
+  const int radius = o.detect.radius_px > 0
+                         ? o.detect.radius_px
+                         : static_cast<int>(std::lround(2.5 * spot_sigma_px)) + 1;
+  return 2 * radius + 1;
+}
+
+// "auto" resolved: the temporal median needs a calibrated recording (a static bed, moving
+// grains) of at least kMinMedianFrames frames.
+BackgroundMode ResolveBackground(const TrackOptions& o, bool calibrated, int frames) {
+  const BackgroundMode m = *ParseBackgroundMode(o.background, "background.mode");
+  if (m != BackgroundMode::kAuto) return m;
+  const bool enough = frames < 0 || frames >= TrackOptions::kMinMedianFrames;
+  return calibrated && enough ? BackgroundMode::kMedian : BackgroundMode::kBandpass;
+}
+
+// (bright - dark) / (bright + dark) of the pixels beyond 8 noise sd of the smoothed difference.
+double Polarity(const cv::Mat& frame, const cv::Mat& background, double sigma) {
+  cv::Mat sub, smooth;
+  cv::subtract(frame, background, sub);
+  cv::GaussianBlur(sub, smooth, cv::Size(0, 0), sigma);
+  std::vector<float> v;
+  for (int r = 0; r < smooth.rows; r += 2) {
+    const float* p = smooth.ptr<float>(r);
+    for (int c = 0; c < smooth.cols; c += 2) v.push_back(p[c]);
+  }
+  if (v.empty()) return 0;
+  std::vector<float> a = v;
+  std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+  const float med = a[a.size() / 2];
+  for (float& x : a) x = std::fabs(x - med);
+  std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+  const double mad = std::max(1.4826 * a[a.size() / 2], 1e-9);
+  long bright = 0, dark = 0;
+  for (float x : v) {
+    bright += x > med + 8 * mad;
+    dark += x < med - 8 * mad;
+  }
+  return bright + dark > 0 ? static_cast<double>(bright - dark) / (bright + dark) : 0.0;
+}
+
 // SuggestDetector on frames already read (the first background_window + frames of a recording).
 DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const TrackOptions& options,
-                                     int frames) {
-  BackgroundModel background(options.background_window, options.background_window);
-  for (const cv::Mat& f : kept) background.Add(f);
-  DetectorSuggestion out;
+                                     BackgroundMode mode, int frames) {
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
+  loose.split_streak_f = 0;  // the measurement needs widths and elongations, not pairs
+  if (options.streaks == "off") loose.streaks = false;
+  FrameBackground background(mode, options.background_window, options.background_window,
+                             BandpassHalfWidth(options, loose.spot_sigma_px));
+  for (const cv::Mat& f : kept) background.Add(f);
+  DetectorSuggestion out;
+  out.background = BackgroundModeName(mode);
   std::vector<double> sigmas, signals, noises;
   long n_strong = 0, n_streaks = 0;
   const int start = std::max(0, static_cast<int>(kept.size()) - frames);
+  double polarity = 0;
   for (int k = start; k < static_cast<int>(kept.size()); ++k) {
     FrameNoise noise;
-    for (const Detection& d : DetectGrains(kept[k], background.Current(), k, loose, &noise)) {
+    const cv::Mat& bg = background.For(kept[k]);
+    polarity += Polarity(kept[k], bg, loose.spot_sigma_px);
+    for (const Detection& d : DetectGrains(kept[k], bg, k, loose, &noise)) {
       signals.push_back((d.signal - noise.median) / noise.sigma);
       if (d.signal > noise.median + 12 * noise.sigma) {
         ++n_strong;
@@ -234,15 +359,21 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
     }
     noises.push_back(noise.sigma);
     ++out.frames;
+    if (out.frames >= 2 &&
+        (n_strong >= kSuggestEnoughStrong || signals.size() >= 4 * kSuggestEnoughStrong)) {
+      break;  // dense frames: enough
+    }
   }
   auto median = [](std::vector<double> v) {
     if (v.empty()) return 0.0;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
+  out.polarity = out.frames > 0 ? polarity / out.frames : 0.0;
   out.noise = median(noises);
   out.spot_sigma_px = sigmas.empty() ? loose.spot_sigma_px : median(sigmas);
   out.streak_fraction = n_strong > 0 ? static_cast<double>(n_streaks) / n_strong : 0.0;
+  out.streaks = out.streak_fraction >= TrackOptions::kStreakyFraction;
   out.streak_ecc = out.streak_fraction >= TrackOptions::kStreakyFraction ? TrackOptions::kStreakyEcc
                                                                          : TrackOptions::kRoundEcc;
   std::vector<double> strong;
@@ -259,26 +390,31 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
 }  // namespace
 
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
-                                                 const TrackOptions& options, int frames) {
+                                                 const TrackOptions& options, bool calibrated,
+                                                 int frames) {
   SPLASH_RETURN_IF_ERROR(options.Validate());
   auto source = FrameSource::Open(input, options.input);
   if (!source) return tl::unexpected(source.error());
+  const BackgroundMode mode = ResolveBackground(options, calibrated, source->get()->size());
   std::vector<cv::Mat> kept;
   std::vector<int> indices;
-  SPLASH_RETURN_IF_ERROR(
-      ReadFirstFrames(source->get(), input, options.background_window + frames, &kept, &indices));
-  return SuggestFromFrames(kept, options, frames);
+  const int ahead = mode == BackgroundMode::kMedian ? options.background_window : 0;
+  SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + frames, &kept, &indices));
+  return SuggestFromFrames(kept, options, mode, frames);
 }
 
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
-                                       const CameraCalibration& calibration,
+                                       const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance, bool show_progress) {
   SPLASH_RETURN_IF_ERROR(options.Validate());
-  SPLASH_RETURN_IF_ERROR(calibration.Validate());
+  Stopwatch total_sw;
+  const bool calibrated = calibration.has_value();
+  if (calibrated) SPLASH_RETURN_IF_ERROR(calibration->Validate());
   auto source = FrameSource::Open(input, options.input);
   if (!source) return tl::unexpected(source.error());
+  const BackgroundMode bg_mode = ResolveBackground(options, calibrated, source->get()->size());
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
   if (ec) {
@@ -287,33 +423,98 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   }
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
+  summary.pixel_mode = !calibrated;
+  summary.background = BackgroundModeName(bg_mode);
+  if (calibrated) summary.calibration_defaults = calibration->defaulted;
   DetectorOptions detect = options.detect;
+  detect.streaks = options.streaks != "off";
+  summary.streaks_reason = options.streaks == "auto" ? "" : "given";
   // Frames read ahead for the measurement below; the main loop takes them before reading on.
   std::vector<cv::Mat> first_frames;
   std::vector<int> first_indices;
-  if (detect.spot_sigma_px == 0 || detect.streak_ecc < 0) {  // measured from the first frames
-    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input,
-                                           options.background_window + kSuggestFrames,
+  const bool measure = detect.spot_sigma_px == 0 || detect.streak_ecc < 0 ||
+                       options.streaks == "auto" || !options.input.dark_particles;
+  if (measure) {  // from the first frames
+    const int ahead = bg_mode == BackgroundMode::kMedian ? options.background_window : 0;
+    Stopwatch sw;
+    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + kSuggestFrames,
                                            &first_frames, &first_indices));
-    const DetectorSuggestion suggestion = SuggestFromFrames(first_frames, options, kSuggestFrames);
+    summary.seconds_read += sw.Lap();
+    const DetectorSuggestion suggestion =
+        SuggestFromFrames(first_frames, options, bg_mode, kSuggestFrames);
+    summary.seconds_measure = sw.Lap();
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);
       summary.spot_sigma_estimated = true;
     }
     if (detect.streak_ecc < 0) detect.streak_ecc = suggestion.streak_ecc;
     summary.streak_fraction = suggestion.streak_fraction;
+    summary.polarity = suggestion.polarity;
+    // The fraction decides where no calibration bounds the blur (below).
+    const bool blur_known = calibrated && calibration->u_star > 0;
+    if (options.streaks == "auto" && !suggestion.streaks && !blur_known) {
+      detect.streaks = false;
+      summary.streaks_reason = fmt::format(
+          "{:.1f} % of the strong detections in the first frames are elongated beyond noise "
+          "(streaks need {:.0f} %)",
+          100 * suggestion.streak_fraction, 100 * TrackOptions::kStreakyFraction);
+    }
+    // The polarity is that of the frames as the detector sees them (inverted with --dark).
+    if (suggestion.polarity < kWrongPolarity) {
+      summary.warnings.push_back(fmt::format(
+          "the particles look {} on a {} background in the first frames (polarity {:.2f}): {}",
+          options.input.dark_particles ? "bright" : "dark",
+          options.input.dark_particles ? "dark" : "bright", suggestion.polarity,
+          options.input.dark_particles ? "drop --dark" : "use --dark"));
+    }
   }
+  if (calibrated && options.streaks == "auto" && detect.streaks) {
+    // The longest blur the exposure allows a grain at kMaxSpeedUstar u*, where u* is known.
+    const CameraCalibration& c = *calibration;
+    const double blur_px = TrackOptions::kMaxSpeedUstar * c.u_star * c.exposure_s / c.pixel_size_m;
+    if (c.exposure_s == 0 ||
+        (c.u_star > 0 && blur_px < detect.min_streak_sigmas * detect.spot_sigma_px)) {
+      detect.streaks = false;
+      summary.streaks_reason = fmt::format(
+          "the exposure ({} s) blurs a grain at {:.0f} u* by {:.2f} px, less than a streak's "
+          "{:.2f} "
+          "px",
+          c.exposure_s, TrackOptions::kMaxSpeedUstar, blur_px,
+          detect.min_streak_sigmas * detect.spot_sigma_px);
+    }
+  }
+  if (detect.streaks && summary.streaks_reason.empty()) {
+    summary.streaks_reason = summary.streak_fraction >= 0
+                                 ? fmt::format(
+                                       "{:.1f} % of the strong detections in the first "
+                                       "frames are elongated beyond noise",
+                                       100 * summary.streak_fraction)
+                                 : "given";
+  }
+  summary.streaks = detect.streaks;
   summary.spot_sigma_px = detect.spot_sigma_px;
   summary.streak_ecc = detect.streak_ecc;
-  CameraCalibration cal = calibration;
-  const core::Calibration samples_cal = cal.ToSamplesCalibration();
-  const double g_red = samples_cal.g_reduced();
+  // Pixel mode: a calibration of 1 px, 1 frame, no gravity, no exposure (nothing of it reaches
+  // the outputs but the tracks in pixels and frames).
+  CameraCalibration cal;
+  if (calibrated) cal = *calibration;
+  const core::Calibration samples_cal =
+      calibrated ? cal.ToSamplesCalibration() : core::Calibration{};
+  const double g_red = calibrated ? samples_cal.g_reduced() : 0.0;
   LinkerOptions lo = options.link;
-  lo.gravity_px = (cal.up == "-y" ? 1 : -1) * g_red /
-                  (cal.pixel_size_m * cal.frame_rate_hz * cal.frame_rate_hz);
-  if (lo.exposure_frames == 0) lo.exposure_frames = cal.exposure_s * cal.frame_rate_hz;
+  lo.motion = options.motion == "auto"
+                  ? (calibrated ? MotionModel::kBallistic : MotionModel::kConstantVelocity)
+                  : *ParseMotionModel(options.motion, "link.motion");
+  summary.motion = MotionModelName(lo.motion);
+  if (calibrated) {
+    lo.gravity_px = (cal.up == "-y" ? 1 : -1) * g_red /
+                    (cal.pixel_size_m * cal.frame_rate_hz * cal.frame_rate_hz);
+    if (lo.exposure_frames == 0) lo.exposure_frames = cal.exposure_s * cal.frame_rate_hz;
+  }
   Linker linker(lo);
-  BackgroundModel background(options.background_window, options.background_update);
+  FrameBackground background(bg_mode, options.background_window, options.background_update,
+                             BandpassHalfWidth(options, detect.spot_sigma_px));
+  bool min_mass_scaled = false;  // detect.min_mass is given in counts (trackpy's units)
   std::deque<std::pair<int, cv::Mat>> pending;
   std::vector<double> sigma_vz, noise_levels;
   const std::filesystem::path final_h5 = output_dir / "track.h5";
@@ -339,19 +540,23 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                                     {"residual_rms", "px", false},
                                                     {"at_end", "1", true}});
   if (!track_table) return tl::unexpected(track_table.error());
-  auto sample_table = core::ExtendibleTable::Create(root, "samples",
-                                                    {{"particle", "1", true},
-                                                     {"frame", "frame", true},
-                                                     {"t", "s", false},
-                                                     {"x", "m", false},
-                                                     {"z", "m", false},
-                                                     {"z_over_d", "1", false},
-                                                     {"vx", "m/s", false},
-                                                     {"vz", "m/s", false},
-                                                     {"sigma_vx", "m/s", false},
-                                                     {"sigma_vz", "m/s", false},
-                                                     {"flags", "1", true}});
-  if (!sample_table) return tl::unexpected(sample_table.error());
+  std::optional<core::ExtendibleTable> sample_table;  // calibrated only
+  if (calibrated) {
+    auto created = core::ExtendibleTable::Create(root, "samples",
+                                                 {{"particle", "1", true},
+                                                  {"frame", "frame", true},
+                                                  {"t", "s", false},
+                                                  {"x", "m", false},
+                                                  {"z", "m", false},
+                                                  {"z_over_d", "1", false},
+                                                  {"vx", "m/s", false},
+                                                  {"vz", "m/s", false},
+                                                  {"sigma_vx", "m/s", false},
+                                                  {"sigma_vz", "m/s", false},
+                                                  {"flags", "1", true}});
+    if (!created) return tl::unexpected(created.error());
+    sample_table.emplace(std::move(*created));
+  }
 
   ToSi si{cal};
   auto flush_tracks = [&](std::vector<Track> tracks) -> core::Status {
@@ -359,9 +564,39 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     for (const Track& t : tracks) {
       ++summary.tracks;
       ++summary.length_histogram[LengthBin(t.points.size())];
-      if (static_cast<int>(t.points.size()) < options.min_track_length) continue;
-      ++summary.tracks_kept;
+      if (t.points.size() < 3) {
+        // Too short for a velocity fit: written as measured (velocity from the one step of a
+        // two-point track, NaN otherwise), never a sample.
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        for (size_t k = 0; k < t.points.size(); ++k) {
+          const TrackPoint& p = t.points[k];
+          double vx = nan, vy = nan;
+          if (t.points.size() == 2) {
+            const TrackPoint &a = t.points[0], &b = t.points[1];
+            vx = (b.x - a.x) / (b.frame - a.frame);
+            vy = (b.y - a.y) / (b.frame - a.frame);
+          }
+          const double vals[13] = {static_cast<double>(t.id),
+                                   static_cast<double>(p.frame),
+                                   p.x,
+                                   p.y,
+                                   p.x,
+                                   p.y,
+                                   vx,
+                                   vy,
+                                   nan,
+                                   nan,
+                                   nan,
+                                   nan,
+                                   1.0};
+          for (int c = 0; c < 13; ++c) tc[c].push_back(vals[c]);
+        }
+        continue;
+      }
       const std::vector<FittedPoint> fit = FitTrack(t, options.velocity);
+      const bool gives_samples =
+          calibrated && static_cast<int>(t.points.size()) >= options.min_track_length;
+      if (static_cast<int>(t.points.size()) >= options.min_track_length) ++summary.tracks_kept;
       for (size_t k = 0; k < fit.size(); ++k) {
         const FittedPoint& f = fit[k];
         const TrackPoint& p = t.points[k];
@@ -379,6 +614,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                  f.residual_rms,
                                  f.at_end ? 1.0 : 0.0};
         for (int c = 0; c < 13; ++c) tc[c].push_back(vals[c]);
+        if (!gives_samples) continue;
         const double z = si.Z(f.x, f.y);
         const double vz = si.Vz(f.vx, f.vy);
         const double az = si.Az(f.ax, f.ay);
@@ -409,7 +645,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       }
     }
     SPLASH_RETURN_IF_ERROR(track_table->Append(tc));
-    return sample_table->Append(sc);
+    return sample_table ? sample_table->Append(sc) : core::Ok();
   };
 
   int frames_read = 0;
@@ -443,18 +679,29 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     video.write(o8);
     return core::Ok();
   };
+  double full_scale = 1;
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
-    const cv::Mat& bg = background.Current();
+    if (!min_mass_scaled) {
+      full_scale = source->get()->full_scale() > 0 ? source->get()->full_scale() : 1.0;
+      detect.min_mass = options.detect.min_mass / full_scale;
+      min_mass_scaled = true;
+    }
+    Stopwatch sw;
+    const cv::Mat& bg = background.For(frame);
+    summary.seconds_background += sw.Lap();
     FrameNoise noise;
     std::vector<Detection> dets = DetectGrains(frame, bg, index, detect, &noise);
+    summary.seconds_detect += sw.Lap();
     noise_levels.push_back(noise.sigma);
     summary.detections += static_cast<long>(dets.size());
     ++summary.frames;
-    core::Table dt = DetectionsTable(dets);
+    core::Table dt = DetectionsTable(dets, full_scale);
     std::vector<std::vector<double>> cols;
     for (const core::Column& c : dt.columns()) cols.push_back(c.values);
     SPLASH_RETURN_IF_ERROR(det_table->Append(cols));
+    summary.seconds_write += sw.Lap();
     linker.AddFrame(index, dets);
+    summary.seconds_link += sw.Lap();
     if (overlays < options.overlay_frames) {
       cv::Mat o8;
       frame.convertTo(o8, CV_8U, 255.0);
@@ -481,15 +728,23 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       SPLASH_RETURN_IF_ERROR(write_overlay(o8));
       ++overlays;
     }
-    return flush_tracks(linker.TakeFinished());
+    summary.seconds_write += sw.Lap();
+    std::vector<Track> finished = linker.TakeFinished();
+    summary.seconds_link += sw.Lap();
+    const core::Status st = flush_tracks(std::move(finished));
+    summary.seconds_fit_write += sw.Lap();
+    return st;
   };
 
   core::ProgressReporter::Options po;
   po.label = "track frames";
   po.enabled = show_progress;
   core::ProgressReporter progress(source->get()->size() > 0 ? source->get()->size() : 1, po);
-  const size_t lookahead = static_cast<size_t>(options.background_window / 2);
-  bool bed_done = cal.bed_row_px >= 0;
+  const size_t lookahead = background.Lookahead(options.background_window);
+  // The bed line only where heights are asked for (a calibration); estimated from the temporal
+  // median, or from the mean of the frames with another background.
+  bool bed_done = !calibrated || cal.bed_row_px >= 0;
+  BackgroundModel bed_median(options.background_window, options.background_window);
   cv::Mat frame;
   int index = 0;
   size_t next_first = 0;
@@ -499,7 +754,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       index = first_indices[next_first];
       first_frames[next_first++].release();
     } else {
+      Stopwatch read_sw;
       auto more = source->get()->Next(&frame, &index);
+      summary.seconds_read += read_sw.Lap();
       if (!more) return tl::unexpected(more.error());
       if (!*more) break;
     }
@@ -509,12 +766,13 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                         frame.cols, cal.width_px);
     }
     background.Add(frame);
+    if (!bed_done) bed_median.Add(frame);
     ++frames_read;
     pending.emplace_back(index, frame.clone());
     if (!bed_done && frames_read >= options.background_window) {
       // The temporal median rather than the mean: grains resting on or hopping off the bed
       // would pull the mean's edge up.
-      SPLASH_RETURN_IF_ERROR(EstimateBedLine(background.Current(), &cal.bed_row_px, &cal.bed_tilt));
+      SPLASH_RETURN_IF_ERROR(EstimateBedLine(bed_median.Current(), &cal.bed_row_px, &cal.bed_tilt));
       si.c = cal;
       summary.bed_estimated = bed_done = true;
     }
@@ -525,7 +783,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     }
   }
   if (!bed_done && frames_read > 0) {
-    SPLASH_RETURN_IF_ERROR(EstimateBedLine(background.Current(), &cal.bed_row_px, &cal.bed_tilt));
+    SPLASH_RETURN_IF_ERROR(EstimateBedLine(bed_median.Current(), &cal.bed_row_px, &cal.bed_tilt));
     si.c = cal;
     summary.bed_estimated = true;
   }
@@ -550,37 +808,50 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   summary.median_noise = median(noise_levels);
   if (summary.frames == 0) summary.warnings.push_back("no frames were read");
   if (summary.detections == 0) summary.warnings.push_back("no grains detected: empty tables");
+  if (const std::string advice = MotionAdvice(summary.link, lo.motion); !advice.empty()) {
+    summary.warnings.push_back(advice);
+  }
   if (summary.link.greedy_components > 0) {
     summary.warnings.push_back(fmt::format("{} dense link components were solved greedily",
                                            summary.link.greedy_components));
   }
-  core::Calibration out_cal = samples_cal;
-  SPLASH_RETURN_IF_ERROR(core::WriteCalibrationGroup(root, out_cal));
+  SPLASH_RETURN_IF_ERROR(root.SetAttribute("units", calibrated ? "calibrated" : "pixel"));
+  if (calibrated) {
+    SPLASH_RETURN_IF_ERROR(core::WriteCalibrationGroup(root, samples_cal));
+    SPLASH_RETURN_IF_ERROR(root.SetAttribute("bed_row_px", cal.bed_row_px));
+    SPLASH_RETURN_IF_ERROR(root.SetAttribute("bed_tilt", cal.bed_tilt));
+    SPLASH_RETURN_IF_ERROR(root.SetAttribute("pixel_size_m", cal.pixel_size_m));
+  }
   SPLASH_RETURN_IF_ERROR(root.SetAttribute("summary_json", summary.ToJson()));
-  SPLASH_RETURN_IF_ERROR(root.SetAttribute("bed_row_px", cal.bed_row_px));
-  SPLASH_RETURN_IF_ERROR(root.SetAttribute("bed_tilt", cal.bed_tilt));
-  SPLASH_RETURN_IF_ERROR(root.SetAttribute("pixel_size_m", cal.pixel_size_m));
   SPLASH_RETURN_IF_ERROR(core::WriteProvenance(root, provenance));
   SPLASH_RETURN_IF_ERROR(file->Close().map_error([&](const core::Error& e) {
     return core::Error{e.code, final_h5.string() + ": close failed"};
   }));
   SPLASH_RETURN_IF_ERROR(h5_out.Commit());
-  SPLASH_RETURN_IF_ERROR(
-      core::WriteTextAtomically(output_dir / "summary.json", summary.ToJson() + "\n"));
   if (options.write_csv) {
     auto f = core::H5File::Open(final_h5);
     if (!f) return tl::unexpected(f.error());
-    for (const char* name : {"detections", "tracks", "samples"}) {
+    for (const char* name : {"detections", "tracks"}) {
       auto t = f->root().ReadTable(name);
       if (!t) return tl::unexpected(t.error());
       SPLASH_RETURN_IF_ERROR(core::WriteCsv(*t, output_dir / (std::string(name) + ".csv"),
                                             provenance.ToCsvComments()));
+    }
+    if (calibrated) {  // with its `# calibration:` line: a `splash gamma` input
+      auto t = f->root().ReadTable("samples");
+      if (!t) return tl::unexpected(t.error());
+      SPLASH_RETURN_IF_ERROR(core::WriteSamplesCsv(output_dir / "samples.csv",
+                                                   core::SamplesFile{*t, samples_cal}, provenance));
     }
   }
   if (video.isOpened()) {
     video.release();
     SPLASH_RETURN_IF_ERROR(video_out->Commit());
   }
+  // Last: the file that marks the run complete.
+  summary.seconds_total = total_sw.Lap();
+  SPLASH_RETURN_IF_ERROR(
+      core::WriteTextAtomically(output_dir / "summary.json", summary.ToJson() + "\n"));
   return summary;
 }
 

@@ -1,20 +1,26 @@
 // `splash track`: image sequence -> detections -> tracks -> velocities -> samples table.
 //
 // Streams the frames (memory bounded by the background window, not the sequence length):
-// background = sliding temporal median (half the window ahead of the frame processed), detection
-// (tracking/detector.h), linking (tracking/linker.h), per-track quadratic fits
-// (tracking/velocity_fit.h), and one conversion to SI with the calibration. Output: one HDF5 file
-// `track.h5` with the tables `detections`, `tracks` and `samples` (the samples table and
-// `/calibration` make the file a valid `splash gamma` input), provenance and the summary; plus
-// `summary.json`, optional CSV copies and overlay images. Written atomically. Not thread-safe.
+// background (tracking/background.h: a sliding temporal median half a window ahead of the frame
+// processed, a spatial band-pass, or none), detection (tracking/detector.h), linking
+// (tracking/linker.h, with a motion model), per-track quadratic fits (tracking/velocity_fit.h),
+// and one conversion to SI with the calibration. Without a calibration (pixel mode) everything
+// stays in pixels and frames: no bed line, no heights, no samples table. Output: one HDF5 file
+// `track.h5` with the tables `detections`, `tracks` (every track, of any length) and, with a
+// calibration, `samples` (the samples table and `/calibration` make the file a valid `splash
+// gamma` input), provenance and the summary; plus `summary.json` (written last), optional CSV
+// copies (samples.csv readable by `splash gamma`) and overlay images. Written atomically. Not
+// thread-safe.
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "core/provenance.h"
+#include "tracking/background.h"
 #include "tracking/calibration_file.h"
 #include "tracking/detector.h"
 #include "tracking/frame_source.h"
@@ -30,12 +36,25 @@ struct TrackOptions {
   // from kStartSpotSigmaPx) and detect.streak_ecc < 0 (the default here: kStreakyEcc where at
   // least kStreakyFraction of the strong detections are streaks, else kRoundEcc).
   DetectorOptions detect = AutoDetector();
-  LinkerOptions link;  // gravity_px is filled from the calibration
+  LinkerOptions link;  // gravity_px is filled from the calibration; link.motion from `motion`
   VelocityFitOptions velocity;
+  // "auto": ballistic with a calibration, constant-velocity in pixel mode; or "ballistic",
+  // "constant-velocity", "nearest" (LinkerOptions::motion).
+  std::string motion = "auto";
+  // "auto": the temporal median with a calibration and at least kMinMedianFrames frames, else
+  // the band-pass; or "median", "bandpass", "none" (tracking/background.h).
+  std::string background = "auto";
   int background_window = 15;  // frames in the median
   int background_update = 5;   // recompute every this many frames
-  int min_track_length = 5;    // shorter tracks give no samples
-  double max_accel = 10;       // flag samples with |a_z + g~| > max_accel * g~
+  int bandpass_px = 0;         // band-pass box half-width, px (0: the fit window's diameter)
+  // "auto": with a calibration whose u_star is known, streak fits where the exposure lets a
+  // grain at kMaxSpeedUstar u* blur by min_streak_sigmas spot sigmas (off with exposure_s = 0);
+  // otherwise where the first frames show streaks (at least kStreakyFraction of the strong
+  // detections elongated beyond noise; DetectorOptions::streak_noise_sigmas); "on", "off"
+  // (DetectorOptions::streaks).
+  std::string streaks = "auto";
+  int min_track_length = 5;  // shorter tracks give no samples
+  double max_accel = 10;     // flag samples with |a_z + g~| > max_accel * g~
   // The first and last `end_points_dropped` points of a track stay in /tracks only; the other
   // points whose fit window was shifted at a track end go to /samples, flagged 2. The end point
   // itself is where a track most often ends on a neighbour's image or a grain leaving the sheet
@@ -58,6 +77,8 @@ struct TrackOptions {
   // second look turns touching grains into short "streaks", so it is kept for the clearly
   // elongated ones.
   static constexpr double kStreakyFraction = 0.25, kStreakyEcc = 0.15, kRoundEcc = 0.3;
+  static constexpr double kMaxSpeedUstar = 30;  // fastest grain, in u*, for the blur bound
+  static constexpr int kMinMedianFrames = 5;    // fewer: no temporal median by default
   static DetectorOptions AutoDetector() {
     DetectorOptions d;
     d.spot_sigma_px = 0;
@@ -69,6 +90,12 @@ struct TrackOptions {
 };
 
 struct TrackSummary {
+  bool pixel_mode = false;         // no calibration: pixels and frames, no samples
+  std::string background, motion;  // as used (resolved from "auto")
+  bool streaks = true;             // streak fits on
+  std::string streaks_reason;      // why (auto) or "given"
+  double polarity = 0;  // (bright - dark) / (bright + dark) outliers of the first frames, [-1, 1]
+  std::vector<std::string> calibration_defaults;  // CameraCalibration::defaulted
   int frames = 0, skipped_frames = 0;
   long detections = 0, tracks = 0, tracks_kept = 0, samples = 0, flagged = 0;
   LinkStats link;
@@ -82,6 +109,11 @@ struct TrackSummary {
   double streak_ecc = 0;        // used by the detector
   double streak_fraction = -1;  // of the strong detections in the first frames (-1: not measured)
   std::vector<std::string> warnings;
+  // Wall-clock time of the parts (frame reading and decoding, background, detection, linking,
+  // track fits and table writing) and of the whole call, s. The only non-reproducible fields.
+  double seconds_read = 0, seconds_background = 0, seconds_detect = 0, seconds_link = 0;
+  double seconds_write = 0, seconds_fit_write = 0, seconds_total = 0;
+  double seconds_measure = 0;  // the spot size and streak measurement of the first frames
   std::string ToJson() const;
 };
 
@@ -96,8 +128,14 @@ struct DetectorSuggestion {
   double streak_fraction = 0;  // of the brighter detections: fitted streaks
   double streak_ecc = 0;       // from streak_fraction (TrackOptions::kStreakyFraction rule)
   double threshold_sigma = 0;  // a threshold that keeps the dimmest real grains
-  double noise = 0;            // median noise of the smoothed, background-subtracted frames
-  long detections = 0;         // at the suggested settings, over the frames looked at
+  bool streaks = true;         // streak fitting: streak_fraction >= kStreakyFraction
+  // (bright - dark) / (bright + dark) pixels beyond 8 noise sd of the smoothed frames as the
+  // detector sees them (inverted with dark_particles): near -1 the particles are dark on a
+  // bright background (toggle --dark), near +1 bright.
+  double polarity = 0;
+  std::string background;  // the background it used
+  double noise = 0;        // median noise of the smoothed, background-subtracted frames
+  long detections = 0;     // at the suggested settings, over the frames looked at
   int frames = 0;
 };
 
@@ -108,12 +146,21 @@ struct DetectorSuggestion {
 // left out), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
 // third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
 constexpr int kSuggestFrames = 10;
+// ... or fewer (at least 2) once this many strong detections, or four times as many of any
+// brightness, are seen (dense recordings).
+constexpr long kSuggestEnoughStrong = 500;
+// `calibrated`: as RunTracking would be (it decides the "auto" background).
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
-                                                 const TrackOptions& options,
+                                                 const TrackOptions& options, bool calibrated,
                                                  int frames = kSuggestFrames);
 
+// A polarity below this (mostly dark outliers in the frames as the detector sees them, that is
+// after the inversion of dark_particles) gets a warning naming --dark.
+constexpr double kWrongPolarity = -0.5;
+
+// `calibration` empty: pixel mode.
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
-                                       const CameraCalibration& calibration,
+                                       const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance,

@@ -146,7 +146,7 @@ TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
   ASSERT_TRUE(RunSynth(o, synth_dir, p));
   TrackOptions to;
   to.detect.spot_sigma_px = 3.0;  // a poor guess
-  auto sg = SuggestDetector(synth_dir / "frames", to);
+  auto sg = SuggestDetector(synth_dir / "frames", to, /*calibrated=*/true);
   ASSERT_TRUE(sg) << sg.error().message;
   // Rendered sigmas: sqrt((0.25 d_p / px)^2 + 0.7^2) for d_p in 0.8-1.2 d: 1.0-1.3 px.
   EXPECT_GT(sg->spot_sigma_px, 0.9);
