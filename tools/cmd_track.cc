@@ -5,13 +5,16 @@
 
 #include <optional>
 
+#include "core/atomic_file.h"
 #include "core/hdf5_file.h"
 #include "core/provenance.h"
+#include "core/table.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
 #include "tracking/calibration_file.h"
 #include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
+#include "tracking/trackpy_comparison.h"
 
 namespace splash::tools {
 namespace {
@@ -31,6 +34,10 @@ class TrackCommand : public Command {
     sub->add_option("--truth", truth_,
                     "truth.h5 of a `splash synth` recording: also score the tracking against it "
                     "(link purity, completeness, velocity error) and print the scores");
+    sub->add_option("--reference", reference_,
+                    "trackpy's features with trajectory ids (CSV: frame, x, y, mass, particle) on "
+                    "the same frames: also compare with them, print the figures and write "
+                    "trackpy_comparison.json");
     sub->add_flag("--suggest", suggest_,
                   "look at a few frames, print a suggested spot size and threshold, and stop");
     binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "output folder");
@@ -77,7 +84,7 @@ class TrackCommand : public Command {
                  "from the first frames)");
     binder_->Add("detect.min_streak_sigmas", "", &o.detect.min_streak_sigmas,
                  "shortest streak, in spot sigmas");
-    binder_->Add("detect.edge_margin_px", "", &o.detect.edge_margin_px,
+    binder_->Add("detect.edge_margin_px", "--edge-margin", &o.detect.edge_margin_px,
                  "candidates this far from the frame edge, px (-1: the fit radius)");
     binder_->Add("detect.split_saddle", "", &o.detect.split_saddle,
                  "split touching grains whose saddle is below this fraction of the lower peak");
@@ -214,7 +221,43 @@ class TrackCommand : public Command {
           s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz);
     }
     fmt::print("wrote {}/track.h5 and {}/summary.json\n", output_dir_, output_dir_);
+    if (!reference_.empty()) {
+      if (const int rc = CompareReference(); rc != 0) return rc;
+    }
     if (!truth_.empty()) return Score(cal->d_m);
+    return 0;
+  }
+
+  // Compares the written track.h5 with trackpy's output `reference_`
+  // (tracking/trackpy_comparison.h).
+  int CompareReference() const {
+    auto ref = core::ReadCsv(reference_);
+    if (!ref) return ReportError(ref.error());
+    auto out = core::H5File::Open(std::filesystem::path(output_dir_) / "track.h5");
+    if (!out) return ReportError(out.error());
+    auto dets = out->root().ReadTable("detections");
+    if (!dets) return ReportError(dets.error());
+    auto tracks = out->root().ReadTable("tracks");
+    if (!tracks) return ReportError(tracks.error());
+    auto c = tracking::CompareWithTrackpy(*dets, *tracks, *ref);
+    if (!c) {
+      return ReportError({c.error().code, fmt::format("{}: {}", reference_, c.error().message)});
+    }
+    fmt::print(
+        "against trackpy ({}): {:.1f} % of its features above its 20th mass percentile found "
+        "within 1 px ({:.1f} % of all), {:.1f} % of splash's detections on one of its features, "
+        "{:.3f} x its count per frame (worst frame {:.3f}); sub-pixel parts in [0.25, 0.75): "
+        "{:.3f}; of its {} trajectories of >= 5 points {:.1f} % whole in one splash track "
+        "({:.1f} % followed end to end), {:.2f} % of {} judged splash links in its "
+        "trajectories\n",
+        reference_, 100 * c->recall, 100 * c->recall_all, 100 * c->precision, c->count_ratio_mean,
+        c->count_ratio_worst, c->subpixel_middle, c->trajectories, 100 * c->trajectories_whole,
+        100 * c->trajectories_one_track, 100 * c->links_in_trackpy, c->links_judged);
+    if (auto st = core::WriteTextAtomically(
+            std::filesystem::path(output_dir_) / "trackpy_comparison.json", c->ToJson() + "\n");
+        !st) {
+      return ReportError(st.error());
+    }
     return 0;
   }
 
@@ -245,7 +288,7 @@ class TrackCommand : public Command {
 
  private:
   std::unique_ptr<OptionBinder> binder_;
-  std::string input_, calib_, config_, output_dir_, truth_;
+  std::string input_, calib_, config_, output_dir_, truth_, reference_;
   bool suggest_ = false;
   int threads_ = 0;
   tracking::TrackOptions o_;

@@ -479,8 +479,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     // The eccentricity noise alone gives a round image: under pixel noise sigma_raw the two
     // components of (ixx - iyy, 2 ixy) / tr scatter with a combined rms of
     // sigma_raw sqrt(sum r^4) / sum(v r^2), so ecc is Rayleigh-distributed with that rms; an image
-    // is elongated only beyond streak_noise_sigmas of it (2: one round spot in ~55 is looked at
-    // again, where the grown window and the shortest streak decide).
+    // is elongated only beyond streak_noise_sigmas of it (at 2, one round spot in ~55 is looked
+    // at again, where the grown window and the shortest streak decide).
     const double ecc_noise = tr > 0 ? sigma_raw * std::sqrt(sr4) / (tr * mp) : 1.0;
     const bool elongated =
         o.streaks && det.ecc > o.streak_ecc &&

@@ -54,10 +54,12 @@ struct DetectorOptions {
   double streak_ecc = 0.3;
   double min_streak_sigmas = 2.0;
   // ... and only when the eccentricity is also beyond streak_noise_sigmas x the rms that pixel
-  // noise alone gives a round image (0: the streak_ecc rule alone). `streaks` false: no image is
-  // measured or fitted as a streak, and no two-streak split is tried (recordings of round
-  // particles; `splash track` decides it from the first frames).
-  double streak_noise_sigmas = 2;
+  // noise alone gives a round image (0: the streak_ecc rule alone, the default: in a recording
+  // with streaks the dim ones are not significantly elongated in the round window, and 2 sigmas
+  // lost 4 points of the fast preset's in-sheet completeness; `splash track` uses 2 to decide
+  // whether a recording has streaks at all). `streaks` false: no image is measured or fitted as
+  // a streak, and no two-streak split is tried (recordings of round particles).
+  double streak_noise_sigmas = 0;
   bool streaks = true;
   // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
   // more than split_streak_chi2 x the noise variance per pixel (the raw image's noise plus 1 %

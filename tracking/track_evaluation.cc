@@ -32,7 +32,12 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   std::vector<long> match(pid.size(), -1);  // truth row
   std::vector<std::vector<long>> matches(pid.size());
   double se = 0;
+  // Only tracks of >= min_length points are scored (the shorter ones give no samples).
+  std::unordered_map<long, int> length;
+  for (double id : pid) ++length[static_cast<long>(id)];
+  auto scored = [&](size_t k) { return length[static_cast<long>(pid[k])] >= min_length; };
   for (size_t k = 0; k < pid.size(); ++k) {
+    if (!scored(k)) continue;
     ++s.track_points;
     double best = match_px * match_px;
     for (size_t i : by_frame[static_cast<long>(pf[k])]) {
@@ -61,6 +66,9 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   std::vector<char> found(tf.size(), 0);
   std::vector<long> followed(pid.size(), -1);  // truth row of the track's grain at this point
   for (const auto& [id, rows] : per_track) {
+    // Tracks too short to give samples (written to /tracks, scored neither for purity nor for
+    // completeness).
+    if (static_cast<int>(rows.size()) < min_length) continue;
     for (size_t a = 1; a < rows.size(); ++a) {
       ++s.links;
       // Pure: the two points share a true grain.

@@ -50,7 +50,8 @@ struct TrackScore {
 // every true grain within `match_px` of its detected position (one detection of two crossing
 // grains whose images merge matches both). A link is pure when its two points share a grain. A
 // track follows the grain matched by most of its points; a true grain-frame is found when it is
-// matched by a point of a track of >= min_length points that follows that grain. Velocity errors
+// matched by a point of a track that follows that grain. Only tracks of >= min_length points
+// are scored (positions, links, completeness): shorter ones give no samples. Velocity errors
 // are taken against the followed grain where the point matches it, else the nearest grain.
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px = 1.5, int min_length = 5,

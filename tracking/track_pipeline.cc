@@ -330,10 +330,16 @@ double Polarity(const cv::Mat& frame, const cv::Mat& background, double sigma) {
 
 // SuggestDetector on frames already read (the first background_window + frames of a recording).
 DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const TrackOptions& options,
-                                     BackgroundMode mode, int frames) {
+                                     BackgroundMode mode, bool calibrated, int frames) {
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
-  loose.split_streak_f = 0;  // the measurement needs widths and elongations, not pairs
+  // In pixel mode the measurement needs widths and elongations, not two grains' streaks (whose
+  // pair fits, tried on every poorly fitting round image, made it 6x slower on round tracers);
+  // a calibrated recording is measured as it is tracked.
+  if (!calibrated) loose.split_streak_f = 0;
+  // Streaks counted only where the elongation is beyond noise (a round tracer's noisy moments
+  // are not a streak).
+  if (loose.streak_noise_sigmas == 0) loose.streak_noise_sigmas = TrackOptions::kStreakNoiseSigmas;
   if (options.streaks == "off") loose.streaks = false;
   FrameBackground background(mode, options.background_window, options.background_window,
                              BandpassHalfWidth(options, loose.spot_sigma_px));
@@ -400,7 +406,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   std::vector<int> indices;
   const int ahead = mode == BackgroundMode::kMedian ? options.background_window : 0;
   SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + frames, &kept, &indices));
-  return SuggestFromFrames(kept, options, mode, frames);
+  return SuggestFromFrames(kept, options, mode, calibrated, frames);
 }
 
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
@@ -441,7 +447,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                            &first_frames, &first_indices));
     summary.seconds_read += sw.Lap();
     const DetectorSuggestion suggestion =
-        SuggestFromFrames(first_frames, options, bg_mode, kSuggestFrames);
+        SuggestFromFrames(first_frames, options, bg_mode, calibrated, kSuggestFrames);
     summary.seconds_measure = sw.Lap();
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);

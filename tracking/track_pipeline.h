@@ -50,8 +50,8 @@ struct TrackOptions {
   // "auto": with a calibration whose u_star is known, streak fits where the exposure lets a
   // grain at kMaxSpeedUstar u* blur by min_streak_sigmas spot sigmas (off with exposure_s = 0);
   // otherwise where the first frames show streaks (at least kStreakyFraction of the strong
-  // detections elongated beyond noise; DetectorOptions::streak_noise_sigmas); "on", "off"
-  // (DetectorOptions::streaks).
+  // detections elongated beyond kStreakNoiseSigmas x the noise's rms eccentricity,
+  // DetectorOptions::streak_noise_sigmas); "on", "off" (DetectorOptions::streaks).
   std::string streaks = "auto";
   int min_track_length = 5;  // shorter tracks give no samples
   double max_accel = 10;     // flag samples with |a_z + g~| > max_accel * g~
@@ -77,8 +77,9 @@ struct TrackOptions {
   // second look turns touching grains into short "streaks", so it is kept for the clearly
   // elongated ones.
   static constexpr double kStreakyFraction = 0.25, kStreakyEcc = 0.15, kRoundEcc = 0.3;
-  static constexpr double kMaxSpeedUstar = 30;  // fastest grain, in u*, for the blur bound
-  static constexpr int kMinMedianFrames = 5;    // fewer: no temporal median by default
+  static constexpr double kMaxSpeedUstar = 30;     // fastest grain, in u*, for the blur bound
+  static constexpr int kMinMedianFrames = 5;       // fewer: no temporal median by default
+  static constexpr double kStreakNoiseSigmas = 2;  // the measurement's elongation test
   static DetectorOptions AutoDetector() {
     DetectorOptions d;
     d.spot_sigma_px = 0;
