@@ -172,6 +172,12 @@ Result<SamplesFile> ReadSamplesHdf5(const std::filesystem::path& path) {
   if (!f) return tl::unexpected(f.error());
   const H5Group& root = f->root();
   SamplesFile out;
+  if (auto units = root.GetStringAttribute("units"); units && *units == "pixel") {
+    return Fail(ErrorCode::kData,
+                "{}: tracked in pixel mode (no calibration), so it holds no samples; run splash "
+                "track with --calib CALIBRATION.toml",
+                path.string());
+  }
   auto table = root.ReadTable("samples");
   if (!table) return tl::unexpected(table.error());
   out.table = std::move(*table);

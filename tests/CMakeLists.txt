@@ -3,3 +3,9 @@ set(SPLASH_BIN $<TARGET_FILE:splash>)
 
 add_test(NAME cli_help COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_test.sh ${SPLASH_BIN})
 set_tests_properties(cli_help PROPERTIES LABELS integration ENVIRONMENT ${SPLASH_TEST_ENV})
+
+# Real camera frames against trackpy (skipped when ../shared/data/real is absent).
+add_test(NAME real_frames COMMAND ${CMAKE_SOURCE_DIR}/tests/real_frames_test.sh ${SPLASH_BIN}
+         ${CMAKE_SOURCE_DIR}/../shared/data/real)
+set_tests_properties(real_frames PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+                     ENVIRONMENT ${SPLASH_TEST_ENV})

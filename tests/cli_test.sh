@@ -100,6 +100,20 @@ for f in track.h5 summary.json detections.csv tracks.csv samples.csv overlay/ove
   [ -s "$tmp/trk/$f" ] || { echo "FAIL: track did not write $f"; fail=1; }
 done
 expect_rc 0 "gamma on tracked samples" "$SPLASH" -q gamma "$tmp/trk/track.h5" --resamples 1999 -o "$tmp/trk_gamma"
+expect_rc 0 "gamma on track's samples.csv" "$SPLASH" -q gamma "$tmp/trk/samples.csv" --resamples 1999 -o "$tmp/trk_gamma_csv"
+# Pixel mode: no --calib tracks in pixels; the track.h5 has no samples, and gamma says why.
+expect_rc 0 "track in pixel mode" "$SPLASH" track "$tmp/rec/frames" --threads 1 -o "$tmp/trk_px"
+expect_text "$tmp/out" "pixel mode" "pixel mode is reported"
+expect_text "$tmp/trk_px/summary.json" '"units": "pixel"' "pixel mode is in the summary"
+expect_rc 1 "gamma of a pixel-mode track" "$SPLASH" gamma "$tmp/trk_px/track.h5" -o "$tmp/px_gamma"
+expect_text "$tmp/err" "pixel mode" "gamma names pixel mode"
+expect_rc 2 "track: bad motion model" "$SPLASH" track "$tmp/rec/frames" --motion brownian -o "$tmp/t_bad"
+expect_text "$tmp/err" "link.motion" "bad motion model is named"
+expect_rc 2 "track: bad background" "$SPLASH" track "$tmp/rec/frames" --background mean -o "$tmp/t_bad"
+expect_text "$tmp/err" "background.mode" "bad background is named"
+expect_rc 2 "track: --truth needs --calib" "$SPLASH" track "$tmp/rec/frames" --truth "$tmp/rec/truth.h5" -o "$tmp/t_bad"
+expect_rc 0 "track --suggest without --output-dir" "$SPLASH" track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --suggest
+expect_text "$tmp/out" "polarity" "--suggest reports the polarity"
 # --truth scores the tracking against the recording's truth: the printed purity is a number in
 # [95, 100] on this easy recording (tracking/track_evaluation.h computes it; tested there).
 expect_rc 0 "track --truth" "$SPLASH" -q track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --truth "$tmp/rec/truth.h5" -o "$tmp/trk_truth"

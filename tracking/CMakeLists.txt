@@ -6,7 +6,8 @@ add_library(splash_tracking STATIC
   trackpy_comparison.cc velocity_fit.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-splash_add_module_test(tracking dem_render_test.cc detector_test.cc linker_test.cc spot_models_test.cc synth_test.cc
+splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_test.cc linker_test.cc
+  spot_models_test.cc synth_test.cc trackpy_comparison_test.cc
   track_pipeline_test.cc
   LIBS GSL::gsl Eigen3::Eigen)
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)

@@ -784,11 +784,8 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
 }
 
 double RadiusOfGyration(const Detection& d) {
-  if (d.streak_length > 0) {
-    const double s = d.sigma_fit > 0 ? d.sigma_fit : d.size;
-    return std::sqrt(2 * s * s + d.streak_length * d.streak_length / 12);
-  }
-  return std::sqrt(2.0) * d.size;
+  const double s = d.sigma_fit > 0 ? d.sigma_fit : d.size;
+  return std::sqrt(2 * s * s + d.streak_length * d.streak_length / 12);
 }
 
 core::Table DetectionsTable(const std::vector<Detection>& d, double full_scale) {

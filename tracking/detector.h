@@ -104,8 +104,10 @@ struct FrameNoise {
 std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
                                     const DetectorOptions& options, FrameNoise* noise = nullptr);
 
-// trackpy's `size`: the radius of gyration sqrt(<r^2>) of the image (sqrt(2) x the per-axis
-// width of a round spot; sqrt(2 s^2 + L^2 / 12) of a streak of width s and length L), px.
+// trackpy's `size`: the radius of gyration sqrt(<r^2>) of the fitted image, sqrt(2 s^2 + L^2 /
+// 12) for a width s (sigma_fit, or the moments' width where there was no fit) and a streak
+// length L (0 for a round spot: sqrt(2) s), px. (The moments' own <r^2> over the window is
+// biased up by the noise in its outer pixels, 7 % at a peak SNR of 100.)
 double RadiusOfGyration(const Detection& d);
 
 // Detections as a table with trackpy's columns and conventions (frame, x, y, mass, size, ecc,

@@ -627,3 +627,118 @@ TEST(DetectorTest, OptionsValidateNamesField) {
 
 }  // namespace
 }  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// Noise-free Gaussian spots of sigma `s` and amplitude a at (x, y) on a zero background.
+cv::Mat Spots(int w, int h, const std::vector<std::array<double, 4>>& spots, double s = 1.3) {
+  cv::Mat m(h, w, CV_32F, cv::Scalar(0));
+  for (const auto& [x, y, a, unused] : spots) {
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        m.at<float>(r, c) += static_cast<float>(
+            a * std::exp(-((c - x) * (c - x) + (r - y) * (r - y)) / (2 * s * s)));
+      }
+    }
+  }
+  return m;
+}
+
+// trackpy's separation: of two spots 8 px apart only the brighter is kept at 12 px, both at 6.
+TEST(DetectorTest, SeparationKeepsTheBrightest) {
+  cv::RNG rng(3);
+  cv::Mat f = Spots(80, 60, {{{30.2, 30.1, 0.5, 0}}, {{38.3, 30.4, 0.3, 0}}});
+  cv::Mat nz(f.size(), CV_32F);
+  rng.fill(nz, cv::RNG::NORMAL, 0.0, 0.005);
+  f += nz;
+  const cv::Mat bg(f.size(), CV_32F, cv::Scalar(0));
+  DetectorOptions o;
+  o.spot_sigma_px = 1.3;
+  o.separation_px = 12;
+  auto d = DetectGrains(f, bg, 0, o);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_NEAR(d[0].x, 30.2, 0.05);
+  o.separation_px = 6;
+  EXPECT_EQ(DetectGrains(f, bg, 0, o).size(), 2u);
+}
+
+// Round noisy spots never become streaks with the elongation noise test at a low streak_ecc,
+// where without it noise alone makes some of them "streaks"; a real streak stays a streak with
+// it; with streaks off nothing is a streak.
+TEST(DetectorTest, ElongationBeyondNoiseDecidesStreaks) {
+  std::vector<std::array<double, 4>> spots;
+  for (int k = 0; k < 100; ++k)
+    spots.push_back({20.0 + 30 * (k % 10) + 0.1 * k, 20.0 + 30 * (k / 10), 0.25, 0});
+  cv::Mat f = Spots(320, 320, spots);
+  cv::RNG rng(9);
+  cv::Mat nz(f.size(), CV_32F);
+  rng.fill(nz, cv::RNG::NORMAL, 0.0, 0.025);  // SNR 10
+  f += nz;
+  const cv::Mat bg(f.size(), CV_32F, cv::Scalar(0));
+  DetectorOptions o;
+  o.spot_sigma_px = 1.3;
+  o.streak_ecc = 0.05;
+  o.min_streak_sigmas = 0.5;
+  o.split_streak_f = 0;
+  auto count_streaks = [&](const DetectorOptions& opt) {
+    int n = 0;
+    for (const Detection& d : DetectGrains(f, bg, 0, opt)) n += d.streak_length > 0;
+    return n;
+  };
+  const int plain = count_streaks(o);
+  o.streak_noise_sigmas = 3;
+  const int tested = count_streaks(o);
+  std::printf("round spots called streaks: %d of 100 by the eccentricity rule, %d beyond noise\n",
+              plain, tested);
+  EXPECT_GE(plain, 10);
+  EXPECT_LE(tested, 2);
+  // A 16 px streak at the same noise.
+  const SceneOptions so = StreakScene(false);
+  const auto dets = DetectNoiseFree(so, {StreakGrain(so, 200.3, 180.6, 16.0, 20.0)});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_GT(dets[0].streak_length, 12);
+  o.streaks = false;
+  EXPECT_EQ(count_streaks(o), 0);
+}
+
+// trackpy's conventions in the detections table: mass, signal and raw_mass in the camera's
+// counts (x full scale), size the radius of gyration (sqrt(2) x the width of a round spot,
+// sqrt(2 s^2 + L^2 / 12) of a streak), ep = noise / mass x sqrt(sum of x^2 over the mask).
+TEST(DetectorTest, TableUsesTrackpysConventions) {
+  Detection d;
+  d.mass = 0.5;
+  d.signal = 0.1;
+  d.raw_mass = 2;
+  d.sigma_fit = 1.5;
+  const core::Table t = DetectionsTable({d}, 255);
+  EXPECT_DOUBLE_EQ(t.Get("mass").values[0], 127.5);
+  EXPECT_DOUBLE_EQ(t.Get("signal").values[0], 25.5);
+  EXPECT_DOUBLE_EQ(t.Get("raw_mass").values[0], 510);
+  EXPECT_EQ(t.Get("mass").unit, "counts");
+  EXPECT_DOUBLE_EQ(t.Get("size").values[0], 1.5 * std::sqrt(2.0));
+  Detection s;
+  s.streak_length = 12;
+  s.sigma_fit = 1.2;
+  EXPECT_DOUBLE_EQ(RadiusOfGyration(s), std::sqrt(2 * 1.44 + 144.0 / 12));
+  // A spot at a peak SNR of 100: Rg within 1 % of sqrt(2) sigma; ep from the noise.
+  const cv::Mat f = Spots(60, 60, {{{30.3, 29.8, 0.4, 0}}}, 1.5);
+  cv::Mat nz(f.size(), CV_32F);
+  cv::RNG(2).fill(nz, cv::RNG::NORMAL, 0.0, 0.004);
+  const cv::Mat img = f + nz;
+  DetectorOptions o;
+  o.spot_sigma_px = 1.5;
+  o.radius_px = 7;
+  auto dets = DetectGrains(img, cv::Mat(img.size(), CV_32F, cv::Scalar(0)), 0, o);
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_NEAR(RadiusOfGyration(dets[0]) / (std::sqrt(2.0) * 1.5), 1, 0.01);
+  double sx2 = 0;
+  for (int dy = -7; dy <= 7; ++dy) {
+    for (int dx = -7; dx <= 7; ++dx) sx2 += dx * dx + dy * dy <= 49 ? dx * dx : 0;
+  }
+  EXPECT_GT(dets[0].ep, 0);
+  EXPECT_NEAR(dets[0].ep * dets[0].mass / std::sqrt(sx2), 0.004, 0.0006);  // the noise
+}
+
+}  // namespace
+}  // namespace splash::tracking

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -505,6 +506,96 @@ TEST(LinkerTest, ForwardCheckEndsATrackWhoseTailSwitchesGrains) {
   EXPECT_EQ(run(4, 2), std::make_tuple(std::vector<size_t>({2, 10}), 1L, 0L));
   EXPECT_EQ(run(0, 1), std::make_tuple(std::vector<size_t>({12}), 0L, 0L));
   EXPECT_EQ(run(4, 0), std::make_tuple(std::vector<size_t>({12}), 0L, 0L));
+}
+
+}  // namespace
+}  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// Walkers 30 px apart taking Gaussian steps of `step` px rms per frame (Brownian tracers), or
+// moving `drift` px per frame to +x; exact positions.
+std::vector<std::vector<Detection>> Walkers(int frames, double step, double drift, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0, step);
+  std::vector<std::array<double, 2>> p;
+  for (int k = 0; k < 30; ++k) p.push_back({15.0 + 30 * (k % 6), 15.0 + 30 * (k / 6)});
+  std::vector<std::vector<Detection>> out(frames);
+  for (int f = 0; f < frames; ++f) {
+    for (auto& q : p) {
+      if (f > 0) {
+        q[0] += drift + n(rng);
+        q[1] += n(rng);
+      }
+      Detection d;
+      d.frame = f;
+      d.x = q[0];
+      d.y = q[1];
+      out[f].push_back(d);
+    }
+  }
+  return out;
+}
+
+// Tracks of >= `frames` points from linking `dets` with `o`, and the linker's statistics.
+std::pair<int, LinkStats> WholeTracks(const LinkerOptions& o,
+                                      const std::vector<std::vector<Detection>>& dets) {
+  Linker l(o);
+  for (size_t f = 0; f < dets.size(); ++f) l.AddFrame(static_cast<int>(f), dets[f]);
+  l.Finish();
+  int whole = 0;
+  for (const Track& t : l.TakeFinished()) whole += t.points.size() == dets.size();
+  return {whole, l.stats()};
+}
+
+// Brownian tracers (1.2 px rms steps): the nearest model follows every one whole; the ballistic
+// model under a large gravity (a physical calibration of tracers in water) sends its two-point
+// predictions off, and the motion check says so, naming a better model.
+TEST(LinkerTest, NearestFollowsBrownianTracersAndTheCheckFlagsBallistic) {
+  const auto dets = Walkers(30, 1.2, 0, 3);
+  LinkerOptions nearest;
+  nearest.motion = MotionModel::kNearest;
+  nearest.search_radius_px = 6;
+  const auto [whole, stats] = WholeTracks(nearest, dets);
+  EXPECT_EQ(whole, 30);
+  EXPECT_EQ(MotionAdvice(stats, MotionModel::kNearest), "");
+  LinkerOptions ballistic = nearest;
+  ballistic.motion = MotionModel::kBallistic;
+  ballistic.gravity_px = 20;  // px/frame^2
+  const auto [whole_b, stats_b] = WholeTracks(ballistic, dets);
+  EXPECT_LT(whole_b, 5);
+  const std::string advice = MotionAdvice(stats_b, MotionModel::kBallistic);
+  EXPECT_NE(advice.find("try --motion nearest"), std::string::npos) << advice;
+  EXPECT_GT(stats_b.hits_nearest, 0.9 * stats_b.predictions);
+}
+
+// Tracers drifting 7 px per frame with 0.3 px jitter, gate 4 px: constant velocity follows them
+// all; nearest (the last position) cannot.
+TEST(LinkerTest, ConstantVelocityFollowsDriftingTracers) {
+  const auto dets = Walkers(20, 0.3, 7, 4);
+  LinkerOptions cv;
+  cv.motion = MotionModel::kConstantVelocity;
+  cv.prior_dx_px = 7;  // the first link of each track, from the mean-flow prior
+  const auto [whole, stats] = WholeTracks(cv, dets);
+  EXPECT_EQ(whole, 30);
+  EXPECT_EQ(MotionAdvice(stats, MotionModel::kConstantVelocity), "");
+  LinkerOptions nearest = cv;
+  nearest.motion = MotionModel::kNearest;
+  const int whole_n = WholeTracks(nearest, dets).first;
+  EXPECT_EQ(whole_n, 0);
+}
+
+TEST(LinkerTest, MotionModelNames) {
+  for (MotionModel m :
+       {MotionModel::kBallistic, MotionModel::kConstantVelocity, MotionModel::kNearest}) {
+    auto back = ParseMotionModel(MotionModelName(m), "link.motion");
+    ASSERT_TRUE(back);
+    EXPECT_EQ(*back, m);
+  }
+  auto bad = ParseMotionModel("brownian", "link.motion");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("link.motion"), std::string::npos);
 }
 
 }  // namespace

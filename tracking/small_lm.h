@@ -9,8 +9,8 @@
 // Cost requirements: `static constexpr int kN` (parameters) and
 //   double Normal(const double* p, double* jtj, double* jtr) const;
 // which returns 1/2 sum r^2 at p and, when jtj is not null, fills jtj (kN x kN, row-major, whole)
-// and jtr (kN) with J^T J and J^T r (r = model - data); and
-//   double Value(const double* p) const;  // 1/2 sum r^2 only
+// and jtr (kN) with J^T J and J^T r (r = model - data). Each trial point is evaluated once, cost
+// and normal equations together.
 // Thread-safe when each thread has its own cost.
 #pragma once
 
@@ -43,9 +43,9 @@ double SolveSmallLm(const Cost& cost, const SmallLmOptions& o, double* p) {
   double raw_jtj[kN * kN], raw_jtr[kN];
   bool first = true;
   double c = 0;
-  // J^T J and the gradient of the Jacobi-scaled problem at x (TinySolver's Update).
+  // J^T J and the gradient of the Jacobi-scaled problem at x (TinySolver's Update), from the
+  // normal equations in raw_jtj, raw_jtr at x with cost c.
   auto update = [&]() {
-    c = cost.Normal(x.data(), raw_jtj, raw_jtr);
     if (first) {
       for (int i = 0; i < kN; ++i) scale[i] = 1.0 / (1.0 + std::sqrt(raw_jtj[i * kN + i]));
       first = false;
@@ -59,6 +59,7 @@ double SolveSmallLm(const Cost& cost, const SmallLmOptions& o, double* p) {
     for (int i = 0; i < kN; ++i) p[i] = x[i];
     return x.allFinite() ? c : std::numeric_limits<double>::quiet_NaN();
   };
+  c = cost.Normal(x.data(), raw_jtj, raw_jtr);
   update();
   if (g.cwiseAbs().maxCoeff() < o.gradient_tolerance) return done();
   if (c < std::numeric_limits<double>::epsilon()) return done();
@@ -72,7 +73,10 @@ double SolveSmallLm(const Cost& cost, const SmallLmOptions& o, double* p) {
     const Vec dx = scale.asDiagonal() * step;
     if (dx.norm() < o.parameter_tolerance * (x.norm() + o.parameter_tolerance)) break;
     const Vec x_new = x + dx;
-    const double c_new = cost.Value(x_new.data());
+    // The trial point's cost and normal equations in one pass (TinySolver evaluates the cost,
+    // then, when the step is taken, the Jacobian at the same point: the same numbers).
+    double new_jtj[kN * kN], new_jtr[kN];
+    const double c_new = cost.Normal(x_new.data(), new_jtj, new_jtr);
     const double change = 2 * c - 2 * c_new;
     const double model_change = step.dot(2 * g - jtj * step);
     const double rho = change / model_change;
@@ -82,6 +86,9 @@ double SolveSmallLm(const Cost& cost, const SmallLmOptions& o, double* p) {
         c = c_new;
         break;
       }
+      c = c_new;
+      std::copy(new_jtj, new_jtj + kN * kN, raw_jtj);
+      std::copy(new_jtr, new_jtr + kN, raw_jtr);
       update();
       if (g.cwiseAbs().maxCoeff() < o.gradient_tolerance) break;
       if (c < std::numeric_limits<double>::epsilon()) break;

@@ -103,7 +103,6 @@ struct GaussianSpotCost {
     }
     return 0.5 * cost;
   }
-  double Value(const double* p) const { return Normal(p, nullptr, nullptr); }
 };
 
 // Residuals of a Gaussian streak, a spot of width s integrated along a segment of length L at

@@ -1,5 +1,8 @@
 #include "tracking/spot_models.h"
 
+#include "tracking/small_lm.h"
+
+#include <ceres/tiny_solver.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -128,6 +131,46 @@ TEST(SpotModelsTest, StreakIsTheIntegratedSpot) {
   }
   EXPECT_LT(worst, 1e-6);
   EXPECT_NEAR(r[std::lround(y0) * 40 + std::lround(x0)], a + b, 0.05);  // near the centre pixel
+}
+
+}  // namespace
+}  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// SolveSmallLm (the normal equations summed pixel by pixel) finds TinySolver's minimum of the
+// same spot cost: a noisy spot, from the same start, with and without a mask.
+TEST(SpotModelsTest, SmallLmFindsTinySolversMinimum) {
+  cv::Mat img(13, 13, CV_32F);
+  cv::RNG rng(5);
+  rng.fill(img, cv::RNG::NORMAL, 0.0, 0.02);
+  for (int r = 0; r < 13; ++r) {
+    for (int c = 0; c < 13; ++c) {
+      img.at<float>(r, c) += static_cast<float>(
+          0.02 + 0.5 * std::exp(-((c - 6.3) * (c - 6.3) + (r - 5.8) * (r - 5.8)) / (2 * 1.69)));
+    }
+  }
+  std::vector<unsigned char> mask(13 * 13, 1);
+  for (int k = 0; k < 13; ++k) mask[k] = 0;  // the top row is a neighbour's
+  const std::vector<unsigned char>* none = nullptr;
+  const std::vector<unsigned char>* some = &mask;
+  for (const std::vector<unsigned char>* m : {none, some}) {
+    const GaussianSpotCost cost(&img, 0, 0, 13, 13, m);
+    double a[5] = {6, 6, 0.4, 1.2, 0}, b[5] = {6, 6, 0.4, 1.2, 0};
+    ceres::TinySolver<GaussianSpotCost> tiny;
+    tiny.options.function_tolerance = 1e-14;
+    tiny.options.max_num_iterations = 100;
+    Eigen::Matrix<double, 5, 1> pv(a);
+    tiny.Solve(cost, &pv);
+    SmallLmOptions o;
+    o.function_tolerance = 1e-14;
+    o.max_num_iterations = 100;
+    const double c = SolveSmallLm(cost, o, b);
+    for (int i = 0; i < 5; ++i) EXPECT_NEAR(b[i], pv[i], 1e-7) << i;
+    EXPECT_NEAR(c, tiny.summary.final_cost, 1e-12);
+    EXPECT_NEAR(b[0], 6.3, 0.05);
+  }
 }
 
 }  // namespace

@@ -337,6 +337,8 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   // pair fits, tried on every poorly fitting round image, made it 6x slower on round tracers);
   // a calibrated recording is measured as it is tracked.
   if (!calibrated) loose.split_streak_f = 0;
+  // With the spot size given, whether the images are streaks is told by their moments alone.
+  if (options.detect.spot_sigma_px > 0) loose.gaussian_fit = false;
   // Streaks counted only where the elongation is beyond noise (a round tracer's noisy moments
   // are not a streak).
   if (loose.streak_noise_sigmas == 0) loose.streak_noise_sigmas = TrackOptions::kStreakNoiseSigmas;
@@ -483,10 +485,13 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       detect.streaks = false;
       summary.streaks_reason = fmt::format(
           "the exposure ({} s) blurs a grain at {:.0f} u* by {:.2f} px, less than a streak's "
-          "{:.2f} "
-          "px",
+          "{:.2f} px",
           c.exposure_s, TrackOptions::kMaxSpeedUstar, blur_px,
           detect.min_streak_sigmas * detect.spot_sigma_px);
+    } else if (c.u_star > 0) {
+      summary.streaks_reason =
+          fmt::format("the exposure ({} s) blurs a grain at {:.0f} u* by up to {:.1f} px",
+                      c.exposure_s, TrackOptions::kMaxSpeedUstar, blur_px);
     }
   }
   if (detect.streaks && summary.streaks_reason.empty()) {

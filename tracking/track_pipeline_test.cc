@@ -7,13 +7,17 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <array>
 #include <fstream>
 #include <map>
 #include <optional>
+#include <random>
+#include <sstream>
 #include <tuple>
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
+#include "tracking/frame_source.h"
 #include "tracking/synth.h"
 #include "tracking/track_evaluation.h"
 
@@ -367,6 +371,226 @@ TEST(TrackPipelineTest, NoGrainsGivesEmptyTablesAndAWarning) {
   auto t = f->root().ReadTable("samples");
   ASSERT_TRUE(t);
   EXPECT_EQ(t->num_rows(), 0u);
+}
+
+}  // namespace
+}  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// Frames of dark round tracers (Gaussian dips of depth 0.3 on a level of 0.7, sigma 1.5 px) on
+// a bright field, random walks of 0.7 px rms per frame, seeded noise, as 8-bit RGB PNGs with the
+// tracers in the green channel only (red and blue flat).
+std::vector<std::array<double, 2>> WriteTracerFrames(const std::filesystem::path& dir, int frames,
+                                                     int n, uint64_t seed, double step_px = 0.7) {
+  std::filesystem::create_directories(dir);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> step(0, step_px);
+  std::vector<std::array<double, 2>> pos;
+  for (int k = 0; k < n; ++k) {
+    pos.push_back({20 + (k % 8) * 30 + 10 * u(rng), 20 + (k / 8) * 30 + 10 * u(rng)});
+  }
+  std::vector<std::array<double, 2>> truth;  // frame-major
+  cv::RNG noise(static_cast<uint64_t>(seed + 1));
+  for (int f = 0; f < frames; ++f) {
+    cv::Mat g(200, 260, CV_32F, cv::Scalar(0.7));
+    for (auto& p : pos) {
+      if (f > 0) {
+        p[0] += step(rng);
+        p[1] += step(rng);
+      }
+      truth.push_back(p);
+      for (int r = 0; r < g.rows; ++r) {
+        for (int c = 0; c < g.cols; ++c) {
+          const double d2 = (c - p[0]) * (c - p[0]) + (r - p[1]) * (r - p[1]);
+          if (d2 < 64) g.at<float>(r, c) -= static_cast<float>(0.3 * std::exp(-d2 / (2 * 2.25)));
+        }
+      }
+    }
+    cv::Mat nz(g.size(), CV_32F);
+    noise.fill(nz, cv::RNG::NORMAL, 0.0, 0.01);
+    g += nz;
+    cv::Mat g8, flat(g.size(), CV_8U, cv::Scalar(90)), bgr;
+    g.convertTo(g8, CV_8U, 255.0);
+    cv::merge(std::vector<cv::Mat>{flat, g8, flat}, bgr);  // B, G, R
+    EXPECT_TRUE(cv::imwrite((dir / fmt::format("f_{:03d}.png", f)).string(), bgr));
+  }
+  return truth;
+}
+
+// Pixel mode on round dark tracers: no calibration, so positions in px, the band-pass
+// background, the constant-velocity model, streak fits off, no samples table and no
+// calibration group; every tracer found at every frame within 0.1 px, each one one track, and
+// the tracks of any length in /tracks.
+TEST(TrackPipelineTest, PixelModeTracksRoundTracersWithoutACalibration) {
+  const auto dir = TempDir("pixel_mode");
+  const int frames = 12, n = 40;
+  const auto truth = WriteTracerFrames(dir / "frames", frames, n, 5);
+  TrackOptions to;
+  to.input.dark_particles = true;
+  to.input.channel = 1;  // green, in R, G, B order
+  to.link.search_radius_px = 5;
+  auto s = RunTracking(dir / "frames", std::nullopt, to, dir / "out",
+                       core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_TRUE(s->pixel_mode);
+  EXPECT_EQ(s->background, "bandpass");
+  EXPECT_EQ(s->motion, "constant-velocity");
+  EXPECT_FALSE(s->streaks);
+  EXPECT_GT(s->polarity, 0.5);  // bright after the inversion: no --dark warning
+  for (const std::string& w : s->warnings) EXPECT_EQ(w.find("--dark"), std::string::npos) << w;
+  EXPECT_EQ(s->samples, 0);
+  auto f = core::H5File::Open(dir / "out" / "track.h5");
+  ASSERT_TRUE(f);
+  EXPECT_FALSE(f->root().ReadTable("samples"));
+  auto units = f->root().GetStringAttribute("units");
+  ASSERT_TRUE(units);
+  EXPECT_EQ(*units, "pixel");
+  auto det = f->root().ReadTable("detections");
+  ASSERT_TRUE(det);
+  const auto &df = det->Get("frame").values, &dx = det->Get("x").values, &dy = det->Get("y").values;
+  int found = 0;
+  for (int fr = 0; fr < frames; ++fr) {
+    for (int k = 0; k < n; ++k) {
+      const auto& p = truth[static_cast<size_t>(fr) * n + k];
+      for (size_t i = 0; i < df.size(); ++i) {
+        if (df[i] == fr && std::hypot(dx[i] - p[0], dy[i] - p[1]) < 0.1) {
+          ++found;
+          break;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(found, frames * n);
+  auto tracks = f->root().ReadTable("tracks");
+  ASSERT_TRUE(tracks);
+  std::map<long, int> length;
+  for (double id : tracks->Get("particle").values) ++length[static_cast<long>(id)];
+  int whole = 0;
+  for (const auto& [id, len] : length) whole += len == frames;
+  EXPECT_EQ(whole, n);
+}
+
+// The same frames with a calibration without u* and a single frame: "auto" takes the band-pass
+// for a recording too short for a temporal median, and finds the tracers in one frame.
+TEST(TrackPipelineTest, OneFrameIsTrackedWithTheBandpass) {
+  const auto dir = TempDir("one_frame");
+  WriteTracerFrames(dir / "frames", 1, 40, 6);
+  TrackOptions to;
+  to.input.dark_particles = true;
+  to.input.channel = 1;
+  auto s = RunTracking(dir / "frames", std::nullopt, to, dir / "out",
+                       core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->background, "bandpass");
+  EXPECT_EQ(s->detections, 40);
+  // The temporal median of one frame is the frame: nothing is left to detect.
+  to.background = "median";
+  s = RunTracking(dir / "frames", std::nullopt, to, dir / "out_median",
+                  core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->detections, 0);
+}
+
+// Forgetting --dark on dark tracers: a warning that names --dark.
+TEST(TrackPipelineTest, WarnsWhenTheParticlesLookDark) {
+  const auto dir = TempDir("polarity");
+  WriteTracerFrames(dir / "frames", 3, 40, 7);
+  TrackOptions to;
+  to.input.channel = 1;
+  auto s = RunTracking(dir / "frames", std::nullopt, to, dir / "out",
+                       core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_LT(s->polarity, kWrongPolarity);
+  bool named = false;
+  for (const std::string& w : s->warnings)
+    named = named || w.find("use --dark") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+// The channel is counted R, G, B: channel 1 is the green plane of an RGB PNG, 0 the red.
+TEST(FrameSourceTest, ChannelsAreCountedRgb) {
+  const auto dir = TempDir("rgb");
+  cv::Mat bgr(4, 5, CV_8UC3, cv::Scalar(30, 20, 10));  // B = 30, G = 20, R = 10
+  ASSERT_TRUE(cv::imwrite((dir / "a.png").string(), bgr));
+  for (int ch : {0, 1, 2}) {
+    FrameSourceOptions o;
+    o.channel = ch;
+    auto src = FrameSource::Open(dir, o);
+    ASSERT_TRUE(src);
+    cv::Mat f;
+    int idx = 0;
+    ASSERT_TRUE(*(*src)->Next(&f, &idx));
+    EXPECT_FLOAT_EQ(f.at<float>(0, 0), (10 + 10 * ch) / 255.0f) << "channel " << ch;
+    EXPECT_EQ((*src)->full_scale(), 255.0);
+  }
+}
+
+// A calibration file that leaves out a key the physics needs is refused naming the key; the
+// documented defaults are listed; a bed row without its tilt and an exposure longer than the
+// frame interval are refused.
+TEST(CalibrationFileTest, RequiredKeysAndRecordedDefaults) {
+  const auto dir = TempDir("calib");
+  const std::string full =
+      "[calibration]\npixel_size_m = 6e-5\nframe_rate_hz = 2000\nexposure_s = 5e-5\n"
+      "d_m = 2.3e-4\nrho_p = 2650\nrho_f = 1.2\ng = 9.81\n";
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  auto c = ReadCalibrationFile(write("ok.toml", full));
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->flow_direction, "+x");
+  EXPECT_LT(c->bed_row_px, 0);
+  std::string listed;
+  for (const std::string& d : c->defaulted) listed += d + "\n";
+  for (const char* key : {"flow_direction", "up", "bed_row_px", "u_star", "width_px"}) {
+    EXPECT_NE(listed.find(std::string("calibration.") + key), std::string::npos) << key;
+  }
+  for (const char* key :
+       {"pixel_size_m", "frame_rate_hz", "exposure_s", "d_m", "rho_p", "rho_f", "g"}) {
+    std::string text;
+    std::istringstream in(full);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind(std::string(key) + " =", 0) != 0) text += line + "\n";
+    }
+    auto bad = ReadCalibrationFile(write(std::string("no_") + key + ".toml", text));
+    ASSERT_FALSE(bad) << key;
+    EXPECT_EQ(bad.error().code, core::ErrorCode::kConfig);
+    EXPECT_NE(bad.error().message.find(std::string("calibration.") + key + " is missing"),
+              std::string::npos)
+        << bad.error().message;
+  }
+  auto no_tilt = ReadCalibrationFile(write("no_tilt.toml", full + "bed_row_px = 200\n"));
+  ASSERT_FALSE(no_tilt);
+  EXPECT_NE(no_tilt.error().message.find("bed_tilt is missing"), std::string::npos);
+  EXPECT_TRUE(ReadCalibrationFile(write("tilt.toml", full + "bed_row_px = 200\nbed_tilt = 0\n")));
+  std::string slow = full;
+  slow.replace(slow.find("exposure_s = 5e-5"), 17, "exposure_s = 1e-3");
+  auto long_exp = ReadCalibrationFile(write("long.toml", slow));
+  ASSERT_FALSE(long_exp);
+  EXPECT_NE(long_exp.error().message.find("longer than the frame interval"), std::string::npos);
+}
+
+// `--csv` writes a samples.csv with its calibration line, which the samples reader (splash
+// gamma's) takes back with the same rows.
+TEST(TrackPipelineTest, SamplesCsvReadsBack) {
+  SceneOptions o = FineSmall(31);
+  o.frames = 30;
+  const auto rec = Render(o, "samples_csv");
+  ASSERT_TRUE(rec);
+  TrackOptions to;
+  to.write_csv = true;
+  auto s = RunTracking(rec->frames, rec->cal, to, rec->dir / "trk",
+                       core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_GT(s->samples, 0);
+  auto csv = core::ReadSamples(rec->dir / "trk" / "samples.csv");
+  ASSERT_TRUE(csv) << csv.error().message;
+  EXPECT_EQ(static_cast<long>(csv->table.num_rows()), s->samples);
+  EXPECT_DOUBLE_EQ(csv->calibration.d, rec->cal.d_m);
 }
 
 }  // namespace
