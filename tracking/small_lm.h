@@ -2,9 +2,9 @@
 // equations (J^T J and J^T r summed pixel by pixel), so that no residual vector or Jacobian
 // matrix is ever formed. The iteration is Ceres TinySolver's (ceres/tiny_solver.h, the same
 // Jacobi scaling from the first evaluation's column norms, the same trust-region update and the
-// same stopping rules), so both give the same minimum; only the order of the sums differs. For a
-// round spot of 81 pixels it is ~5x faster than TinySolver, whose dense products of the n x 5
-// Jacobian dominate there.
+// same stopping rules), so both give the same minimum; only the order of the sums differs
+// (tested). TinySolver forms the n x 5 Jacobian and multiplies it with Eigen's general matrix
+// kernel, which dominated the detector's profile on frames of many round spots.
 //
 // Cost requirements: `static constexpr int kN` (parameters) and
 //   double Normal(const double* p, double* jtj, double* jtr) const;
