@@ -21,7 +21,7 @@ t0=$(date +%s)
 "$splash" -q synth --from-dem "$run/samples.h5" "${cam[@]}" --frame-stride "$stride" \
   --box-length "$box" --output-dir "$out/rec"
 t1=$(date +%s)
-"$splash" -q track "$out/rec/frames" --calib "$out/rec/calibration.toml" --output-dir "$out/trk"
+"$splash" -q track "$out/rec/frames" --calib "$out/rec/calibration.toml" --overwrite --output-dir "$out/trk"
 t2=$(date +%s)
 "$splash" -q gamma "$out/trk/track.h5" --output-dir "$out/g_tracked"
 "$splash" -q gamma "$run/samples.h5" --output-dir "$out/g_dem"

@@ -100,6 +100,17 @@ for f in track.h5 summary.json detections.csv tracks.csv samples.csv overlay/ove
   [ -s "$tmp/trk/$f" ] || { echo "FAIL: track did not write $f"; fail=1; }
 done
 expect_rc 0 "gamma on tracked samples" "$SPLASH" -q gamma "$tmp/trk/track.h5" --resamples 1999 -o "$tmp/trk_gamma"
+# A folder that holds a run is refused (nothing of it touched); --overwrite removes its files
+# first (the CSVs and overlays of the first run do not survive a run without them).
+cp "$tmp/trk/track.h5" "$tmp/track_first.h5"
+expect_rc 2 "track into a folder holding a run" "$SPLASH" -q track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" -o "$tmp/trk"
+expect_text "$tmp/err" "holds an earlier run" "the earlier run is named"
+cmp -s "$tmp/trk/track.h5" "$tmp/track_first.h5" || { echo "FAIL: refused rerun changed track.h5"; fail=1; }
+mkdir -p "$tmp/trk2" && cp -r "$tmp/trk/." "$tmp/trk2/"
+expect_rc 0 "track --overwrite" "$SPLASH" -q track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --overwrite -o "$tmp/trk2"
+for f in detections.csv tracks.csv samples.csv overlay; do
+  [ ! -e "$tmp/trk2/$f" ] || { echo "FAIL: --overwrite left the earlier run's $f"; fail=1; }
+done
 expect_rc 0 "gamma on track's samples.csv" "$SPLASH" -q gamma "$tmp/trk/samples.csv" --resamples 1999 -o "$tmp/trk_gamma_csv"
 # Pixel mode: no --calib tracks in pixels; the track.h5 has no samples, and gamma says why.
 expect_rc 0 "track in pixel mode" "$SPLASH" track "$tmp/rec/frames" --threads 1 -o "$tmp/trk_px"

@@ -71,6 +71,7 @@ class CompareCommand : public Command {
         } else {
           spdlog::info("compare: {}: tracking {}", r.name, r.frames.string());
           tracking::TrackOptions to;
+          to.overwrite = true;  // the cache of a stale tracking
           auto s = tracking::RunTracking(r.frames, *cal, to, cache, prov, !global.quiet);
           if (!s) {
             return ReportError(

@@ -140,6 +140,8 @@ class TrackCommand : public Command {
     binder_->Add("max_residual_px", "--max-residual", &o.max_residual_px,
                  "flag samples whose fit residual exceeds this, px");
     binder_->Add("write_csv", "--csv", &o.write_csv, "also write CSV copies of the tables");
+    binder_->Add("overwrite", "--overwrite", &o.overwrite,
+                 "the output folder may hold an earlier run: remove its files first");
     binder_->Add("overlay_frames", "--overlay", &o.overlay_frames,
                  "draw detections on the first N frames");
     binder_->Add("overlay_video", "--overlay-video", &o.overlay_video,

@@ -19,7 +19,7 @@ mkdir -p "$OUT"
 for sand in fine coarse; do
   "$SPLASH" -q synth --config "data_samples/synth_$sand.toml" --frames 1000 --output-dir "$OUT/$sand/recording" >/dev/null
   "$SPLASH" -q track "$OUT/$sand/recording/frames" --calib "$OUT/$sand/recording/calibration.toml" \
-    --overlay 5 --output-dir "$OUT/$sand/track" | tee "$OUT/$sand/track_summary.txt"
+    --overlay 5 --overwrite --output-dir "$OUT/$sand/track" | tee "$OUT/$sand/track_summary.txt"
   "$SPLASH" -q gamma "$OUT/$sand/track/track.h5" --output-dir "$OUT/$sand/gamma" \
     | tee "$OUT/$sand/gamma_summary.txt"
   "$SPLASH" -q gamma "$OUT/$sand/recording/samples_truth.h5" --output-dir "$OUT/$sand/gamma_truth" \

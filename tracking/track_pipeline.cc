@@ -182,6 +182,13 @@ std::string TrackSummary::ToJson() const {
   return j.dump(2);
 }
 
+const std::vector<std::string>& TrackOutputs() {
+  static const std::vector<std::string> kOutputs = {
+      "track.h5",    "summary.json", "detections.csv", "tracks.csv",
+      "samples.csv", "overlay",      "overlay.avi",    "trackpy_comparison.json"};
+  return kOutputs;
+}
+
 core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt) {
   const int h = mean_image.rows, w = mean_image.cols;
   std::vector<double> xs, ys;
@@ -329,8 +336,10 @@ double Polarity(const cv::Mat& frame, const cv::Mat& background, double sigma) {
 }
 
 // SuggestDetector on frames already read (the first background_window + frames of a recording).
+// `measure_size` false: the spot size is given, and the measurement is of streaks and polarity.
 DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const TrackOptions& options,
-                                     BackgroundMode mode, bool calibrated, int frames) {
+                                     BackgroundMode mode, bool calibrated, bool measure_size,
+                                     int frames) {
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
   // In pixel mode the measurement needs widths and elongations, not two grains' streaks (whose
@@ -338,7 +347,7 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   // a calibrated recording is measured as it is tracked.
   if (!calibrated) loose.split_streak_f = 0;
   // With the spot size given, whether the images are streaks is told by their moments alone.
-  if (options.detect.spot_sigma_px > 0) loose.gaussian_fit = false;
+  if (!measure_size) loose.gaussian_fit = false;
   // Streaks counted only where the elongation is beyond noise (a round tracer's noisy moments
   // are not a streak).
   if (loose.streak_noise_sigmas == 0) loose.streak_noise_sigmas = TrackOptions::kStreakNoiseSigmas;
@@ -408,7 +417,7 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   std::vector<int> indices;
   const int ahead = mode == BackgroundMode::kMedian ? options.background_window : 0;
   SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + frames, &kept, &indices));
-  return SuggestFromFrames(kept, options, mode, calibrated, frames);
+  return SuggestFromFrames(kept, options, mode, calibrated, /*measure_size=*/true, frames);
 }
 
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
@@ -424,6 +433,22 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   if (!source) return tl::unexpected(source.error());
   const BackgroundMode bg_mode = ResolveBackground(options, calibrated, source->get()->size());
   std::error_code ec;
+  // Never two runs' files in one folder: an earlier run's are refused, or removed with overwrite.
+  for (const std::string& name : TrackOutputs()) {
+    const std::filesystem::path p = output_dir / name;
+    if (!std::filesystem::exists(p, ec)) continue;
+    if (!options.overwrite) {
+      return core::Fail(ErrorCode::kInvalidArgument,
+                        "{} holds an earlier run ({}); give another --output-dir or --overwrite "
+                        "(which removes that run's files first)",
+                        output_dir.string(), name);
+    }
+    std::filesystem::remove_all(p, ec);
+    if (ec) {
+      return core::Fail(ErrorCode::kIo, "{}: cannot remove the earlier run's file: {}", p.string(),
+                        ec.message());
+    }
+  }
   std::filesystem::create_directories(output_dir, ec);
   if (ec) {
     return core::Fail(ErrorCode::kIo, "{}: cannot create output folder: {}", output_dir.string(),
@@ -449,7 +474,8 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                            &first_frames, &first_indices));
     summary.seconds_read += sw.Lap();
     const DetectorSuggestion suggestion =
-        SuggestFromFrames(first_frames, options, bg_mode, calibrated, kSuggestFrames);
+        SuggestFromFrames(first_frames, options, bg_mode, calibrated,
+                          /*measure_size=*/detect.spot_sigma_px == 0, kSuggestFrames);
     summary.seconds_measure = sw.Lap();
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);

@@ -66,6 +66,10 @@ struct TrackOptions {
   int end_points_dropped = 1;
   double max_residual_px = 0.3;  // flag samples whose local fit leaves a larger rms residual
                                  // (a mis-link or an overlap inside the window)
+  // An output folder that holds an earlier run (any of TrackOutputs()) is refused
+  // (kInvalidArgument), so that two runs' files are never mixed; with `overwrite` those files are
+  // removed first.
+  bool overwrite = false;
   bool write_csv = false;
   int overlay_frames = 0;      // draw detections and tracks on the first N frames
   bool overlay_video = false;  // write them as overlay.avi (MJPG, 25 frames/s) instead of PNGs
@@ -122,6 +126,9 @@ struct TrackSummary {
 // the temporal median, which moving grains do not disturb): per column, the top
 // of the bright band (the steepest downward rise, refined by a parabola), then a least-squares
 // line. kData when no band is found.
+// The files and folders `splash track` writes into its output folder.
+const std::vector<std::string>& TrackOutputs();
+
 core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
 
 struct DetectorSuggestion {
