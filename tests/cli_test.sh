@@ -135,6 +135,8 @@ sys.exit(0 if m and 95 <= float(m.group(1)) <= 100 and 0 < float(m.group(2)) <= 
 PY
 expect_rc 1 "track --truth: missing truth file" "$SPLASH" track "$tmp/rec/frames" --calib "$tmp/rec/calibration.toml" --truth "$tmp/nothere.h5" -o "$tmp/trk_truth2"
 expect_text "$tmp/err" "nothere.h5" "missing truth file is named"
+expect_rc 2 "track: --first beyond the last frame" "$SPLASH" track "$tmp/rec/frames" --first 100 -o "$tmp/t_first"
+expect_text "$tmp/err" "input.first = 100 is beyond the last frame (40 frames" "--first beyond the end is named"
 mkdir -p "$tmp/nofr"
 expect_rc 2 "track: empty folder" "$SPLASH" track "$tmp/nofr" --calib "$tmp/rec/calibration.toml" -o "$tmp/t2"
 expect_text "$tmp/err" "no image files found" "empty folder is named"

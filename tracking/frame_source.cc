@@ -226,6 +226,11 @@ core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesyst
     std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
       return NaturalLess(a.filename().string(), b.filename().string());
     });
+    if (o.first >= static_cast<int>(files.size())) {
+      return core::Fail(ErrorCode::kInvalidArgument,
+                        "{}: input.first = {} is beyond the last frame ({} frames, 0-{})", s,
+                        o.first, files.size(), files.size() - 1);
+    }
     return std::unique_ptr<FrameSource>(new FileListSource(std::move(files), o));
   }
   if (!std::filesystem::is_regular_file(input, ec)) {
@@ -238,6 +243,11 @@ core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesyst
     std::vector<cv::Mat> pages;
     if (!cv::imreadmulti(s, pages, cv::IMREAD_UNCHANGED) || pages.empty()) {
       return core::Fail(ErrorCode::kData, "{}: unreadable TIFF", s);
+    }
+    if (o.first >= static_cast<int>(pages.size())) {
+      return core::Fail(ErrorCode::kInvalidArgument,
+                        "{}: input.first = {} is beyond the last page ({} pages, 0-{})", s, o.first,
+                        pages.size(), pages.size() - 1);
     }
     return std::unique_ptr<FrameSource>(new MultipageSource(std::move(pages), input, o));
   }
