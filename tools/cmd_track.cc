@@ -176,12 +176,14 @@ class TrackCommand : public Command {
       const bool bright_look = sg->polarity > -tracking::kWrongPolarity;
       fmt::print(
           "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
-          "suggestion, {:.0f} % of the strong ones streaks: {}\n"
+          "suggestion, {:.0f} % of the strong ones streaks ({:.0f} % elongated beyond noise): "
+          "{}\n"
           "polarity {:.2f}: {}\n"
           "suggested: --spot-sigma {:.2f} --threshold {:.1f}{}\n"
           "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
           "{:.2f}, streaks = \"{}\")\n",
           sg->frames, sg->background, sg->noise, sg->detections, 100 * sg->streak_fraction,
+          100 * sg->elongated_fraction,
           sg->streaks ? "streaked images (streak fits on)" : "round images (streak fits off)",
           sg->polarity,
           dark_look ? (o_.input.dark_particles

@@ -482,6 +482,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     // is elongated only beyond streak_noise_sigmas of it (at 2, one round spot in ~55 is looked
     // at again, where the grown window and the shortest streak decide).
     const double ecc_noise = tr > 0 ? sigma_raw * std::sqrt(sr4) / (tr * mp) : 1.0;
+    det.ecc_sigmas = det.ecc / std::max(ecc_noise, 1e-12);
     const bool elongated =
         o.streaks && det.ecc > o.streak_ecc &&
         (o.streak_noise_sigmas == 0 || det.ecc > o.streak_noise_sigmas * ecc_noise);

@@ -56,9 +56,10 @@ struct DetectorOptions {
   // ... and only when the eccentricity is also beyond streak_noise_sigmas x the rms that pixel
   // noise alone gives a round image (0: the streak_ecc rule alone, the default: in a recording
   // with streaks the dim ones are not significantly elongated in the round window, and 2 sigmas
-  // lost 4 points of the fast preset's in-sheet completeness; `splash track` uses 2 to decide
-  // whether a recording has streaks at all). `streaks` false: no image is measured or fitted as
-  // a streak, and no two-streak split is tried (recordings of round particles).
+  // lost 4 points of the fast preset's in-sheet completeness; `splash track` counts the streaks
+  // with Detection::ecc_sigmas > 2 to decide whether a recording has streaks at all). `streaks`
+  // false: no image is measured or fitted as a streak, and no two-streak split is tried
+  // (recordings of round particles).
   double streak_noise_sigmas = 0;
   bool streaks = true;
   // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
@@ -71,8 +72,8 @@ struct DetectorOptions {
   // split_streak_f 0: never.
   double split_streak_chi2 = 1.5;
   double split_streak_f = 20;
-  double min_mass = 0;  // filters (full-scale units * px^2)
-  double max_size_px = 6.0;
+  double min_mass = 0;       // filters: mass in full-scale units (splash track converts counts)
+  double max_size_px = 6.0;  // of Detection::size (the per-axis width, not the table's Rg)
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)
   core::Status Validate() const;
 };
@@ -94,6 +95,9 @@ struct Detection {
   double streak_angle = 0;   // deg, from +x towards +y (image)
   double fit_rms = 0;        // rms residual of the fit
   bool weak = false;         // signal below threshold_sigma (DetectorOptions::weak_threshold_sigma)
+  // The round window's eccentricity in units of the rms pixel noise alone gives a round image
+  // (DetectorOptions::streak_noise_sigmas); not in the table.
+  double ecc_sigmas = 0;
 };
 
 struct FrameNoise {

@@ -693,11 +693,27 @@ TEST(DetectorTest, ElongationBeyondNoiseDecidesStreaks) {
               plain, tested);
   EXPECT_GE(plain, 10);
   EXPECT_LE(tested, 2);
-  // A 16 px streak at the same noise.
-  const SceneOptions so = StreakScene(false);
-  const auto dets = DetectNoiseFree(so, {StreakGrain(so, 200.3, 180.6, 16.0, 20.0)});
-  ASSERT_EQ(dets.size(), 1u);
-  EXPECT_GT(dets[0].streak_length, 12);
+  // Bright 16 px streaks at the same noise stay streaks with the test.
+  std::vector<std::array<double, 4>> none;
+  cv::Mat st = Spots(320, 320, none);
+  for (int k = 0; k < 9; ++k) {
+    const double cx = 40 + 100 * (k % 3), cy = 40 + 100 * (k / 3);
+    for (int q = 0; q <= 64; ++q) {  // a segment of 65 spots 0.25 px apart, sigma 1.3
+      const double x = cx - 8 + 0.25 * q, y = cy + 0.3 * (-8 + 0.25 * q);
+      for (int r = static_cast<int>(y) - 6; r <= static_cast<int>(y) + 6; ++r) {
+        for (int c = static_cast<int>(x) - 6; c <= static_cast<int>(x) + 6; ++c) {
+          st.at<float>(r, c) += static_cast<float>(
+              0.03 * std::exp(-((c - x) * (c - x) + (r - y) * (r - y)) / (2 * 1.69)));
+        }
+      }
+    }
+  }
+  st += nz;
+  int long_streaks = 0;
+  for (const Detection& d : DetectGrains(st, bg, 0, o)) {
+    long_streaks += d.streak_length > 12 && d.ecc_sigmas > 3;
+  }
+  EXPECT_EQ(long_streaks, 9);
   o.streaks = false;
   EXPECT_EQ(count_streaks(o), 0);
 }

@@ -249,7 +249,8 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
         }
         const double step = a.streak_length / o_.exposure_frames;  // px per frame
         *px = a.x + ux * step * k;
-        *py = a.y + uy * step * k + 0.5 * o_.gravity_px * k * k;
+        const double g = o_.motion == MotionModel::kBallistic ? o_.gravity_px : 0.0;
+        *py = a.y + uy * step * k + 0.5 * g * k * k;
         *gate = std::min(o_.new_track_radius_px, o_.search_radius_px + o_.streak_prior_rel * step) +
                 o_.gap_radius_growth_px * (k - 1);
         return;
@@ -350,7 +351,10 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     const auto& tp = live_[i].track.points;
     if (o_.exposure_frames > 0 && tp.size() >= 2) {
       const double k = frame - live_[i].last_frame;
-      const double speed = std::hypot(px - tp.back().x, py - tp.back().y) / k;
+      // The predicted speed; the nearest model's prediction carries none, so the last step's.
+      const double speed = o_.motion == MotionModel::kNearest
+                               ? Speed(tp.back(), tp[tp.size() - 2])
+                               : std::hypot(px - tp.back().x, py - tp.back().y) / k;
       max_len = MaxStreakLength(speed);
       // A weak streak must also be as long as the speed implies (the test of a track's ends).
       weak_min_len = MinStreakLength(speed);

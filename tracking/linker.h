@@ -41,7 +41,8 @@ enum class MotionModel {
   // Constant velocity from the last two points, no acceleration: tracers carried by a flow.
   kConstantVelocity,
   // No motion: the last position (trackpy's default); Brownian or slow tracers. The
-  // forward-backward check (backward_sigma) is off, and track pieces are joined at their ends.
+  // forward-backward check (backward_sigma) is off, the streak-length gate takes the speed of the
+  // last step, and track pieces are joined at their ends.
   kNearest,
 };
 // "ballistic", "constant-velocity", "nearest"; kInvalidArgument naming `key` otherwise.

@@ -586,6 +586,26 @@ TEST(LinkerTest, ConstantVelocityFollowsDriftingTracers) {
   EXPECT_EQ(whole_n, 0);
 }
 
+// With an exposure (a calibrated recording) the nearest model's streak-length gate takes the
+// speed of the last step (its prediction carries none): tracers moving 4 px per frame, drawn
+// as 4 px streaks over an exposure of one frame, are followed whole; 12 px streaks are not this
+// speed's and are refused.
+TEST(LinkerTest, NearestGatesStreaksByTheLastStep) {
+  auto dets = Walkers(10, 0.2, 4, 8);
+  for (auto& frame : dets) {
+    for (Detection& d : frame) d.streak_length = 4;  // longer than streak_excess_px (3)
+  }
+  LinkerOptions o;
+  o.motion = MotionModel::kNearest;
+  o.search_radius_px = 6;
+  o.exposure_frames = 1;
+  EXPECT_EQ(WholeTracks(o, dets).first, 30);
+  for (auto& frame : dets) {
+    for (Detection& d : frame) d.streak_length = 12;
+  }
+  EXPECT_EQ(WholeTracks(o, dets).first, 0);
+}
+
 TEST(LinkerTest, MotionModelNames) {
   for (MotionModel m :
        {MotionModel::kBallistic, MotionModel::kConstantVelocity, MotionModel::kNearest}) {

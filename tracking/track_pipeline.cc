@@ -135,7 +135,11 @@ std::string TrackSummary::ToJson() const {
   j["units"] = pixel_mode ? "pixel" : "calibrated";
   j["background"] = background;
   j["motion"] = motion;
-  j["streaks"] = {{"on", streaks}, {"why", streaks_reason}};
+  j["streaks"] = {
+      {"on", streaks},
+      {"why", streaks_reason},
+      {"elongated_beyond_noise",
+       elongated_fraction >= 0 ? nlohmann::json(elongated_fraction) : nlohmann::json(nullptr)}};
   j["polarity"] = polarity;
   j["calibration_defaults"] = calibration_defaults;
   j["frames"] = frames;
@@ -339,18 +343,16 @@ double Polarity(const cv::Mat& frame, const cv::Mat& background, double sigma) {
 // `measure_size` false: the spot size is given, and the measurement is of streaks and polarity.
 DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const TrackOptions& options,
                                      BackgroundMode mode, bool calibrated, bool measure_size,
-                                     int frames) {
+                                     double full_scale, int frames) {
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
+  loose.min_mass = options.detect.min_mass / std::max(full_scale, 1e-300);  // given in counts
   // In pixel mode the measurement needs widths and elongations, not two grains' streaks (whose
   // pair fits, tried on every poorly fitting round image, made it 6x slower on round tracers);
   // a calibrated recording is measured as it is tracked.
   if (!calibrated) loose.split_streak_f = 0;
   // With the spot size given, whether the images are streaks is told by their moments alone.
   if (!measure_size) loose.gaussian_fit = false;
-  // Streaks counted only where the elongation is beyond noise (a round tracer's noisy moments
-  // are not a streak).
-  if (loose.streak_noise_sigmas == 0) loose.streak_noise_sigmas = TrackOptions::kStreakNoiseSigmas;
   if (options.streaks == "off") loose.streaks = false;
   FrameBackground background(mode, options.background_window, options.background_window,
                              BandpassHalfWidth(options, loose.spot_sigma_px));
@@ -358,7 +360,9 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   DetectorSuggestion out;
   out.background = BackgroundModeName(mode);
   std::vector<double> sigmas, signals, noises;
-  long n_strong = 0, n_streaks = 0;
+  // Streaks as the run measures them set streak_ecc; those elongated beyond noise in the round
+  // window (a round tracer's noisy moments are not a streak) decide whether there are streaks.
+  long n_strong = 0, n_streaks = 0, n_streaks_beyond_noise = 0;
   const int start = std::max(0, static_cast<int>(kept.size()) - frames);
   double polarity = 0;
   for (int k = start; k < static_cast<int>(kept.size()); ++k) {
@@ -370,15 +374,18 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
       if (d.signal > noise.median + 12 * noise.sigma) {
         ++n_strong;
         n_streaks += d.streak_length > 0;
+        n_streaks_beyond_noise +=
+            d.streak_length > 0 && d.ecc_sigmas > TrackOptions::kStreakNoiseSigmas;
         const bool described = d.ecc < 0.1 || d.streak_length > 0;  // a round spot or a streak
         if (described) sigmas.push_back(d.sigma_fit);
       }
     }
     noises.push_back(noise.sigma);
     ++out.frames;
-    if (out.frames >= 2 &&
+    // Dense frames in pixel mode: enough (a calibrated recording is measured as before).
+    if (!calibrated && out.frames >= 2 &&
         (n_strong >= kSuggestEnoughStrong || signals.size() >= 4 * kSuggestEnoughStrong)) {
-      break;  // dense frames: enough
+      break;
     }
   }
   auto median = [](std::vector<double> v) {
@@ -390,7 +397,9 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   out.noise = median(noises);
   out.spot_sigma_px = sigmas.empty() ? loose.spot_sigma_px : median(sigmas);
   out.streak_fraction = n_strong > 0 ? static_cast<double>(n_streaks) / n_strong : 0.0;
-  out.streaks = out.streak_fraction >= TrackOptions::kStreakyFraction;
+  out.elongated_fraction =
+      n_strong > 0 ? static_cast<double>(n_streaks_beyond_noise) / n_strong : 0.0;
+  out.streaks = out.elongated_fraction >= TrackOptions::kStreakyFraction;
   out.streak_ecc = out.streak_fraction >= TrackOptions::kStreakyFraction ? TrackOptions::kStreakyEcc
                                                                          : TrackOptions::kRoundEcc;
   std::vector<double> strong;
@@ -417,7 +426,8 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
   std::vector<int> indices;
   const int ahead = mode == BackgroundMode::kMedian ? options.background_window : 0;
   SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + frames, &kept, &indices));
-  return SuggestFromFrames(kept, options, mode, calibrated, /*measure_size=*/true, frames);
+  return SuggestFromFrames(kept, options, mode, calibrated, /*measure_size=*/true,
+                           source->get()->full_scale(), frames);
 }
 
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
@@ -473,9 +483,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + kSuggestFrames,
                                            &first_frames, &first_indices));
     summary.seconds_read += sw.Lap();
-    const DetectorSuggestion suggestion =
-        SuggestFromFrames(first_frames, options, bg_mode, calibrated,
-                          /*measure_size=*/detect.spot_sigma_px == 0, kSuggestFrames);
+    const DetectorSuggestion suggestion = SuggestFromFrames(
+        first_frames, options, bg_mode, calibrated,
+        /*measure_size=*/detect.spot_sigma_px == 0, source->get()->full_scale(), kSuggestFrames);
     summary.seconds_measure = sw.Lap();
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);
@@ -484,14 +494,14 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     if (detect.streak_ecc < 0) detect.streak_ecc = suggestion.streak_ecc;
     summary.streak_fraction = suggestion.streak_fraction;
     summary.polarity = suggestion.polarity;
-    // The fraction decides where no calibration bounds the blur (below).
-    const bool blur_known = calibrated && calibration->u_star > 0;
-    if (options.streaks == "auto" && !suggestion.streaks && !blur_known) {
+    // In pixel mode the first frames decide; with a calibration the exposure does (below).
+    summary.elongated_fraction = suggestion.elongated_fraction;
+    if (options.streaks == "auto" && !suggestion.streaks && !calibrated) {
       detect.streaks = false;
       summary.streaks_reason = fmt::format(
           "{:.1f} % of the strong detections in the first frames are elongated beyond noise "
           "(streaks need {:.0f} %)",
-          100 * suggestion.streak_fraction, 100 * TrackOptions::kStreakyFraction);
+          100 * suggestion.elongated_fraction, 100 * TrackOptions::kStreakyFraction);
     }
     // The polarity is that of the frames as the detector sees them (inverted with --dark).
     if (suggestion.polarity < kWrongPolarity) {
@@ -521,18 +531,20 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     }
   }
   if (detect.streaks && summary.streaks_reason.empty()) {
-    summary.streaks_reason = summary.streak_fraction >= 0
-                                 ? fmt::format(
-                                       "{:.1f} % of the strong detections in the first "
-                                       "frames are elongated beyond noise",
-                                       100 * summary.streak_fraction)
-                                 : "given";
+    summary.streaks_reason =
+        summary.elongated_fraction >= 0
+            ? fmt::format(
+                  "{:.1f} % of the strong detections in the first frames are elongated "
+                  "beyond noise",
+                  100 * summary.elongated_fraction)
+            : "given";
   }
+
   summary.streaks = detect.streaks;
   summary.spot_sigma_px = detect.spot_sigma_px;
   summary.streak_ecc = detect.streak_ecc;
-  // Pixel mode: a calibration of 1 px, 1 frame, no gravity, no exposure (nothing of it reaches
-  // the outputs but the tracks in pixels and frames).
+  // Pixel mode: `cal` stays default-constructed (pixel size and frame rate 0) and is never used
+  // for a conversion: no gravity, no exposure, no samples, no bed line.
   CameraCalibration cal;
   if (calibrated) cal = *calibration;
   const core::Calibration samples_cal =
@@ -778,8 +790,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   po.enabled = show_progress;
   core::ProgressReporter progress(source->get()->size() > 0 ? source->get()->size() : 1, po);
   const size_t lookahead = background.Lookahead(options.background_window);
-  // The bed line only where heights are asked for (a calibration); estimated from the temporal
-  // median, or from the mean of the frames with another background.
+  // The bed line only where heights are asked for (a calibration), estimated from the temporal
+  // median of the first background_window frames whatever the background mode (released once
+  // estimated).
   bool bed_done = !calibrated || cal.bed_row_px >= 0;
   BackgroundModel bed_median(options.background_window, options.background_window);
   cv::Mat frame;
@@ -812,6 +825,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       SPLASH_RETURN_IF_ERROR(EstimateBedLine(bed_median.Current(), &cal.bed_row_px, &cal.bed_tilt));
       si.c = cal;
       summary.bed_estimated = bed_done = true;
+      bed_median = BackgroundModel(options.background_window, options.background_window);
     }
     if (pending.size() > lookahead && bed_done) {
       SPLASH_RETURN_IF_ERROR(process(pending.front().first, pending.front().second));

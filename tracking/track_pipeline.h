@@ -47,11 +47,11 @@ struct TrackOptions {
   int background_window = 15;  // frames in the median
   int background_update = 5;   // recompute every this many frames
   int bandpass_px = 0;         // band-pass box half-width, px (0: the fit window's diameter)
-  // "auto": with a calibration whose u_star is known, streak fits where the exposure lets a
-  // grain at kMaxSpeedUstar u* blur by min_streak_sigmas spot sigmas (off with exposure_s = 0);
-  // otherwise where the first frames show streaks (at least kStreakyFraction of the strong
-  // detections elongated beyond kStreakNoiseSigmas x the noise's rms eccentricity,
-  // DetectorOptions::streak_noise_sigmas); "on", "off" (DetectorOptions::streaks).
+  // "auto": with a calibration, streak fits unless the exposure is 0 or, where u_star is known,
+  // too short to blur a grain at kMaxSpeedUstar u* by min_streak_sigmas spot sigmas; in pixel
+  // mode where the first frames show streaks (at least kStreakyFraction of the strong
+  // detections are streaks elongated beyond kStreakNoiseSigmas x the noise's rms eccentricity,
+  // Detection::ecc_sigmas); "on", "off" (DetectorOptions::streaks).
   std::string streaks = "auto";
   int min_track_length = 5;  // shorter tracks give no samples
   double max_accel = 10;     // flag samples with |a_z + g~| > max_accel * g~
@@ -113,6 +113,7 @@ struct TrackSummary {
   bool spot_sigma_estimated = false;
   double streak_ecc = 0;        // used by the detector
   double streak_fraction = -1;  // of the strong detections in the first frames (-1: not measured)
+  double elongated_fraction = -1;  // ... elongated beyond noise (DetectorSuggestion)
   std::vector<std::string> warnings;
   // Wall-clock time of the parts (frame reading and decoding, background, detection, linking,
   // track fits and table writing) and of the whole call, s. The only non-reproducible fields.
@@ -126,17 +127,20 @@ struct TrackSummary {
 // the temporal median, which moving grains do not disturb): per column, the top
 // of the bright band (the steepest downward rise, refined by a parabola), then a least-squares
 // line. kData when no band is found.
+core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
+
 // The files and folders `splash track` writes into its output folder.
 const std::vector<std::string>& TrackOutputs();
-
-core::Status EstimateBedLine(const cv::Mat& mean_image, double* row0, double* tilt);
 
 struct DetectorSuggestion {
   double spot_sigma_px = 0;    // median fitted sigma of the brighter detections
   double streak_fraction = 0;  // of the brighter detections: fitted streaks
   double streak_ecc = 0;       // from streak_fraction (TrackOptions::kStreakyFraction rule)
   double threshold_sigma = 0;  // a threshold that keeps the dimmest real grains
-  bool streaks = true;         // streak fitting: streak_fraction >= kStreakyFraction
+  // Of the strong detections: streaks whose round-window eccentricity is beyond
+  // kStreakNoiseSigmas x the noise's (Detection::ecc_sigmas).
+  double elongated_fraction = 0;
+  bool streaks = true;  // elongated_fraction >= kStreakyFraction (decides in pixel mode)
   // (bright - dark) / (bright + dark) pixels beyond 8 noise sd of the smoothed frames as the
   // detector sees them (inverted with dark_particles): near -1 the particles are dark on a
   // bright background (toggle --dark), near +1 bright.
@@ -154,8 +158,8 @@ struct DetectorSuggestion {
 // left out), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
 // third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
 constexpr int kSuggestFrames = 10;
-// ... or fewer (at least 2) once this many strong detections, or four times as many of any
-// brightness, are seen (dense recordings).
+// ... or, in pixel mode, fewer (at least 2) once this many strong detections, or four times as
+// many of any brightness, are seen (dense recordings).
 constexpr long kSuggestEnoughStrong = 500;
 // `calibrated`: as RunTracking would be (it decides the "auto" background).
 core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,

@@ -473,8 +473,9 @@ TEST(TrackPipelineTest, PixelModeTracksRoundTracersWithoutACalibration) {
   EXPECT_EQ(whole, n);
 }
 
-// The same frames with a calibration without u* and a single frame: "auto" takes the band-pass
-// for a recording too short for a temporal median, and finds the tracers in one frame.
+// One frame of tracers: "auto" takes the band-pass (pixel mode, and a calibrated recording too
+// short for a temporal median) and finds them all; the temporal median of one frame leaves
+// nothing.
 TEST(TrackPipelineTest, OneFrameIsTrackedWithTheBandpass) {
   const auto dir = TempDir("one_frame");
   WriteTracerFrames(dir / "frames", 1, 40, 6);
@@ -486,6 +487,19 @@ TEST(TrackPipelineTest, OneFrameIsTrackedWithTheBandpass) {
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->background, "bandpass");
   EXPECT_EQ(s->detections, 40);
+  CameraCalibration cal;  // tracers under a microscope, the bed line below the frame
+  cal.pixel_size_m = 1e-6;
+  cal.frame_rate_hz = 24;
+  cal.d_m = 2e-6;
+  cal.rho_p = 1050;
+  cal.rho_f = 1000;
+  cal.bed_row_px = 199;
+  s = RunTracking(dir / "frames", cal, to, dir / "out_cal", core::Provenance::Current("test", ""));
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_FALSE(s->pixel_mode);
+  EXPECT_EQ(s->background, "bandpass");
+  EXPECT_EQ(s->detections, 40);
+  EXPECT_FALSE(s->streaks);  // exposure_s = 0: no blur
   // The temporal median of one frame is the frame: nothing is left to detect.
   to.background = "median";
   s = RunTracking(dir / "frames", std::nullopt, to, dir / "out_median",

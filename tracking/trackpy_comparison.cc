@@ -55,8 +55,10 @@ core::Result<TrackpyComparison> CompareWithTrackpy(const core::Table& det, const
   std::map<long, std::vector<size_t>> det_of, tp_of;
   for (size_t i = 0; i < df.size(); ++i) det_of[std::lround(df[i])].push_back(i);
   for (size_t i = 0; i < tf.size(); ++i) tp_of[std::lround(tf[i])].push_back(i);
-  // Nearest neighbours both ways, per frame (brute force: a few hundred per frame).
+  // Nearest neighbours both ways, per frame (brute force: a few hundred per frame). A feature
+  // matches its nearest detection within radius_px unless a nearer feature takes it (one to one).
   std::vector<long> tp_match(tf.size(), -1), det_to_tp(df.size(), -1);
+  std::vector<double> tp_d2(tf.size(), 0), det_best(df.size(), 0);
   std::vector<char> det_near(df.size(), 0);
   const double r2 = radius_px * radius_px;
   double ratio_sum = 0, worst = 1;
@@ -76,14 +78,28 @@ core::Result<TrackpyComparison> CompareWithTrackpy(const core::Table& det, const
         }
         if (d2 <= r2) det_near[k] = 1;
       }
+      tp_d2[i] = best;
+    }
+  }
+  for (size_t i = 0; i < tf.size(); ++i) {  // the nearest feature keeps a shared detection
+    const long k = tp_match[i];
+    if (k < 0) continue;
+    if (det_to_tp[k] < 0 || tp_d2[i] < det_best[k]) {
+      det_to_tp[k] = static_cast<long>(i);
+      det_best[k] = tp_d2[i];
     }
   }
   for (size_t i = 0; i < tf.size(); ++i) {
-    if (tp_match[i] >= 0) det_to_tp[tp_match[i]] = static_cast<long>(i);
+    if (tp_match[i] >= 0 && det_to_tp[tp_match[i]] != static_cast<long>(i)) tp_match[i] = -1;
   }
   out.count_ratio_mean = out.frames > 0 ? ratio_sum / out.frames : 0;
   out.count_ratio_worst = worst;
-  std::vector<double> mass(tm);
+  // trackpy's 20th mass percentile (the lower of the two values around it, of the finite
+  // masses; a feature must lie strictly above it).
+  std::vector<double> mass;
+  for (double v : tm) {
+    if (std::isfinite(v)) mass.push_back(v);
+  }
   double p20 = 0;
   if (!mass.empty()) {
     std::sort(mass.begin(), mass.end());

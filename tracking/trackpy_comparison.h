@@ -1,8 +1,9 @@
 // splash's detections and tracks against trackpy's features and trajectories on the same frames
 // (`splash track --reference trackpy.csv`): what a trackpy user asks before switching. Both in
 // pixels with the origin at the centre of the top-left pixel (trackpy's convention and
-// splash's). Matching is per frame, each feature to its nearest detection within `radius_px`.
-// Figures:
+// splash's). Matching is per frame and one to one: each feature to its nearest detection
+// within `radius_px`, a detection nearest to several features to the nearest of them. Features
+// with a non-finite mass are left out of the mass percentile. Figures:
 // - recall: trackpy's features with mass above trackpy's own 20th percentile that have a
 //   detection within radius_px (recall_all: of every feature);
 // - precision: splash detections with a trackpy feature within radius_px;

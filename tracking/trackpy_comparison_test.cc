@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace splash::tracking {
 namespace {
 
@@ -71,6 +73,27 @@ TEST(TrackpyComparisonTest, ExactFiguresOnASmallCase) {
   // Per frame splash / trackpy: 2/3, 2/2, 1/2, 3/2, 2/2; the first farthest from 1 is frame 2's.
   EXPECT_DOUBLE_EQ(c->count_ratio_worst, 0.5);
   EXPECT_NEAR(c->count_ratio_mean, (2.0 / 3 + 1 + 0.5 + 1.5 + 1) / 5, 1e-12);
+}
+
+// Matching is one to one: two features 0.8 px apart share their nearest detection, which
+// goes to the nearer one (whatever the row order); the other is not found, and a NaN mass is
+// left out of the percentile.
+TEST(TrackpyComparisonTest, ASharedDetectionGoesToTheNearestFeature) {
+  for (bool swapped : {false, true}) {
+    std::vector<double> x = {10.0, 10.8}, p = {0, 1};
+    if (swapped) {
+      std::swap(x[0], x[1]);
+      std::swap(p[0], p[1]);
+    }
+    const core::Table tp =
+        MakeTable({"frame", "x", "y", "mass", "particle"}, {{0, 0}, x, {5, 5}, {50, NAN}, p});
+    const core::Table det = MakeTable({"frame", "x", "y"}, {{0}, {10.1}, {5}});
+    const core::Table trk = MakeTable({"particle", "frame", "x", "y"}, {{0}, {0}, {10.1}, {5}});
+    auto c = CompareWithTrackpy(det, trk, tp, 1.0);
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_DOUBLE_EQ(c->recall_all, 0.5) << swapped;
+    EXPECT_DOUBLE_EQ(c->precision, 1.0);
+  }
 }
 
 TEST(TrackpyComparisonTest, MissingColumnIsNamed) {
