@@ -326,6 +326,22 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
   for (int j = 0; j < nd; ++j) {
     if (w.cell_of[j] >= 0) w.cell_items[w.fill[w.cell_of[j]]++] = j;
   }
+  // Calls f(j, d2) for each detection j in the grid cells that the square of half-side r around
+  // (px, py) touches, d2 its squared distance from there, until f returns false.
+  auto ForEachNear = [&](double px, double py, double r, auto&& f) {
+    const long x0 = std::max(0L, cell_x(px - r)), x1 = std::min(gnx - 1, cell_x(px + r));
+    const long y0 = std::max(0L, cell_y(py - r)), y1 = std::min(gny - 1, cell_y(py + r));
+    for (long gy = y0; gy <= y1; ++gy) {
+      for (long gx = x0; gx <= x1; ++gx) {
+        const long c = gy * gnx + gx;
+        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
+          const int j = w.cell_items[q];
+          const double dx = dets[j].x - px, dy = dets[j].y - py;
+          if (!f(j, dx * dx + dy * dy)) return;
+        }
+      }
+    }
+  };
   // The mean-flow prior of one-point tracks, once per frame.
   prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
   prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
@@ -359,38 +375,22 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       // A weak streak must also be as long as the speed implies (the test of a track's ends).
       weak_min_len = MinStreakLength(speed);
     }
-    const long x0 = std::max(0L, cell_x(px - gate)), x1 = std::min(gnx - 1, cell_x(px + gate));
-    const long y0 = std::max(0L, cell_y(py - gate)), y1 = std::min(gny - 1, cell_y(py + gate));
-    for (long gy = y0; gy <= y1; ++gy) {
-      for (long gx = x0; gx <= x1; ++gx) {
-        const long c = gy * gnx + gx;
-        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
-          const int j = w.cell_items[q];
-          const double dx = dets[j].x - px, dy = dets[j].y - py;
-          const double d2 = dx * dx + dy * dy;
-          if (d2 > gate2[i] || dets[j].streak_length > max_len) continue;
-          // Weak detections: established tracks only, with a streak of the expected length.
-          if (dets[j].weak && (tp.size() < 2 || dets[j].streak_length < weak_min_len)) continue;
-          gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
-        }
-      }
-    }
+    ForEachNear(px, py, gate, [&](int j, double d2) {
+      if (d2 > gate2[i] || dets[j].streak_length > max_len) return true;
+      // Weak detections: established tracks only, with a streak of the expected length.
+      if (dets[j].weak && (tp.size() < 2 || dets[j].streak_length < weak_min_len)) return true;
+      gated.push_back({i, j, norm ? d2 / gate2[i] : d2});
+      return true;
+    });
   }
   // The motion check (LinkStats::hits_*): would each model's prediction have found a detection?
   auto any_within = [&](double px, double py, double r) {
-    const long x0 = std::max(0L, cell_x(px - r)), x1 = std::min(gnx - 1, cell_x(px + r));
-    const long y0 = std::max(0L, cell_y(py - r)), y1 = std::min(gny - 1, cell_y(py + r));
-    for (long gy = y0; gy <= y1; ++gy) {
-      for (long gx = x0; gx <= x1; ++gx) {
-        const long c = gy * gnx + gx;
-        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
-          const int j = w.cell_items[q];
-          const double dx = dets[j].x - px, dy = dets[j].y - py;
-          if (dx * dx + dy * dy <= r * r) return true;
-        }
-      }
-    }
-    return false;
+    bool hit = false;
+    ForEachNear(px, py, r, [&](int, double d2) {
+      hit = d2 <= r * r;
+      return !hit;
+    });
+    return hit;
   };
   for (int i = 0; i < nt; ++i) {
     const auto& tp = live_[i].track.points;
