@@ -108,7 +108,11 @@ core::Status WriteGammaOutputs(const std::filesystem::path& dir,
     return core::Fail(core::ErrorCode::kIo, "{}: cannot create output folder: {}", dir.string(),
                       ec.message());
   }
-  SPLASH_RETURN_IF_ERROR(core::WriteTextAtomically(dir / "gamma.json", GammaJson(entries, p)));
+  for (const GammaEntry& e : entries) {
+    if (e.profiles.num_columns() == 0) continue;
+    SPLASH_RETURN_IF_ERROR(
+        core::WriteCsv(e.profiles, dir / ("profiles_" + e.label + ".csv"), p.ToCsvComments()));
+  }
   SPLASH_RETURN_IF_ERROR(core::WriteAtomically(
       dir / "gamma.h5", [&](const std::filesystem::path& tmp) -> core::Status {
         auto f = core::H5File::Create(tmp);
@@ -139,12 +143,13 @@ core::Status WriteGammaOutputs(const std::filesystem::path& dir,
         SPLASH_RETURN_IF_ERROR(core::WriteProvenance(f->root(), p));
         return f->Close();
       }));
-  for (const GammaEntry& e : entries) {
-    if (e.profiles.num_columns() == 0) continue;
-    SPLASH_RETURN_IF_ERROR(
-        core::WriteCsv(e.profiles, dir / ("profiles_" + e.label + ".csv"), p.ToCsvComments()));
-  }
-  return core::Ok();
+  // Last: the file that marks the folder complete.
+  return core::WriteTextAtomically(dir / "gamma.json", GammaJson(entries, p));
+}
+
+const std::vector<std::string>& GammaOutputs() {
+  static const std::vector<std::string> kOutputs = {"gamma.json", "gamma.h5", "profiles_*.csv"};
+  return kOutputs;
 }
 
 }  // namespace splash::compare

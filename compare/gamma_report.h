@@ -24,7 +24,12 @@ struct GammaEntry {
 
 std::string FormatGammaSummary(const std::vector<GammaEntry>& entries);
 std::string GammaJson(const std::vector<GammaEntry>& entries, const core::Provenance& p);
+// Writes profiles_<label>.csv, gamma.h5 and, last (the file that marks the folder complete),
+// gamma.json into `dir` (created), each atomically. The caller refuses a folder holding an earlier
+// run first (core::PrepareOutputFolder with GammaOutputs()).
 core::Status WriteGammaOutputs(const std::filesystem::path& dir,
                                const std::vector<GammaEntry>& entries, const core::Provenance& p);
+// The names WriteGammaOutputs writes (wildcards: core/output_folder.h).
+const std::vector<std::string>& GammaOutputs();
 
 }  // namespace splash::compare

@@ -1,6 +1,7 @@
 configure_file(version.cc.in ${CMAKE_BINARY_DIR}/generated/core/version.cc @ONLY)
 add_library(splash_core STATIC
-  atomic_file.cc config_file.cc toml_file.cc hdf5_file.cc logging.cc plot.cc progress.cc provenance.cc
+  atomic_file.cc config_file.cc toml_file.cc hdf5_file.cc logging.cc memory.cc output_folder.cc plot.cc
+  progress.cc provenance.cc
   samples.cc table.cc
   ${CMAKE_BINARY_DIR}/generated/core/version.cc ${SPLASH_GIT_REVISION_CC})
 add_dependencies(splash_core splash_git_revision)
@@ -12,5 +13,6 @@ target_link_libraries(splash_core
 target_link_libraries(splash_core PRIVATE PkgConfig::PLPLOT)
 
 splash_add_module_test(core
-  atomic_file_test.cc config_file_test.cc hdf5_file_test.cc plot_test.cc progress_test.cc
+  atomic_file_test.cc config_file_test.cc hdf5_file_test.cc memory_test.cc output_folder_test.cc plot_test.cc
+  progress_test.cc
   provenance_test.cc samples_test.cc table_test.cc LIBS ${OpenCV_LIBS})

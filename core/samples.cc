@@ -69,6 +69,19 @@ Status ValidateSamples(const Table& table, const Calibration& cal, const std::st
                   source, name, (*c)->unit, expected_unit(name), cal.unit_system);
     }
   }
+  // Identifiers: a fractional or negative frame would stretch a track and break time blocks.
+  for (const char* name : {"particle", "frame"}) {
+    const std::vector<double>& v = table.Get(name).values;
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!(std::isfinite(v[i]) && v[i] >= 0 && v[i] == std::floor(v[i]) && v[i] < 9.007e15)) {
+        return Fail(
+            ErrorCode::kData,
+            "{}: data row {} (counting from 1): column '{}' must be a non-negative integer, "
+            "got {}",
+            source, i + 1, name, v[i]);
+      }
+    }
+  }
   return Ok();
 }
 

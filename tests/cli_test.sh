@@ -57,7 +57,8 @@ for f in gamma.json gamma.h5 profiles_ptv_samples_synthetic.csv; do
 done
 expect_text "$tmp/g/gamma.json" '"git_revision"' "gamma.json carries provenance"
 expect_rc 0 "splash gamma with the example config" "$SPLASH" -q gamma "$SAMPLES" --config "$ROOT/data_samples/gamma.toml" --resamples 1999 -o "$tmp/g2"
-expect_rc 0 "splash gamma pools two files" "$SPLASH" -q gamma "$SAMPLES" "$SAMPLES" --resamples 1999 -o "$tmp/g3"
+"$SPLASH" -q synth-samples --seed 7 -o "$tmp/other_samples.h5" >/dev/null
+expect_rc 0 "splash gamma pools two files" "$SPLASH" -q gamma "$SAMPLES" "$tmp/other_samples.h5" --resamples 1999 -o "$tmp/g3"
 expect_text "$tmp/out" "pooled" "pooled row printed"
 expect_rc 2 "gamma: bad window" "$SPLASH" gamma "$SAMPLES" --window 18:8 -o "$tmp/g4"
 expect_text "$tmp/err" "z_lo < z_hi" "bad window is named"

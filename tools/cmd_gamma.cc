@@ -2,11 +2,13 @@
 // and vertical profiles, for each samples file and (with several) their pooled value.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <set>
 
 #include "compare/gamma_estimator.h"
 #include "compare/gamma_report.h"
 #include "compare/profiles.h"
+#include "core/output_folder.h"
 #include "core/provenance.h"
 #include "core/samples.h"
 #include "tools/command.h"
@@ -30,6 +32,32 @@ core::Status ParseWindow(const std::string& s, double* lo, double* hi) {
   return core::Ok();
 }
 
+// Rows with the same (particle, frame) are a tracker's or a concatenation's error: counted twice.
+void WarnDuplicateRows(const core::SamplesFile& s, const std::string& path) {
+  const auto& particle = s.table.Get("particle").values;
+  const auto& frame = s.table.Get("frame").values;
+  std::vector<std::pair<double, double>> keys(particle.size());
+  for (size_t i = 0; i < keys.size(); ++i) keys[i] = {particle[i], frame[i]};
+  std::sort(keys.begin(), keys.end());
+  size_t dup = 0;
+  for (size_t i = 1; i < keys.size(); ++i) dup += keys[i] == keys[i - 1];
+  if (dup > 0) {
+    const auto it = std::adjacent_find(keys.begin(), keys.end());
+    spdlog::warn(
+        "{}: {} row(s) repeat a (particle, frame) pair, e.g. particle {} frame {}: they "
+        "are counted as often as they appear",
+        path, dup, it->first, it->second);
+  }
+}
+
+bool SameRows(const core::Table& a, const core::Table& b) {
+  if (a.num_rows() != b.num_rows() || a.num_columns() != b.num_columns()) return false;
+  for (const std::string& c : core::RequiredSampleColumns()) {
+    if (a.Get(c).values != b.Get(c).values) return false;
+  }
+  return true;
+}
+
 class GammaCommand : public Command {
  public:
   void Register(CLI::App* sub) override {
@@ -39,6 +67,8 @@ class GammaCommand : public Command {
         ->check(CLI::ExistingFile);
     sub->add_option("--config", config_, "TOML configuration file");
     binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "folder for gamma.json, gamma.h5");
+    sub->add_flag("--overwrite", overwrite_,
+                  "write into a folder that holds an earlier run (its files are removed first)");
     binder_->Add("gamma.window", "--window", &window_, "height window LO:HI in d (open)");
     binder_->Add("gamma.weights", "--weights", &weights_, "number | mass");
     binder_->Add("gamma.confidence", "--confidence", &opts_.confidence, "interval level");
@@ -81,6 +111,28 @@ class GammaCommand : public Command {
     profile_.threads = opts_.threads;
     profile_.confidence = opts_.confidence;
     if (auto st = profile_.Validate(); !st) return ReportError(st.error());
+    // The same file twice would be pooled as two independent runs (intervals too narrow).
+    for (size_t i = 0; i < inputs_.size(); ++i) {
+      for (size_t j = 0; j < i; ++j) {
+        std::error_code ec;
+        if (std::filesystem::equivalent(inputs_[i], inputs_[j], ec)) {
+          return ReportError(
+              {core::ErrorCode::kInvalidArgument,
+               fmt::format("{} is given twice (arguments {} and {}): pooling a file with itself "
+                           "would count its samples as two independent runs",
+                           inputs_[i], j + 1, i + 1)});
+        }
+      }
+    }
+    if (!overwrite_) {  // refused before the work; removed (with --overwrite) just before writing
+      const auto earlier = core::MatchingEntries(output_dir_, compare::GammaOutputs());
+      if (!earlier.empty()) {
+        return ReportError({core::ErrorCode::kInvalidArgument,
+                            fmt::format("{} holds an earlier run ({}); give another --output-dir "
+                                        "or --overwrite (which removes that run's files first)",
+                                        output_dir_, earlier.front().filename().string())});
+      }
+    }
 
     std::vector<core::SamplesFile> files;
     std::vector<compare::GammaEntry> entries;
@@ -88,6 +140,15 @@ class GammaCommand : public Command {
     for (const std::string& path : inputs_) {
       auto s = core::ReadSamples(path);
       if (!s) return ReportError(s.error());
+      WarnDuplicateRows(*s, path);
+      for (size_t j = 0; j < files.size(); ++j) {
+        if (SameRows(files[j].table, s->table)) {
+          spdlog::warn(
+              "{} holds the same rows as {}: pooling copies of one run counts its samples "
+              "twice",
+              path, inputs_[j]);
+        }
+      }
       files.push_back(std::move(*s));
       // Labels name the runs in the outputs: the file stem, made unique.
       std::string label = std::filesystem::path(path).stem().string();
@@ -114,6 +175,11 @@ class GammaCommand : public Command {
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds = entries.front().result.seeds;
     fmt::print("{}", compare::FormatGammaSummary(entries));
+    core::OutputFolderOptions folder;
+    folder.overwrite = overwrite_;
+    if (auto st = core::PrepareOutputFolder(output_dir_, compare::GammaOutputs(), folder); !st) {
+      return ReportError(st.error());
+    }
     if (auto st = compare::WriteGammaOutputs(output_dir_, entries, prov); !st) {
       return ReportError(st.error());
     }
@@ -147,6 +213,7 @@ class GammaCommand : public Command {
   std::string output_dir_;
   std::string window_ = "8:18";
   std::string weights_ = "number";
+  bool overwrite_ = false;
   bool profiles_enabled_ = true;
   compare::GammaOptions opts_;
   compare::ProfileOptions profile_;

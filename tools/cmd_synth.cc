@@ -22,6 +22,8 @@ class SynthCommand : public Command {
     auto& o = o_;
     sub->add_option("--config", config_, "TOML scene file (presets in data_samples/synth_*.toml)");
     binder_->Add("output_dir", "-o,--output-dir", &output_dir_, "output folder");
+    sub->add_flag("--overwrite", overwrite_,
+                  "write into a folder that holds an earlier run (its files are removed first)");
     binder_->Add("frames", "--frames", &o.frames, "number of frames");
     binder_->Add("seed", "--seed", &o.seed, "random seed");
     binder_->Add("spinup_s", "", &o.spinup_s, "simulated time before frame 0, s");
@@ -88,10 +90,30 @@ class SynthCommand : public Command {
     }
     if (!from_dem_.empty()) return RunFromDem(global);
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    if (o_.launch.grains_in_flight < 1) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--grains (launch.grains_in_flight) must be >= 1, got {:g}: "
+                                      "a scene without grains has no truth",
+                                      o_.launch.grains_in_flight)});
+    }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["scene"] = o_.seed;
-    auto s = tracking::RunSynth(o_, output_dir_, prov, !global.quiet);
+    auto s = tracking::RunSynth(o_, output_dir_, prov, !global.quiet, overwrite_);
     if (!s) return ReportError(s.error());
+    if (s->visible_rows == 0) {
+      return ReportError(
+          {core::ErrorCode::kData,
+           fmt::format("{}: no grain was in the image and the laser sheet in any of the {} frames "
+                       "({:g} grains, u* = {:g} m/s, launch speed {:g} m/s): the recording has no "
+                       "truth; check --grains, --u-star, --frames and the camera",
+                       output_dir_, s->frames, o_.launch.grains_in_flight, o_.wind.u_star,
+                       o_.launch.speed_mean)});
+    }
+    if (s->gamma_samples == 0) {
+      spdlog::warn(
+          "no visible grain was 8d-18d above the bed: the truth gamma(13d +- 5d) is "
+          "undefined (more frames or grains give it)");
+    }
     fmt::print(
         "wrote {} frames, {} truth rows ({} in the sheet) to {}\n"
         "truth gamma(13d +- 5d) = {:.6g} m^2/s^3 over {} samples\n",
@@ -110,7 +132,8 @@ class SynthCommand : public Command {
     if (!dem) return ReportError(dem.error());
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["scene"] = o_.seed;
-    auto s = tracking::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet);
+    auto s =
+        tracking::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet, overwrite_);
     if (!s) return ReportError(s.error());
     fmt::print(
         "wrote {} frames ({:.6g} Hz, d = {:.6g} m, U = {:.6g} m/s), {} truth rows ({} in the "
@@ -128,6 +151,7 @@ class SynthCommand : public Command {
   std::string output_dir_;
   tracking::SceneOptions o_;
   std::string from_dem_;
+  bool overwrite_ = false;
   tracking::DemRenderOptions dem_;
 };
 

@@ -35,6 +35,15 @@ class OptionBinder {
       } else {
         opt =
             app_->add_option(flag, *target, help + " (config: " + key + ")")->capture_default_str();
+        // CLI11 would wrap "-1" to 2^64 - 1 for an unsigned target (a seed): refuse a sign.
+        if constexpr (std::is_unsigned_v<T>) {
+          opt->check(CLI::Validator(
+              [](std::string& v) -> std::string {
+                return v.find('-') == std::string::npos ? std::string()
+                                                        : "must be a non-negative integer";
+              },
+              "UINT"));
+        }
       }
     }
     bindings_.push_back({key, Target(target), opt});

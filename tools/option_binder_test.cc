@@ -46,5 +46,19 @@ TEST(OptionBinderTest, UnknownKeyFails) {
   EXPECT_EQ(core::ExitCodeFor(st.error()), 2);
 }
 
+TEST(OptionBinderTest, UnsignedFlagsRefuseANegativeValue) {
+  CLI::App app;
+  uint64_t seed = 1;
+  OptionBinder binder(&app);
+  binder.Add("seed", "--seed", &seed, "seed");
+  const char* bad[] = {"prog", "--seed", "-1"};
+  EXPECT_THROW(app.parse(3, bad), CLI::ValidationError);
+  EXPECT_EQ(seed, 1u);
+  app.clear();
+  const char* good[] = {"prog", "--seed", "42"};
+  app.parse(3, good);
+  EXPECT_EQ(seed, 42u);
+}
+
 }  // namespace
 }  // namespace splash::tools

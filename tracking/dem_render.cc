@@ -7,10 +7,12 @@
 #include <map>
 #include <vector>
 
+#include "core/output_folder.h"
 #include "core/progress.h"
 #include "tracking/grain_flight.h"
 #include "tracking/renderer.h"
 #include "tracking/saltation_scene.h"
+#include "tracking/synth.h"
 #include "tracking/synth_io.h"
 
 namespace splash::tracking {
@@ -113,7 +115,8 @@ double SamplesWindowGamma(const core::SamplesFile& s, size_t* samples) {
 core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const DemRenderOptions& o,
                                           const std::filesystem::path& dir,
                                           const core::Provenance& provenance,
-                                          const std::string& source, bool show_progress) {
+                                          const std::string& source, bool show_progress,
+                                          bool overwrite) {
   SPLASH_RETURN_IF_ERROR(o.Validate());
   SPLASH_RETURN_IF_ERROR(CheckDemFile(dem, source));
   const core::Table& tab = dem.table;
@@ -168,6 +171,9 @@ core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const De
   const double W = scene.camera.width_px * px;
   summary.fov_width_d = W / o.d_m;
 
+  core::OutputFolderOptions folder;
+  folder.overwrite = overwrite;
+  SPLASH_RETURN_IF_ERROR(core::PrepareOutputFolder(dir, SynthOutputs(), folder));
   std::error_code ec;
   std::filesystem::create_directories(dir / "frames", ec);
   if (ec) {

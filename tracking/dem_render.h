@@ -76,7 +76,8 @@ struct DemSynthSummary {
 // in the units of `s`'s calibration (g~ = cal.g_reduced()); NAN without such rows.
 double SamplesWindowGamma(const core::SamplesFile& s, size_t* samples);
 
-// Renders `dem` into `dir` (created). `source` names the file in error messages. Errors:
+// Renders `dem` into `dir` (created; an earlier run's files are refused, or removed with
+// `overwrite`, as in RunSynth). `source` names the file in error messages. Errors:
 // kInvalidArgument for options (naming the field) or a file that is not a dimensionless DEM
 // samples file (naming `source` and calibration.unit_system / .frame_rate / the column);
 // kData when the file holds no samples or x lies outside [0, box_length_d]; kIo from writing.
@@ -84,6 +85,6 @@ core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const De
                                           const std::filesystem::path& dir,
                                           const core::Provenance& provenance,
                                           const std::string& source = "DEM samples",
-                                          bool show_progress = false);
+                                          bool show_progress = false, bool overwrite = false);
 
 }  // namespace splash::tracking

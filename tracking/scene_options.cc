@@ -48,6 +48,11 @@ core::Status SceneOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(Positive(wind.kappa, "wind.kappa"));
   SPLASH_RETURN_IF_ERROR(NonNegative(wind.z0_m, "wind.z0_m"));
   SPLASH_RETURN_IF_ERROR(NonNegative(launch.grains_in_flight, "launch.grains_in_flight"));
+  if (!(launch.grains_in_flight <= 1e9)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "launch.grains_in_flight must be at most 1e9, got {}",
+                      launch.grains_in_flight);
+  }
   SPLASH_RETURN_IF_ERROR(Positive(launch.speed_mean, "launch.speed_mean"));
   if (!(launch.angle_mean_deg > 0 && launch.angle_mean_deg < 90)) {
     return core::Fail(ErrorCode::kInvalidArgument, "launch.angle_mean_deg must be in (0, 90)");

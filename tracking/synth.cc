@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "core/memory.h"
+#include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/samples.h"
 #include "tracking/calibration_file.h"
@@ -67,9 +69,37 @@ double TruthGamma(const core::Table& truth, const SceneOptions& o, size_t* sampl
   return s2 > 0 ? -o.g_reduced() / 2 * s3 / s2 : NAN;
 }
 
+double SynthMemoryBytes(const SceneOptions& o) {
+  const double n = o.launch.grains_in_flight;
+  // Grains and their projections; the truth table (14 columns, about half of the domain's grains
+  // in view, vectors grown by up to 2x) and its samples copy; frames kept for a stack or video.
+  const double per_grain = sizeof(Grain) + 128.0;
+  const double truth = 0.5 * n * o.frames * (14 + 9) * 8.0 * 2;
+  const double pixels = double(o.camera.width_px) * o.camera.height_px;
+  const double frames = (o.camera.multipage_tiff || o.camera.video)
+                            ? o.frames * pixels * (o.camera.bit_depth == 16 ? 2 : 1)
+                            : 0;
+  return n * per_grain + truth + frames + 8 * pixels * 8.0;
+}
+
+const std::vector<std::string>& SynthOutputs() {
+  static const std::vector<std::string> kOutputs = {
+      "frames",           "truth.h5",   "truth.csv", "samples_truth.h5",
+      "calibration.toml", "frames.tif", "frames.avi"};
+  return kOutputs;
+}
+
 core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem::path& dir,
-                                    const core::Provenance& provenance, bool show_progress) {
+                                    const core::Provenance& provenance, bool show_progress,
+                                    bool overwrite) {
   SPLASH_RETURN_IF_ERROR(o.Validate());
+  SPLASH_RETURN_IF_ERROR(core::CheckMemory(
+      SynthMemoryBytes(o), fmt::format("a scene of {:g} grains (--grains, launch.grains_in_flight) "
+                                       "over {} frames (--frames)",
+                                       o.launch.grains_in_flight, o.frames)));
+  core::OutputFolderOptions folder;
+  folder.overwrite = overwrite;
+  SPLASH_RETURN_IF_ERROR(core::PrepareOutputFolder(dir, SynthOutputs(), folder));
   std::error_code ec;
   std::filesystem::create_directories(dir / "frames", ec);
   if (ec) {

@@ -32,8 +32,20 @@ core::Result<core::Table> SimulateTruth(const SceneOptions& o);
 // gamma(13d +- 5d) of the truth table over visible rows (in_sheet, in the image).
 double TruthGamma(const core::Table& truth, const SceneOptions& o, size_t* samples);
 
+// Memory a RunSynth of `o` needs at most, bytes (grains, truth table, kept frames).
+double SynthMemoryBytes(const SceneOptions& o);
+
+// The files and folders RunSynth and RunDemSynth write into their folder (core/output_folder.h).
+// calibration.toml is written last: a folder without it is an incomplete run.
+const std::vector<std::string>& SynthOutputs();
+
 // `show_progress`: a progress bar / log lines on stderr (off for --quiet and in tests).
+// A folder that holds an earlier run (any of SynthOutputs()) is refused with kInvalidArgument,
+// or with `overwrite` that run's files are removed first (core::PrepareOutputFolder).
+// Nothing in the folder sees the disk before the options are validated and the memory the run
+// needs (about 2 kB per grain in the domain) is checked against the machine's (core/memory.h).
 core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem::path& dir,
-                                    const core::Provenance& provenance, bool show_progress = false);
+                                    const core::Provenance& provenance, bool show_progress = false,
+                                    bool overwrite = false);
 
 }  // namespace splash::tracking

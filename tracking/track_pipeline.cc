@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
+#include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/samples.h"
 
@@ -444,26 +445,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   const BackgroundMode bg_mode = ResolveBackground(options, calibrated, source->get()->size());
   std::error_code ec;
   // Never two runs' files in one folder: an earlier run's are refused, or removed with overwrite.
-  for (const std::string& name : TrackOutputs()) {
-    const std::filesystem::path p = output_dir / name;
-    if (!std::filesystem::exists(p, ec)) continue;
-    if (!options.overwrite) {
-      return core::Fail(ErrorCode::kInvalidArgument,
-                        "{} holds an earlier run ({}); give another --output-dir or --overwrite "
-                        "(which removes that run's files first)",
-                        output_dir.string(), name);
-    }
-    std::filesystem::remove_all(p, ec);
-    if (ec) {
-      return core::Fail(ErrorCode::kIo, "{}: cannot remove the earlier run's file: {}", p.string(),
-                        ec.message());
-    }
-  }
-  std::filesystem::create_directories(output_dir, ec);
-  if (ec) {
-    return core::Fail(ErrorCode::kIo, "{}: cannot create output folder: {}", output_dir.string(),
-                      ec.message());
-  }
+  core::OutputFolderOptions folder;
+  folder.overwrite = options.overwrite;
+  SPLASH_RETURN_IF_ERROR(core::PrepareOutputFolder(output_dir, TrackOutputs(), folder));
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
   summary.pixel_mode = !calibrated;
