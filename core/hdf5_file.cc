@@ -10,7 +10,14 @@ namespace splash::core {
 namespace {
 
 struct SilenceHdf5 {
-  SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  SilenceHdf5() {
+    // No library shutdown at exit: after a failed flush (a full disk) the file stays open inside
+    // HDF5 and H5_term_library's second attempt to close it crashes (HDF5 1.10, exit 139).
+    // Every file splash completes is closed explicitly; a file still open at exit is a temporary
+    // of a failed write, removed by core::AtomicOutput. Must precede every other HDF5 call.
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 };
 void Silence() { static SilenceHdf5 once; }
 
@@ -384,7 +391,8 @@ Status H5File::Close() {
   std::string name = root_.file();
   root_ = H5Group(H5Id(), name, "/");
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) {
-    return Fail(ErrorCode::kIo, "{}: flush failed", name);
+    file_.Reset();  // release the id (the close may fail too: the error below stands)
+    return Fail(ErrorCode::kIo, "{}: flush failed (disk full or write error)", name);
   }
   file_.Reset();
   return Ok();

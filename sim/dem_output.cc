@@ -391,7 +391,10 @@ std::string FormatSummary(const TransportSummary& s) {
       "3 se; {} error blocks); T2 {:.2f} %\n"
       "health: {}\n",
       s.theta, s.theta_t > 0 ? s.theta / s.theta_t : NAN, s.particles, s.time, s.z0, s.phi_b,
-      s.transport_height, s.sustained ? "sustained" : "NOT sustained (died out or never started)",
+      s.transport_height,
+      s.sustained ? "sustained"
+                  : "NOT sustained (died out or never started: Q below 5 % of the reference and "
+                    "not 5 se above 0 and steady)",
       s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_moving, s.M_moving_se,
       s.M_reference, s.M_moving / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
       s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,

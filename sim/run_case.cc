@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "core/atomic_file.h"
 #include "sim/dem_figures.h"
@@ -37,7 +38,13 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
     const long n = std::min(chunk - run.step() % chunk, budget);
     auto st = run.Advance(n, progress);
     if (!st) {
-      spdlog::error("{}: stopped; the last checkpoint in {} stays readable", name, dir.string());
+      if (fs::exists(CheckpointPath(dir))) {
+        spdlog::error("{}: stopped; the last checkpoint in {} stays readable (step {})", name,
+                      CheckpointPath(dir).string(), run.step() - run.step() % chunk);
+      } else {
+        spdlog::error("{}: stopped before the first checkpoint: {} holds no resumable state", name,
+                      dir.string());
+      }
       return tl::unexpected(st.error());
     }
     budget -= n;
@@ -84,6 +91,48 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
   return out;
 }
 
+core::Status CheckSameRun(const TransportOptions& config, const TransportOptions& checkpoint,
+                          const fs::path& dir) {
+  auto differs = [](double a, double b) {
+    return !(std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)));
+  };
+  auto fail = [&](const char* key, const std::string& a, const std::string& b) {
+    return core::Fail(core::ErrorCode::kData,
+                      "{}: the checkpoint is not this folder's run: {} is {} in {} but {} in the "
+                      "checkpoint (copied from another run?); not resumed",
+                      CheckpointPath(dir).string(), key, a, (dir / "config.toml").string(), b);
+  };
+  if (config.seed != checkpoint.seed) {
+    return fail("seed", std::to_string(config.seed), std::to_string(checkpoint.seed));
+  }
+  if (config.tangential != checkpoint.tangential) {
+    return fail("contact.tangential", config.tangential, checkpoint.tangential);
+  }
+  if (config.fluid_solver != checkpoint.fluid_solver) {
+    return fail("fluid.solver", config.fluid_solver, checkpoint.fluid_solver);
+  }
+  const std::pair<const char*, double TransportOptions::*> fields[] = {
+      {"flow.s", &TransportOptions::s},
+      {"flow.Re", &TransportOptions::Re},
+      {"flow.theta", &TransportOptions::theta},
+      {"flow.theta_ratio", &TransportOptions::theta_ratio},
+      {"flow.theta_t", &TransportOptions::theta_t},
+      {"domain.length_x", &TransportOptions::length_x},
+      {"domain.bed_depth", &TransportOptions::bed_depth},
+      {"domain.fluid_height", &TransportOptions::fluid_height},
+      {"contact.stiffness_multiplier", &TransportOptions::stiffness_multiplier},
+      {"contact.mu", &TransportOptions::mu},
+      {"time.dt", &TransportOptions::dt},
+      {"time.spinup_time", &TransportOptions::spinup_time},
+      {"time.averaging_time", &TransportOptions::averaging_time}};
+  for (const auto& [key, field] : fields) {
+    if (differs(config.*field, checkpoint.*field)) {
+      return fail(key, fmt::format("{}", config.*field), fmt::format("{}", checkpoint.*field));
+    }
+  }
+  return core::Ok();
+}
+
 }  // namespace
 
 core::Result<CaseOutcome> RunCase(const TransportOptions& resolved, const CaseOptions& options) {
@@ -93,6 +142,8 @@ core::Result<CaseOutcome> RunCase(const TransportOptions& resolved, const CaseOp
                       "{} already holds a run; use --resume {} or another --output-dir",
                       dir.string(), dir.string());
   }
+  auto run = TransportRun::Create(resolved);  // first: an impossible size leaves no folder
+  if (!run) return tl::unexpected(run.error());
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
@@ -100,8 +151,6 @@ core::Result<CaseOutcome> RunCase(const TransportOptions& resolved, const CaseOp
                       ec.message());
   }
   SPLASH_RETURN_IF_ERROR(core::WriteTextAtomically(dir / "config.toml", options.config_toml));
-  auto run = TransportRun::Create(resolved);
-  if (!run) return tl::unexpected(run.error());
   const TransportOptions& o = run->options();
   spdlog::info(
       "{}: s = {}, Re = {}, Theta = {:.4g} ({:.3g} Theta_t), L_x = {} d, {} grains, dt = {:.3g}, "
@@ -116,6 +165,8 @@ core::Result<CaseOutcome> ResumeCase(const CaseOptions& options) {
   const fs::path& dir = options.dir;
   auto run = TransportRun::LoadCheckpoint(CheckpointPath(dir));
   if (!run) return tl::unexpected(run.error());
+  if (options.expected)
+    SPLASH_RETURN_IF_ERROR(CheckSameRun(*options.expected, run->options(), dir));
   if (options.threads >= 0) run->set_threads(options.threads);
   spdlog::info("{}: resuming {} at step {} of {} ({}), {} thread(s)",
                options.log_name.empty() ? "dem" : options.log_name, dir.string(), run->step(),

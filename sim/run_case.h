@@ -32,6 +32,10 @@ struct CaseOptions {
   bool figures = true;       // write figures/fig1-4 (sim/dem_figures.h) at the end
   std::string log_name;      // prefix of progress log lines ("dem" by default)
   int threads = -1;          // ResumeCase: >= 0 overrides the run's thread count (0: automatic)
+  // ResumeCase: the options of the folder's config.toml (resolved). The checkpoint's must match
+  // them in every field that changes the physics (seed, s, Re, Theta, box, contact, times,
+  // solver), else kData naming the field and both values: a checkpoint copied from another run.
+  std::optional<TransportOptions> expected;
 };
 
 struct CaseOutcome {

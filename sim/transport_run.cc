@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include "core/check.h"
+#include "core/memory.h"
 
 #include <gsl/gsl_rng.h>
 
@@ -155,6 +156,15 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   const TransportOptions& o = run.o_;
   run.flow_ = FlowParameters{o.s, o.Re, o.theta};
   SPLASH_RETURN_IF_ERROR(run.flow_.Validate());
+  // Before any allocation: about 0.5 kB per grain measured (L_x = 1 000 and 10 000 d), 2 kB
+  // allowed for neighbour lists and observers in flow.
+  {
+    const double grains = o.length_x * (1 + 1.05 * o.bed_depth);
+    SPLASH_RETURN_IF_ERROR(core::CheckMemory(
+        2048 * grains, fmt::format("a bed of {:.3g} grains (domain.length_x = {:g} d, "
+                                   "domain.bed_depth = {:g} d)",
+                                   grains, o.length_x, o.bed_depth)));
+  }
   // Glued row: spheres of diameter d spaced by L_x / round(L_x) at z = 0.
   std::vector<Particle> ps;
   const int n_glue = static_cast<int>(std::lround(o.length_x));
@@ -751,8 +761,21 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     s.energy_closed = s.e1_excess <= 0.05 && s.e2_excess <= 0.05 && s.e2c_excess <= 0.05;
   }
   s.steady = s.Q_trend.no_trend && s.M_trend.no_trend && s.closure.closed;
-  s.sustained = s.Q_reference > 0 ? s.Q > 0.05 * s.Q_reference : s.Q > 5 * s.Q_se;
-  if (!s.sustained) s.health.push_back("transport not sustained");
+  // Sustained: at least 5 % of the reference flux (model.md 7.3), or (far above threshold, where
+  // the reference's quadratic term overshoots and the bed fluidises) a flux 5 se above zero that
+  // is not falling. A run whose transport died out fails both.
+  const bool above_reference = s.Q_reference > 0 && s.Q > 0.05 * s.Q_reference;
+  const bool not_falling = s.Q_trend.no_trend || s.Q_trend.slope > 0;
+  s.sustained = above_reference || (s.Q > 5 * s.Q_se && not_falling);
+  if (!s.sustained) {
+    s.health.push_back("transport not sustained");
+  } else if (!above_reference && s.Q_reference > 0) {
+    s.health.push_back(fmt::format(
+        "Q is only {:.1f} % of the reference flux (model.md 7.3) though transport is sustained: "
+        "far above threshold (Theta/Theta_t = {:.3g}) the bed fluidises and the model's "
+        "reference no longer holds",
+        100 * s.Q / s.Q_reference, s.theta_t > 0 ? s.theta / s.theta_t : NAN));
+  }
   if (!s.Q_trend.no_trend) s.health.push_back("Q has a trend (not steady)");
   if (!s.M_trend.no_trend) s.health.push_back("M has a trend (not steady)");
   if (!s.closure.closed) {

@@ -164,9 +164,32 @@ class DemCommand : public Command {
     if (sweep_->parsed()) return Sweep();
     if (thr_->parsed()) return Threshold();
     if (!run_->parsed()) return 2;
+    if (run_->count("--max-steps") > 0 && max_steps_ < 1) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--max-steps must be >= 1, got {} (leave it out to run to "
+                                      "the end)",
+                                      max_steps_)});
+    }
     if (!resume_.empty()) {
+      // A resumed run continues with its own options: a changed one would be silently ignored.
+      for (const CLI::Option* opt : run_->get_options()) {
+        const std::string name = opt->get_name();
+        if (opt->count() == 0 || name == "--resume" || name == "--max-steps" ||
+            name == "--threads" || name == "--help") {
+          continue;
+        }
+        return ReportError(
+            {core::ErrorCode::kInvalidArgument,
+             fmt::format("{} cannot be given with --resume: a resumed run continues with the "
+                         "options in {}/config.toml (only --max-steps and --threads may change); "
+                         "start a new run in another --output-dir to change them",
+                         name, resume_)});
+      }
       sim::CaseOptions co;
       co.dir = resume_;
+      auto expected = FolderOptions(co.dir);
+      if (!expected) return ReportError(expected.error());
+      co.expected = *expected;
       co.command_line = global_.command_line;
       co.max_steps = max_steps_;
       co.paraview = ReadParaviewFlag(co.dir);
@@ -189,6 +212,26 @@ class DemCommand : public Command {
   }
 
  private:
+  // The resolved options of a run folder's config.toml (as `dem run` wrote it).
+  static core::Result<sim::TransportOptions> FolderOptions(const fs::path& dir) {
+    const fs::path cfg = dir / "config.toml";
+    if (!fs::exists(cfg)) {
+      return core::Fail(core::ErrorCode::kIo, "{}: no config.toml: not a dem run folder",
+                        dir.string());
+    }
+    CLI::App dummy;
+    OptionBinder b(&dummy);
+    sim::TransportOptions o;
+    bool pv = false;
+    BindTransport(b, o, false);
+    b.Add("output.paraview", "", &pv, "");
+    SPLASH_RETURN_IF_ERROR(b.ApplyConfig(cfg.string()));
+    SPLASH_RETURN_IF_ERROR(o.Validate().map_error([&](const core::Error& e) {
+      return core::Error{core::ErrorCode::kData, cfg.string() + ": " + e.message};
+    }));
+    return o.Resolved();
+  }
+
   static bool ReadParaviewFlag(const fs::path& dir) {
     auto cf = core::ConfigFile::Load(dir / "config.toml");
     bool pv = true;
@@ -230,6 +273,10 @@ class DemCommand : public Command {
   }
 
   int Sweep() {
+    if (sweep_->count("--max-steps") > 0 && max_steps_ < 1) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--max-steps must be >= 1, got {}", max_steps_)});
+    }
     auto spec = sim::LoadSweep(sweep_file_);
     if (!spec) return ReportError(spec.error());
     const fs::path out = !output_dir_.empty() ? fs::path(output_dir_)

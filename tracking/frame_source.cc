@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
+#include <fstream>
 
 namespace splash::tracking {
 namespace {
@@ -73,6 +75,7 @@ class VideoSource : public FrameSource {
     if (!cap_.open(path_.string())) {
       return core::Fail(ErrorCode::kInvalidArgument, "{}: cannot open as a video", path_.string());
     }
+    declared_ = cap_.get(cv::CAP_PROP_FRAME_COUNT);
     return core::Ok();
   }
   core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
@@ -85,6 +88,20 @@ class VideoSource : public FrameSource {
       SPLASH_RETURN_IF_ERROR(Convert(raw, fmt::format("{} frame {}", path_.string(), idx), frame));
       return true;
     }
+    // The container's header says how many frames it holds: fewer decoded is a truncated file.
+    const int wanted = options_.last >= 0 ? options_.last + 1 : static_cast<int>(declared_);
+    if (declared_ > 0 && index_ < std::min(wanted, static_cast<int>(declared_))) {
+      return core::Fail(ErrorCode::kData,
+                        "{}: the video ends after frame {} but its header declares {} frames: "
+                        "truncated or corrupt file (give --last {} to track the readable part)",
+                        path_.string(), index_ - 1, static_cast<long>(declared_),
+                        std::max(0, index_ - 1));
+    }
+    if (index_ <= options_.first) {
+      return core::Fail(ErrorCode::kInvalidArgument,
+                        "{}: input.first = {} is beyond the last frame ({} frames, 0-{})",
+                        path_.string(), options_.first, index_, index_ - 1);
+    }
     return false;
   }
   int size() const override { return -1; }
@@ -93,6 +110,7 @@ class VideoSource : public FrameSource {
   std::filesystem::path path_;
   cv::VideoCapture cap_;
   int index_ = 0;
+  double declared_ = 0;
 };
 
 class MultipageSource : public FrameSource {
@@ -122,6 +140,60 @@ class MultipageSource : public FrameSource {
   std::filesystem::path path_;
   size_t pos_ = 0;
 };
+
+// The IFD chain of a (Big)TIFF: number of directories and whether a link points outside the file.
+struct TiffChain {
+  int pages = 0;
+  bool broken = false;
+};
+
+TiffChain WalkTiffDirectories(const std::filesystem::path& path) {
+  TiffChain out;
+  std::ifstream f(path, std::ios::binary);
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!f || ec) return out;
+  unsigned char h[16] = {};
+  if (!f.read(reinterpret_cast<char*>(h), 8)) return out;
+  const bool le = h[0] == 'I';
+  auto get = [&](const unsigned char* p, int n) {
+    uint64_t v = 0;
+    for (int i = 0; i < n; ++i) v |= uint64_t(p[le ? i : n - 1 - i]) << (8 * i);
+    return v;
+  };
+  const uint64_t magic = get(h + 2, 2);
+  const bool big = magic == 43;
+  if (magic != 42 && !big) return out;
+  uint64_t offset = big ? 0 : get(h + 4, 4);
+  if (big) {
+    if (!f.read(reinterpret_cast<char*>(h + 8), 8)) return out;
+    offset = get(h + 8, 8);
+  }
+  const int count_bytes = big ? 8 : 2, entry_bytes = big ? 20 : 12, link_bytes = big ? 8 : 4;
+  while (offset != 0 && out.pages < 1000000) {
+    unsigned char buf[8];
+    if (offset + count_bytes > size || !f.seekg(static_cast<std::streamoff>(offset)) ||
+        !f.read(reinterpret_cast<char*>(buf), count_bytes)) {
+      out.broken = true;
+      break;
+    }
+    const uint64_t entries = get(buf, count_bytes);
+    const uint64_t link_at = offset + count_bytes + entries * entry_bytes;
+    ++out.pages;
+    if (link_at + link_bytes > size || !f.seekg(static_cast<std::streamoff>(link_at)) ||
+        !f.read(reinterpret_cast<char*>(buf), link_bytes)) {
+      out.broken = true;
+      break;
+    }
+    const uint64_t next = get(buf, link_bytes);
+    if (next != 0 && next >= size) {
+      out.broken = true;
+      break;
+    }
+    offset = next;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -243,6 +315,14 @@ core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesyst
     std::vector<cv::Mat> pages;
     if (!cv::imreadmulti(s, pages, cv::IMREAD_UNCHANGED) || pages.empty()) {
       return core::Fail(ErrorCode::kData, "{}: unreadable TIFF", s);
+    }
+    // OpenCV stops quietly at a truncated page: the directory chain tells.
+    const TiffChain chain = WalkTiffDirectories(input);
+    if (chain.broken && (o.last < 0 || o.last >= static_cast<int>(pages.size()))) {
+      return core::Fail(ErrorCode::kData,
+                        "{}: truncated or corrupt TIFF: page {}'s directory points past the end "
+                        "of the file ({} pages readable; give --last {} to track them)",
+                        s, chain.pages - 1, pages.size(), pages.size() - 1);
     }
     if (o.first >= static_cast<int>(pages.size())) {
       return core::Fail(ErrorCode::kInvalidArgument,

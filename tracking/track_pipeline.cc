@@ -860,7 +860,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   SPLASH_RETURN_IF_ERROR(root.SetAttribute("summary_json", summary.ToJson()));
   SPLASH_RETURN_IF_ERROR(core::WriteProvenance(root, provenance));
   SPLASH_RETURN_IF_ERROR(file->Close().map_error([&](const core::Error& e) {
-    return core::Error{e.code, final_h5.string() + ": close failed"};
+    return core::Error{
+        e.code,
+        final_h5.string() + ": close failed (disk full or write error); nothing was written"};
   }));
   SPLASH_RETURN_IF_ERROR(h5_out.Commit());
   if (options.write_csv) {
