@@ -38,7 +38,10 @@ void ProgressReporter::Add(uint64_t n) {
       last_draw_ = now;
       Print(done, false);
     }
-  } else if (done >= next_log_ && done < total_) {
+  } else if (done < total_ &&
+             (done >= next_log_ ||
+              now - last_draw_ > std::chrono::duration<double>(options_.log_every_seconds))) {
+    last_draw_ = now;
     Print(done, false);
     const uint64_t step =
         std::max<uint64_t>(1, static_cast<uint64_t>(total_ * options_.log_every_percent / 100.0));

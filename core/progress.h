@@ -2,8 +2,8 @@
 //
 // On a TTY it redraws one line with '\r' at most ~10 times a second. When the stream is not a
 // TTY (CI, Slurm, pipes) it never prints '\r': it writes one full line each time another
-// `log_every_percent` of the work is done, and one at Finish(). Thread-safe: Add() may be called
-// from several threads.
+// `log_every_percent` of the work is done or `log_every_seconds` passed, and one at Finish().
+// Thread-safe: Add() may be called from several threads.
 #pragma once
 
 #include <atomic>
@@ -21,8 +21,9 @@ class ProgressReporter {
     std::string label = "progress";
     std::FILE* stream = stderr;
     double log_every_percent = 5.0;
-    bool enabled = true;  // false: print nothing (--quiet)
-    int force_tty = -1;   // -1 detect with isatty(), 0 never, 1 always
+    double log_every_seconds = 30.0;  // not a TTY: also a line when this long passed since the last
+    bool enabled = true;              // false: print nothing (--quiet)
+    int force_tty = -1;               // -1 detect with isatty(), 0 never, 1 always
   };
   ProgressReporter(uint64_t total, Options options);
   ~ProgressReporter();

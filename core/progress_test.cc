@@ -54,5 +54,25 @@ TEST(ProgressTest, TtyRedrawsWithCarriageReturn) {
   EXPECT_NE(out.find("ETA"), std::string::npos);
 }
 
+TEST(ProgressTest, NonTtyAlsoPrintsWhenTimePassesWithoutProgress) {
+  std::FILE* f = std::tmpfile();
+  {
+    ProgressReporter::Options o;
+    o.label = "slow";
+    o.stream = f;
+    o.force_tty = 0;
+    o.log_every_percent = 50;
+    o.log_every_seconds = 0;  // every Add prints: time has always passed
+    ProgressReporter p(100, o);
+    for (int i = 0; i < 3; ++i) p.Add();
+  }
+  std::rewind(f);
+  std::string out(4096, '\0');
+  out.resize(std::fread(out.data(), 1, out.size(), f));
+  std::fclose(f);
+  EXPECT_NE(out.find("slow: 1% (1/100)"), std::string::npos) << out;
+  EXPECT_NE(out.find("slow: 3% (3/100)"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace splash::core

@@ -36,6 +36,16 @@ class GammaCoverageCommand : public Command {
       return ReportError(
           {core::ErrorCode::kInvalidArgument, "need --replications >= 10 and --resamples >= 1999"});
     }
+    if (!output_.empty() && std::filesystem::path(output_).extension() != ".md") {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--output {}: the report is Markdown and its name must end "
+                                      "in .md (the table is written beside it as .csv)",
+                                      output_)});
+    }
+    if (o_.threads < 0) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--threads must be >= 0, got {}", o_.threads)});
+    }
     auto rows = compare::RunCoverageStudy(o_);
     const std::string md = compare::CoverageMarkdown(rows);
     fmt::print("{}", md);

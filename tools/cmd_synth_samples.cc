@@ -36,6 +36,13 @@ class SynthSamplesCommand : public Command {
     if (output_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output is required"});
     }
+    const std::string ext = std::filesystem::path(output_).extension().string();
+    if (ext != ".h5" && ext != ".hdf5" && ext != ".csv") {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          fmt::format("--output {}: the name must end in .h5, .hdf5 (HDF5) or "
+                                      ".csv (CSV), which chooses the format",
+                                      output_)});
+    }
     auto s = compare::GenerateSyntheticSamples(o_);
     if (!s) return ReportError(s.error());
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());

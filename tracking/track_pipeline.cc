@@ -1,5 +1,6 @@
 #include "tracking/track_pipeline.h"
 
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -463,6 +464,10 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                        options.streaks == "auto" || !options.input.dark_particles;
   if (measure) {  // from the first frames
     const int ahead = bg_mode == BackgroundMode::kMedian ? options.background_window : 0;
+    if (show_progress) {
+      spdlog::info("track: measuring the spot size, streaks and polarity on the first {} frames",
+                   ahead + kSuggestFrames);
+    }
     Stopwatch sw;
     SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + kSuggestFrames,
                                            &first_frames, &first_indices));
