@@ -3,7 +3,8 @@
 //
 // Result<T> is tl::expected<T, Error>; Status is Result<void>. Error::message names the file,
 // line, field or frame that caused the failure. ExitCodeFor() maps an error to the exit code
-// convention of the splash command: 2 for usage/configuration errors, 1 for everything else.
+// convention of the splash command (docs/formats/errors.md): 2 for usage/configuration errors
+// (flags, TOML files, impossible values), 1 for everything else (a bad data file, I/O, runtime).
 // All types are value types and thread-compatible.
 #pragma once
 

@@ -14,7 +14,9 @@ core::Status ThresholdOptions::Validate() const {
     return tl::unexpected(core::Error{core::ErrorCode::kInvalidArgument, m});
   };
   const std::vector<double>& l = thetas.empty() ? ratios : thetas;
-  if (l.size() < 3) return bad(fmt::format("threshold: need at least 3 rungs, got {}", l.size()));
+  if (l.size() < 3)
+    return bad(fmt::format(
+        "threshold: the ladder (--ladder or --ratios) needs at least 3 rungs, got {}", l.size()));
   for (size_t k = 0; k < l.size(); ++k) {
     if (!(l[k] > 0)) return bad(fmt::format("threshold: rung {} is {} (must be > 0)", k, l[k]));
     if (k > 0 && !(l[k] < l[k - 1])) {
@@ -34,7 +36,7 @@ core::Status ThresholdOptions::Validate() const {
     SPLASH_RETURN_IF_ERROR(b.Validate());
   }
   if (fit != "M_moving" && fit != "Q") {
-    return bad(fmt::format("threshold: fit must be M_moving or Q, got '{}'", fit));
+    return bad(fmt::format("threshold: --fit must be M_moving or Q, got '{}'", fit));
   }
   if (fit_rungs < 0 || fit_rungs == 1) {
     return bad(fmt::format("threshold: fit_rungs must be 0 (all) or >= 2, got {}", fit_rungs));

@@ -9,3 +9,10 @@ add_test(NAME real_frames COMMAND ${CMAKE_SOURCE_DIR}/tests/real_frames_test.sh 
          ${CMAKE_SOURCE_DIR}/../shared/data/real)
 set_tests_properties(real_frames PROPERTIES LABELS integration SKIP_RETURN_CODE 77
                      ENVIRONMENT ${SPLASH_TEST_ENV})
+
+# The bad-input matrix (tests/bad_input/cases.txt: every subcommand, expected exit code and
+# message) and the run lifecycle (kill and resume, full disk, rerun into the same folder).
+add_test(NAME bad_input COMMAND ${CMAKE_SOURCE_DIR}/tests/bad_input/run.sh ${SPLASH_BIN})
+set_tests_properties(bad_input PROPERTIES LABELS "integration;bad_input" ENVIRONMENT ${SPLASH_TEST_ENV})
+add_test(NAME run_lifecycle COMMAND ${CMAKE_SOURCE_DIR}/tests/bad_input/lifecycle.sh ${SPLASH_BIN})
+set_tests_properties(run_lifecycle PROPERTIES LABELS "integration;bad_input" ENVIRONMENT ${SPLASH_TEST_ENV})

@@ -280,7 +280,7 @@ expect_rc 0 "track the DEM rendering" "$SPLASH" -q track "$tmp/fromdem/frames" -
 expect_rc 0 "gamma on the tracked DEM rendering" "$SPLASH" -q gamma "$tmp/fromdem_trk/track.h5" --resamples 1999 -o "$tmp/fromdem_g"
 expect_rc 1 "synth --from-dem: quick bedload run has no samples 6-20 d" "$SPLASH" -q synth --from-dem "$tmp/d1/samples.h5" "${fromdem[@]}" -o "$tmp/fromdem_bed"
 expect_text "$tmp/err" "no samples" "synth --from-dem says the DEM file holds no samples"
-expect_rc 2 "synth --from-dem: an SI samples file is not a DEM run" "$SPLASH" -q synth --from-dem "$SAMPLES" "${fromdem[@]}" -o "$tmp/fromdem_si"
+expect_rc 1 "synth --from-dem: an SI samples file is not a DEM run" "$SPLASH" -q synth --from-dem "$SAMPLES" "${fromdem[@]}" -o "$tmp/fromdem_si"
 expect_text "$tmp/err" "unit_system" "synth --from-dem names the unit system"
 expect_rc 2 "synth --from-dem: frame stride 0" "$SPLASH" -q synth --from-dem "$tmp/dem_like.csv" --frame-stride 0 "${fromdem[@]}" -o "$tmp/fromdem_bad"
 expect_text "$tmp/err" "frame_stride" "synth --from-dem names the bad stride"

@@ -19,6 +19,7 @@
 #include "compare/dem_cases.h"
 #include "core/atomic_file.h"
 #include "core/config_file.h"
+#include "core/output_folder.h"
 #include "core/plot.h"
 #include "core/provenance.h"
 #include "core/table.h"
@@ -154,6 +155,9 @@ class DemCommand : public Command {
     thr_->add_flag("--refit", thr_refit_,
                    "refit the rungs of a finished ladder (OUTPUT_DIR/threshold_rungs.csv) with "
                    "--fit and --fit-rungs instead of running it");
+    thr_->add_flag("--overwrite", thr_overwrite_,
+                   "run a new ladder in a folder that holds an earlier one (its files are "
+                   "removed first)");
     thr_->add_option("--dead-fraction", thr_o_.dead_fraction,
                      "a rung is dead when Q(last quarter) < this x Q of the first rung")
         ->capture_default_str();
@@ -267,7 +271,9 @@ class DemCommand : public Command {
     if (!spec.base.empty()) SPLASH_RETURN_IF_ERROR(b.ApplyConfig(spec.base.string()));
     SPLASH_RETURN_IF_ERROR(
         b.ApplyConfigText(c.overlay, fmt::format("{} (case {})", spec.source.string(), c.name)));
-    SPLASH_RETURN_IF_ERROR(o.Validate());
+    SPLASH_RETURN_IF_ERROR(o.Validate().map_error([&](const core::Error& e) {
+      return e.WithContext(fmt::format("{} (case {})", spec.source.string(), c.name));
+    }));
     o = o.Resolved();
     return std::make_pair(o, b.ResolvedToml());
   }
@@ -416,11 +422,15 @@ class DemCommand : public Command {
     if (thr_o_.base.threads == 0) thr_o_.base.threads = 1;
     if (auto st = thr_o_.Validate(); !st) return ReportError(st.error());
     const fs::path dir(output_dir_);
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) {
-      return ReportError({core::ErrorCode::kIo, fmt::format("{}: cannot create directory: {}",
-                                                            dir.string(), ec.message())});
+    if (!thr_refit_) {  // a new ladder never mixes with an earlier one's files
+      core::OutputFolderOptions folder;
+      folder.overwrite = thr_overwrite_;
+      if (auto st = core::PrepareOutputFolder(
+              dir, {"threshold_rungs.csv", "threshold.json", "threshold.png", "threshold.svg"},
+              folder);
+          !st) {
+        return ReportError(st.error());
+      }
     }
     if (thr_refit_ && !fs::exists(dir / "threshold_rungs.csv")) {
       return ReportError({core::ErrorCode::kInvalidArgument,
@@ -577,6 +587,7 @@ class DemCommand : public Command {
   sim::TransportOptions thr_base_;
   sim::ThresholdOptions thr_o_;
   bool thr_refit_ = false;
+  bool thr_overwrite_ = false;
   std::unique_ptr<OptionBinder> binder_;
   std::string config_, output_dir_, resume_, sweep_file_;
   long max_steps_ = 0;

@@ -164,6 +164,30 @@ class TrackCommand : public Command {
       return ReportError({core::ErrorCode::kInvalidArgument, "--truth needs --calib"});
     }
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    // The files read after tracking are checked before it: no hour of tracking lost to a typo.
+    if (!truth_.empty()) {
+      auto f = core::H5File::Open(truth_);
+      if (!f) return ReportError(f.error().WithContext("--truth"));
+      if (!f->root().Has("truth")) {
+        return ReportError({core::ErrorCode::kData,
+                            fmt::format("--truth {}: no /truth table (the truth.h5 of a `splash "
+                                        "synth` recording)",
+                                        truth_)});
+      }
+    }
+    if (!reference_.empty()) {
+      auto ref = core::ReadCsv(reference_);
+      if (!ref) return ReportError(ref.error().WithContext("--reference"));
+      for (const char* c : {"frame", "x", "y", "mass", "particle"}) {
+        if (!ref->Has(c)) {
+          return ReportError(
+              {core::ErrorCode::kData,
+               fmt::format("--reference {}: missing column '{}' (trackpy's features with "
+                           "trajectory ids: frame, x, y, mass, particle)",
+                           reference_, c)});
+        }
+      }
+    }
     if (threads_ < 0) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--threads must be >= 0"});
     }

@@ -5,6 +5,7 @@
 
 #include <map>
 #include <memory>
+#include <new>
 
 #include "core/logging.h"
 #include "core/version.h"
@@ -78,7 +79,20 @@ int Main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // A first word that is no subcommand (a typo) is named, with the list.
+    if (argc > 1 && argv[1][0] != '-' && by_app.size() > 0) {
+      bool known = false;
+      for (const Entry& en : entries) known = known || std::string(en.name) == argv[1];
+      if (!known) {
+        std::string names;
+        for (const Entry& en : entries) names += std::string(names.empty() ? "" : ", ") + en.name;
+        std::fprintf(stderr, "splash: unknown subcommand '%s' (Subcommands: %s; splash --help)\n",
+                     argv[1], names.c_str());
+        return 2;
+      }
+    }
     app.exit(e);
+    if (argc == 1) std::fprintf(stderr, "Subcommands: splash --help lists them\n");
     return 2;
   }
   core::InitLogging(global.quiet     ? core::Verbosity::kQuiet
@@ -96,6 +110,11 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return splash::tools::Main(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "splash: out of memory: the request needs more memory than this machine has "
+                 "(make the run smaller: fewer grains, frames or a shorter box)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "splash: unexpected error: %s\n", e.what());
     return 1;

@@ -39,22 +39,22 @@ struct Passage {
 core::Status CheckDemFile(const core::SamplesFile& dem, const std::string& source) {
   const core::Calibration& c = dem.calibration;
   if (c.unit_system != "dimensionless") {
-    return core::Fail(core::ErrorCode::kInvalidArgument,
+    return core::Fail(core::ErrorCode::kData,
                       "{}: calibration.unit_system is '{}', but --from-dem needs a DEM samples "
                       "file in dimensionless units (samples.h5 of `splash dem run`)",
                       source, c.unit_system);
   }
   if (auto st = c.Validate(); !st) {
-    return core::Fail(core::ErrorCode::kInvalidArgument, "{}: {}", source, st.error().message);
+    return core::Fail(core::ErrorCode::kData, "{}: {}", source, st.error().message);
   }
   if (std::fabs(c.d - 1) > 1e-12 || std::fabs(c.rho_p - 1) > 1e-12) {
-    return core::Fail(core::ErrorCode::kInvalidArgument,
+    return core::Fail(core::ErrorCode::kData,
                       "{}: calibration.d = {} and calibration.rho_p = {} must be 1 in the DEM's "
                       "units",
                       source, c.d, c.rho_p);
   }
   if (!(c.frame_rate > 0)) {
-    return core::Fail(core::ErrorCode::kInvalidArgument,
+    return core::Fail(core::ErrorCode::kData,
                       "{}: calibration.frame_rate = {} must be > 0 (the DEM's sampling rate, U/d)",
                       source, c.frame_rate);
   }

@@ -78,9 +78,9 @@ double SamplesWindowGamma(const core::SamplesFile& s, size_t* samples);
 
 // Renders `dem` into `dir` (created; an earlier run's files are refused, or removed with
 // `overwrite`, as in RunSynth). `source` names the file in error messages. Errors:
-// kInvalidArgument for options (naming the field) or a file that is not a dimensionless DEM
-// samples file (naming `source` and calibration.unit_system / .frame_rate / the column);
-// kData when the file holds no samples or x lies outside [0, box_length_d]; kIo from writing.
+// kInvalidArgument for options (naming the field); kData for a file that is not a dimensionless
+// DEM samples file (naming `source` and calibration.unit_system / .frame_rate / the column),
+// holds no samples or x lies outside [0, box_length_d]; kIo from writing.
 core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const DemRenderOptions& o,
                                           const std::filesystem::path& dir,
                                           const core::Provenance& provenance,

@@ -213,7 +213,7 @@ TEST(DemRender, RejectsSiSamplesEmptyFilesAndBadStride) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("ptv.h5"), std::string::npos) << r.error().message;
   EXPECT_NE(r.error().message.find("unit_system"), std::string::npos) << r.error().message;
-  EXPECT_EQ(r.error().code, core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(r.error().code, core::ErrorCode::kData);
 
   const core::SamplesFile full = HandMadeDem();
   core::SamplesFile empty;

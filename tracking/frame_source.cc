@@ -264,9 +264,8 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
   if (size_.area() == 0) {
     size_ = out->size();
   } else if (out->size() != size_) {
-    return core::Fail(ErrorCode::kInvalidArgument,
-                      "{}: frame size {}x{} differs from the first frame's {}x{}", where, out->cols,
-                      out->rows, size_.width, size_.height);
+    return core::Fail(ErrorCode::kData, "{}: frame size {}x{} differs from the first frame's {}x{}",
+                      where, out->cols, out->rows, size_.width, size_.height);
   }
   return core::Ok();
 }

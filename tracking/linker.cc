@@ -135,7 +135,10 @@ std::string MotionAdvice(const LinkStats& s, MotionModel chosen) {
 core::Status LinkerOptions::Validate() const {
   using core::ErrorCode;
   if (!(search_radius_px > 0 && new_track_radius_px > 0)) {
-    return core::Fail(ErrorCode::kInvalidArgument, "link: search radii must be > 0");
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "link.search_radius_px (--search-radius) and link.new_track_radius_px "
+                      "(--new-track-radius) must be > 0, got {} and {}",
+                      search_radius_px, new_track_radius_px);
   }
   if (max_gap < 0) return core::Fail(ErrorCode::kInvalidArgument, "link.max_gap must be >= 0");
   if (gap_radius_growth_px < 0) {

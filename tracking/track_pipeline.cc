@@ -800,9 +800,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       if (!*more) break;
     }
     if (frame.cols != cal.width_px && cal.width_px > 0) {
-      return core::Fail(ErrorCode::kInvalidArgument,
-                        "frame {}: width {} px differs from calibration.width_px = {}", index,
-                        frame.cols, cal.width_px);
+      return core::Fail(ErrorCode::kData,
+                        "{} frame {}: width {} px differs from calibration.width_px = {}",
+                        input.string(), index, frame.cols, cal.width_px);
     }
     background.Add(frame);
     if (!bed_done) bed_median.Add(frame);

@@ -103,7 +103,7 @@ TEST(FrameSourceTest, BadInputsAreNamed) {
   auto size = (*src2)->Next(&f, &idx);
   ASSERT_FALSE(size);
   EXPECT_NE(size.error().message.find("differs from the first frame"), std::string::npos);
-  EXPECT_EQ(core::ExitCodeFor(size.error()), 2);
+  EXPECT_EQ(core::ExitCodeFor(size.error()), 1);  // a bad data file
 }
 
 TEST(TrackPipelineTest, TracksASyntheticRecording) {
