@@ -76,7 +76,7 @@ expect_text "$tmp/err" "corrupt.h5: not an HDF5 file" "corrupt file is named"
 [ ! -e "$tmp/g4/gamma.json" ] || { echo "FAIL: failed runs left output"; fail=1; }
 
 # splash synth: every preset renders; bad parameters give exit 2 naming the field.
-for preset in fine coarse dense fast; do
+for preset in fine coarse dense fast disc; do
   expect_rc 0 "synth preset $preset" "$SPLASH" -q synth --config "$ROOT/data_samples/synth_$preset.toml" --frames 3 --width 128 --height 96 --bed-row 90 -o "$tmp/synth_$preset"
   for f in truth.h5 truth.csv samples_truth.h5 calibration.toml; do
     [ -s "$tmp/synth_$preset/$f" ] || { echo "FAIL: synth $preset did not write $f"; fail=1; }

@@ -30,6 +30,9 @@ class SynthCommand : public Command {
     binder_->Add("dt_s", "", &o.dt_s, "integration step, s (0: automatic)");
     binder_->Add("sand.d_m", "--d", &o.sand.d_m, "mean grain diameter, m");
     binder_->Add("sand.d_spread", "", &o.sand.d_spread, "diameters uniform in d (1 +- spread)");
+    binder_->Add("sand.d_distribution", "--d-distribution", &o.sand.d_distribution,
+                 "grain diameters: uniform (d_spread) or lognormal (d_sigma_log)");
+    binder_->Add("sand.d_sigma_log", "", &o.sand.d_sigma_log, "lognormal: sd of ln d");
     binder_->Add("sand.rho_p", "", &o.sand.rho_p, "grain density, kg/m^3");
     binder_->Add("sand.rho_f", "", &o.sand.rho_f, "air density, kg/m^3");
     binder_->Add("sand.nu", "", &o.sand.nu, "air kinematic viscosity, m^2/s");
@@ -38,11 +41,15 @@ class SynthCommand : public Command {
     binder_->Add("wind.u_star", "--u-star", &o.wind.u_star, "friction velocity, m/s");
     binder_->Add("wind.kappa", "", &o.wind.kappa, "von Karman constant");
     binder_->Add("wind.z0_m", "", &o.wind.z0_m, "roughness length, m (0: d/30)");
+    binder_->Add("wind.turbulence", "--turbulence", &o.wind.turbulence,
+                 "sd of the wind fluctuation a grain sees, in u* (0: steady log law)");
     binder_->Add("launch.grains_in_flight", "--grains", &o.launch.grains_in_flight,
                  "grains in the simulated domain");
     binder_->Add("launch.speed_mean", "", &o.launch.speed_mean, "mean launch speed, m/s");
     binder_->Add("launch.angle_mean_deg", "", &o.launch.angle_mean_deg, "mean launch angle, deg");
     binder_->Add("launch.angle_sd_deg", "", &o.launch.angle_sd_deg, "sd of launch angle, deg");
+    binder_->Add("launch.vy_ratio", "", &o.launch.vy_ratio,
+                 "sd of the cross-sheet velocity per launch speed (drift through the sheet)");
     binder_->Add("camera.pixel_size_m", "--pixel-size", &o.camera.pixel_size_m, "m per pixel");
     binder_->Add("camera.width_px", "--width", &o.camera.width_px, "image width, px");
     binder_->Add("camera.height_px", "--height", &o.camera.height_px, "image height, px");
@@ -57,6 +64,10 @@ class SynthCommand : public Command {
     binder_->Add("camera.video", "--video", &o.camera.video, "also write frames.avi (MJPG)");
     binder_->Add("optics.psf_sigma_px", "", &o.optics.psf_sigma_px, "optical blur, px");
     binder_->Add("optics.spot_scale", "", &o.optics.spot_scale, "spot sigma per grain diameter");
+    binder_->Add("optics.grain_image", "--grain-image", &o.optics.grain_image,
+                 "gaussian (the detector's model) or disc (a blurred disc of the grain's size)");
+    binder_->Add("optics.disc_scale", "", &o.optics.disc_scale,
+                 "disc: image diameter per grain diameter");
     binder_->Add("optics.peak_intensity", "", &o.optics.peak_intensity, "peak of a grain (0..1)");
     binder_->Add("optics.sheet_sigma_m", "--sheet-sigma", &o.optics.sheet_sigma_m,
                  "laser sheet profile sd, m");

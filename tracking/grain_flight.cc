@@ -20,10 +20,11 @@ double FlightModel::WindSpeed(double z) const {
   return z > z0_ ? u_star_ / kappa_ * std::log(z / z0_) : 0.0;
 }
 
-Acceleration FlightModel::Accelerate(const GrainState& s, double d_p) const {
+Acceleration FlightModel::Accelerate(const GrainState& s, double d_p, double gust_u,
+                                     double gust_w) const {
   Acceleration a{0, 0, -g_reduced_};
   if (!drag_) return a;
-  const double ux = WindSpeed(s.z) - s.vx, uy = -s.vy, uz = -s.vz;
+  const double ux = WindSpeed(s.z) + gust_u - s.vx, uy = -s.vy, uz = gust_w - s.vz;
   const double u = std::sqrt(ux * ux + uy * uy + uz * uz);
   if (u == 0) return a;
   const double m = rho_p_ * M_PI * d_p * d_p * d_p / 6;
@@ -34,9 +35,10 @@ Acceleration FlightModel::Accelerate(const GrainState& s, double d_p) const {
   return a;
 }
 
-GrainState FlightModel::Step(const GrainState& s, double d_p, double dt) const {
+GrainState FlightModel::Step(const GrainState& s, double d_p, double dt, double gust_u,
+                             double gust_w) const {
   auto deriv = [&](const GrainState& q, GrainState* d) {
-    Acceleration a = Accelerate(q, d_p);
+    Acceleration a = Accelerate(q, d_p, gust_u, gust_w);
     *d = {q.vx, q.vy, q.vz, a.x, a.y, a.z};
   };
   auto add = [](const GrainState& q, const GrainState& d, double h) {

@@ -23,8 +23,12 @@ class FlightModel {
  public:
   explicit FlightModel(const SceneOptions& o);
   double WindSpeed(double z) const;
-  Acceleration Accelerate(const GrainState& s, double d_p) const;
-  GrainState Step(const GrainState& s, double d_p, double dt) const;  // one RK4 step
+  // `gust_u`, `gust_w`: turbulent fluctuation of the wind at the grain (m/s, streamwise and
+  // vertical), added to the log law; held constant over the step.
+  Acceleration Accelerate(const GrainState& s, double d_p, double gust_u = 0,
+                          double gust_w = 0) const;
+  GrainState Step(const GrainState& s, double d_p, double dt, double gust_u = 0,
+                  double gust_w = 0) const;  // one RK4 step
 
  private:
   double g_reduced_, rho_p_, rho_f_, nu_, u_star_, kappa_, z0_;

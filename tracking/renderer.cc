@@ -1,7 +1,9 @@
 #include "tracking/renderer.h"
 
+#include <gsl/gsl_integration.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
+#include <gsl/gsl_sf_bessel.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -30,7 +32,7 @@ uint64_t Mix(uint64_t a, uint64_t b) {
 
 }  // namespace
 
-Renderer::Renderer(const SceneOptions& o) : o_(o) {
+Renderer::Renderer(const SceneOptions& o) : o_(o), disc_(o.optics.grain_image == "disc") {
   const int w = o_.camera.width_px, h = o_.camera.height_px;
   const BackgroundOptions& b = o_.background;
   RngPtr rng = MakeRng(Mix(o_.seed, 0xb6));
@@ -76,6 +78,11 @@ void Renderer::ToImage(double x, double z, double* x_px, double* y_px) const {
 }
 
 double Renderer::SpotSigmaPx(double d_p) const {
+  if (disc_) {
+    const double r = 0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m;
+    const double p = o_.optics.psf_sigma_px;
+    return std::sqrt(r * r / 4 + p * p + 1.0 / 12);
+  }
   const double s = o_.optics.spot_scale * d_p / o_.camera.pixel_size_m;
   return std::sqrt(s * s + o_.optics.psf_sigma_px * o_.optics.psf_sigma_px);
 }
@@ -85,7 +92,9 @@ double Renderer::IdealSnr(double brightness, double d_p, double speed, double x_
   const double s = SpotSigmaPx(d_p);
   const double len = speed * o_.camera.exposure_s / o_.camera.pixel_size_m;
   double ratio = 1;
-  if (len > 1e-3 * s) {
+  if (disc_) {
+    ratio = DiscSumSquares(d_p, len) / (M_PI * s * s);  // so that sum_i2 below is the disc's
+  } else if (len > 1e-3 * s) {
     ratio = 2 *
             (len * std::sqrt(M_PI) * s * std::erf(len / (2 * s)) -
              2 * s * s * (1 - std::exp(-len * len / (4 * s * s)))) /
@@ -125,6 +134,104 @@ std::vector<GrainImage> Renderer::Project(const std::vector<Grain>& grains) cons
   return out;
 }
 
+int Renderer::SubSteps(double path_px, double sigma) {
+  return std::max(1, static_cast<int>(std::ceil(path_px / (0.25 * sigma))));
+}
+
+const Renderer::DiscTable& Renderer::Disc(double d_p) const {
+  const double radius = 0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m;
+  const long key = std::lround(radius / 0.02);
+  std::lock_guard<std::mutex> lock(cache_mu_);
+  auto it = disc_tables_.find(key);
+  if (it != disc_tables_.end()) return *it->second;
+  auto t = std::make_unique<DiscTable>();
+  const double R = key * 0.02;
+  const double s2 = o_.optics.psf_sigma_px * o_.optics.psf_sigma_px + 1.0 / 12;
+  const double s = std::sqrt(s2);
+  const int n = static_cast<int>(std::ceil((R + 5 * s) / t->step)) + 1;
+  t->value.resize(n);
+  gsl_integration_glfixed_table* gl = gsl_integration_glfixed_table_alloc(96);
+  for (int k = 0; k < n; ++k) {
+    const double r = k * t->step;
+    // Over rho in [0, R], split where the Gaussian ridge at rho = r makes the integrand peak.
+    auto f = [&](double rho) {
+      return rho / s2 * std::exp(-(r - rho) * (r - rho) / (2 * s2)) *
+             gsl_sf_bessel_I0_scaled(r * rho / s2);
+    };
+    double sum = 0;
+    const double cuts[4] = {0, std::clamp(r - 4 * s, 0.0, R), std::clamp(r + 4 * s, 0.0, R), R};
+    for (int c = 0; c < 3; ++c) {
+      const double a = cuts[c], b = cuts[c + 1];
+      if (b <= a) continue;
+      for (size_t i = 0; i < gl->n; ++i) {
+        double xi = 0, wi = 0;
+        gsl_integration_glfixed_point(a, b, i, &xi, &wi, gl);
+        sum += wi * f(xi);
+      }
+    }
+    t->value[k] = static_cast<float>(sum);
+  }
+  gsl_integration_glfixed_table_free(gl);
+  return *disc_tables_.emplace(key, std::move(t)).first->second;
+}
+
+double Renderer::DiscProfile(double d_p, double r) const {
+  const DiscTable& t = Disc(d_p);
+  const double u = r / t.step;
+  const size_t k = static_cast<size_t>(u);
+  if (k + 1 >= t.value.size()) return 0;
+  const double f = u - k;
+  return (1 - f) * t.value[k] + f * t.value[k + 1];
+}
+
+void Renderer::AddDisc(cv::Mat& img, double cx, double cy, const DiscTable& t,
+                       double amplitude) const {
+  const double reach = t.reach();
+  const int c0 = std::max(0, static_cast<int>(std::floor(cx - reach)));
+  const int c1 = std::min(img.cols - 1, static_cast<int>(std::ceil(cx + reach)));
+  const int r0 = std::max(0, static_cast<int>(std::floor(cy - reach)));
+  const int r1 = std::min(img.rows - 1, static_cast<int>(std::ceil(cy + reach)));
+  const double inv_step = 1 / t.step;
+  const size_t last = t.value.size() - 1;
+  for (int r = r0; r <= r1; ++r) {
+    float* row = img.ptr<float>(r);
+    const double dy2 = (r - cy) * (r - cy);
+    for (int c = c0; c <= c1; ++c) {
+      const double u = std::sqrt((c - cx) * (c - cx) + dy2) * inv_step;
+      const size_t k = static_cast<size_t>(u);
+      if (k >= last) continue;
+      const double f = u - k;
+      row[c] += static_cast<float>(amplitude * ((1 - f) * t.value[k] + f * t.value[k + 1]));
+    }
+  }
+}
+
+double Renderer::DiscSumSquares(double d_p, double len_px) const {
+  const DiscTable& t = Disc(d_p);
+  const long rkey = std::lround(0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m / 0.02);
+  const long lkey = std::lround(len_px / 0.25);
+  {
+    std::lock_guard<std::mutex> lock(cache_mu_);
+    auto it = disc_sums_.find({rkey, lkey});
+    if (it != disc_sums_.end()) return it->second;
+  }
+  // A straight streak along x, rendered with RenderSignal's sub-steps, centred at a pixel
+  // corner's quarter offset (the average phase).
+  const double len = lkey * 0.25;
+  const int k = SubSteps(len, std::min(SpotSigmaPx(d_p), o_.optics.psf_sigma_px + 0.3));
+  const int pad = static_cast<int>(std::ceil(t.reach())) + 2;
+  cv::Mat patch =
+      cv::Mat::zeros(2 * pad + 1, 2 * pad + static_cast<int>(std::ceil(len)) + 1, CV_32F);
+  for (int j = 0; j < k; ++j) {
+    const double tau = k == 1 ? 0.0 : (j + 0.5) / k - 0.5;
+    AddDisc(patch, pad + 0.25 + 0.5 * len + tau * len, pad + 0.25, t, 1.0 / k);
+  }
+  const double sum = patch.dot(patch);
+  std::lock_guard<std::mutex> lock(cache_mu_);
+  disc_sums_[{rkey, lkey}] = sum;
+  return sum;
+}
+
 void Renderer::AddSpot(cv::Mat& img, double cx, double cy, double sigma, double amplitude) const {
   const double reach = 4 * sigma + 1;
   const int c0 = std::max(0, static_cast<int>(std::floor(cx - reach)));
@@ -155,8 +262,9 @@ cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightMod
     const Grain& g = grains[i];
     const double sigma = SpotSigmaPx(g.d_p);
     const double path_px = std::hypot(g.state.vx, g.state.vz) * e / px;
-    const int k = std::max(1, static_cast<int>(std::ceil(path_px / (0.25 * sigma))));
-    const Acceleration a = model.Accelerate(g.state, g.d_p);
+    const int k = SubSteps(path_px, disc_ ? std::min(sigma, o_.optics.psf_sigma_px + 0.3) : sigma);
+    const Acceleration a = model.Accelerate(g.state, g.d_p, g.gust_u, g.gust_w);
+    const DiscTable* disc = disc_ ? &Disc(g.d_p) : nullptr;
     for (int j = 0; j < k; ++j) {
       // Midpoints of k equal sub-intervals of the exposure.
       const double tau = k == 1 ? 0.0 : e * ((j + 0.5) / k - 0.5);
@@ -164,7 +272,11 @@ cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightMod
       const double z = g.state.z + g.state.vz * tau + 0.5 * a.z * tau * tau;
       double cx, cy;
       ToImage(x, z, &cx, &cy);
-      AddSpot(img, cx, cy, sigma, im.brightness / k);
+      if (disc) {
+        AddDisc(img, cx, cy, *disc, im.brightness / k);
+      } else {
+        AddSpot(img, cx, cy, sigma, im.brightness / k);
+      }
     }
   }
   return img;

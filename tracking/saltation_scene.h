@@ -21,6 +21,7 @@ struct Grain {
   GrainState state;
   double d_p = 0;  // m
   double reflectivity = 1;
+  double gust_u = 0, gust_w = 0;  // turbulent wind fluctuation at the grain, m/s (wind.turbulence)
 };
 
 class SaltationScene {

@@ -37,6 +37,15 @@ core::Status SceneOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument, "sand.d_spread must be in [0, 1), got {}",
                       sand.d_spread);
   }
+  if (sand.d_distribution != "uniform" && sand.d_distribution != "lognormal") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "sand.d_distribution must be \"uniform\" or \"lognormal\", got \"{}\"",
+                      sand.d_distribution);
+  }
+  if (!(sand.d_sigma_log > 0 && sand.d_sigma_log <= 1)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "sand.d_sigma_log must be in (0, 1], got {}",
+                      sand.d_sigma_log);
+  }
   SPLASH_RETURN_IF_ERROR(Positive(sand.rho_f, "sand.rho_f"));
   if (!(sand.rho_p > sand.rho_f)) {
     return core::Fail(ErrorCode::kInvalidArgument, "sand.rho_p must exceed sand.rho_f, got {}",
@@ -47,6 +56,8 @@ core::Status SceneOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(NonNegative(wind.u_star, "wind.u_star"));
   SPLASH_RETURN_IF_ERROR(Positive(wind.kappa, "wind.kappa"));
   SPLASH_RETURN_IF_ERROR(NonNegative(wind.z0_m, "wind.z0_m"));
+  SPLASH_RETURN_IF_ERROR(NonNegative(wind.turbulence, "wind.turbulence"));
+  SPLASH_RETURN_IF_ERROR(NonNegative(launch.vy_ratio, "launch.vy_ratio"));
   SPLASH_RETURN_IF_ERROR(NonNegative(launch.grains_in_flight, "launch.grains_in_flight"));
   if (!(launch.grains_in_flight <= 1e9)) {
     return core::Fail(ErrorCode::kInvalidArgument,
@@ -95,6 +106,12 @@ core::Status SceneOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "optics.psf_sigma_px or optics.spot_scale must be > 0");
   }
+  if (optics.grain_image != "gaussian" && optics.grain_image != "disc") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "optics.grain_image must be \"gaussian\" or \"disc\", got \"{}\"",
+                      optics.grain_image);
+  }
+  SPLASH_RETURN_IF_ERROR(Positive(optics.disc_scale, "optics.disc_scale"));
   SPLASH_RETURN_IF_ERROR(Positive(optics.peak_intensity, "optics.peak_intensity"));
   SPLASH_RETURN_IF_ERROR(Positive(optics.sheet_sigma_m, "optics.sheet_sigma_m"));
   SPLASH_RETURN_IF_ERROR(Positive(optics.sheet_cutoff, "optics.sheet_cutoff"));

@@ -14,18 +14,26 @@ namespace splash::tracking {
 
 struct SandOptions {
   double d_m = 230e-6;    // mean grain diameter
-  double d_spread = 0.2;  // diameters uniform in d (1 +- spread)
-  double rho_p = 2650;    // kg/m^3
-  double rho_f = 1.2;     // kg/m^3
-  double nu = 1.5e-5;     // m^2/s
-  double g = 9.81;        // m/s^2
-  bool drag = true;       // false: ballistic flight (tests)
+  double d_spread = 0.2;  // "uniform": diameters uniform in d (1 +- spread)
+  // "uniform" (d_spread) or "lognormal": ln d_p normal with sd d_sigma_log and mean d_m (the
+  // median is d_m exp(-d_sigma_log^2 / 2)), clamped to [d_m / 3, 3 d_m].
+  std::string d_distribution = "uniform";
+  double d_sigma_log = 0.25;
+  double rho_p = 2650;  // kg/m^3
+  double rho_f = 1.2;   // kg/m^3
+  double nu = 1.5e-5;   // m^2/s
+  double g = 9.81;      // m/s^2
+  bool drag = true;     // false: ballistic flight (tests)
 };
 
 struct WindOptions {
   double u_star = 0.3;  // friction velocity, m/s
   double kappa = 0.4;
   double z0_m = 0;  // roughness length; 0: d/30
+  // Turbulence seen by each grain: Ornstein-Uhlenbeck fluctuations added to the log-law wind,
+  // streamwise sd turbulence * u*, vertical sd 0.6 turbulence * u*, correlation time
+  // max(kappa z / u*, 0.1 ms) at the grain's height (0: the steady log law, no random draws).
+  double turbulence = 0;
 };
 
 struct LaunchOptions {
@@ -33,6 +41,9 @@ struct LaunchOptions {
   double speed_mean = 0.6;       // m/s, launch speeds exponential-like (Gamma shape 2)
   double angle_mean_deg = 50;    // launch angle from the bed, normal distribution
   double angle_sd_deg = 15;
+  // sd of the launch velocity across the sheet per launch speed: drift through the laser sheet
+  // (grains brighten and fade along their flight).
+  double vy_ratio = 0.02;
 };
 
 struct CameraOptions {
@@ -52,6 +63,12 @@ struct CameraOptions {
 struct OpticsOptions {
   double psf_sigma_px = 0.7;  // optical blur
   double spot_scale = 0.25;   // image sigma from the grain: spot_scale * d_p / pixel size
+  // "gaussian": the Gaussian spot above (the detector's own model); "disc": a uniform disc of
+  // diameter disc_scale * d_p / pixel size (surface brightness = the grain's brightness) blurred
+  // by the Gaussian psf_sigma_px and integrated over each pixel, as real grains of several pixels
+  // image (tracking/renderer.h).
+  std::string grain_image = "gaussian";
+  double disc_scale = 1.0;
   double peak_intensity =
       0.6;  // peak of a centred, in-sheet grain of reflectivity 1 (0..1 of full scale)
   double sheet_sigma_m = 0.5e-3;  // laser sheet Gaussian profile, standard deviation across it

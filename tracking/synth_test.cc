@@ -167,6 +167,94 @@ TEST(SynthTest, IdealSnrIsTheRenderedImagesMatchedFilterSnr) {
   }
 }
 
+// The blurred disc (optics.grain_image = "disc"): flux pi R^2 A, flat top A, half height at the
+// rim, the rms radius SpotSigmaPx gives, and the ideal SNR of streaks of discs.
+TEST(SynthTest, DiscImageHasTheDiscsFluxRimAndSecondMoment) {
+  SceneOptions o = Quiet();
+  o.optics.grain_image = "disc";
+  o.optics.psf_sigma_px = 0.7;
+  o.sand.drag = false;
+  Renderer r(o);
+  FlightModel m(o);
+  const double px = o.camera.pixel_size_m;
+  const double d_p = 460e-6;  // R = 11.5 px
+  const double R = 0.5 * d_p / px;
+  EXPECT_NEAR(r.DiscProfile(d_p, 0), 1.0, 1e-6);
+  EXPECT_NEAR(r.DiscProfile(d_p, R), 0.5, 0.02);  // the rim: half of the flat top
+  EXPECT_LT(r.DiscProfile(d_p, R + 4), 1e-3);
+  Grain g;
+  g.d_p = d_p;
+  g.state = {100.3 * px, 0, (o.camera.bed_row_px - 95.6) * px, 0, 0, 0};
+  const cv::Mat img = r.RenderSignal({g}, m);
+  const GrainImage im = r.Project({g})[0];
+  EXPECT_NEAR(cv::sum(img)[0] / (im.brightness * M_PI * R * R), 1.0, 0.005);
+  double s = 0, sxx = 0;
+  for (int row = 0; row < img.rows; ++row) {
+    for (int c = 0; c < img.cols; ++c) {
+      s += img.at<float>(row, c);
+      sxx += img.at<float>(row, c) * (c - im.x_px) * (c - im.x_px);
+    }
+  }
+  EXPECT_NEAR(std::sqrt(sxx / s) / r.SpotSigmaPx(d_p), 1.0, 0.01);
+  // The ideal SNR uses the rendered streak's sum of squares (within the cache's rounding).
+  o.sand.g = 1e-9;
+  o.camera.exposure_s = 400e-6;
+  Renderer rs(o);
+  FlightModel ms(o);
+  for (const double len_px : {0.0, 9.0, 30.0}) {
+    const double speed = len_px * px / o.camera.exposure_s;
+    g.state = {100.3 * px, 0, (o.camera.bed_row_px - 95.6) * px, speed, 0, 0};
+    const cv::Mat sig = rs.RenderSignal({g}, ms);
+    const GrainImage gi = rs.Project({g})[0];
+    const double var = 1.0 / (12 * 255.0 * 255.0);  // noise off: quantisation only
+    const double snr2 = sig.dot(sig) / var;
+    EXPECT_NEAR(gi.snr * gi.snr / snr2, 1.0, 0.01) << len_px << " px";
+  }
+}
+
+TEST(SynthTest, LognormalDiametersHaveTheirMeanAndSpread) {
+  SceneOptions o = Quiet();
+  o.sand.d_distribution = "lognormal";
+  o.sand.d_sigma_log = 0.3;
+  o.launch.grains_in_flight = 5000;
+  o.spinup_s = 0;
+  SaltationScene scene(o);
+  double s = 0, sl = 0, sll = 0;
+  const auto& gs = scene.grains();
+  for (const Grain& g : gs) {
+    s += g.d_p;
+    sl += std::log(g.d_p);
+    sll += std::log(g.d_p) * std::log(g.d_p);
+  }
+  const double n = gs.size();
+  EXPECT_NEAR(s / n / o.sand.d_m, 1.0, 0.01);
+  EXPECT_NEAR(std::sqrt(sll / n - (sl / n) * (sl / n)), 0.3, 0.01);
+}
+
+TEST(SynthTest, TurbulentGustsHaveTheirStationarySpread) {
+  SceneOptions o = Quiet();
+  o.wind.turbulence = 2.0;
+  o.launch.grains_in_flight = 1500;
+  o.spinup_s = 0.05;  // many correlation times (kappa z / u* ~ 3 ms)
+  SaltationScene scene(o);
+  scene.AdvanceTo(0);
+  double su = 0, suu = 0, sww = 0;
+  for (const Grain& g : scene.grains()) {
+    su += g.gust_u;
+    suu += g.gust_u * g.gust_u;
+    sww += g.gust_w * g.gust_w;
+  }
+  const double n = scene.grains().size();
+  const double sd_u = std::sqrt(suu / n - (su / n) * (su / n));
+  EXPECT_NEAR(sd_u / (2.0 * o.wind.u_star), 1.0, 0.05);
+  EXPECT_NEAR(std::sqrt(sww / n) / (0.6 * 2.0 * o.wind.u_star), 1.0, 0.05);
+  // No turbulence: no gusts and no random draws (the default scenes are unchanged).
+  o.wind.turbulence = 0;
+  SaltationScene calm(o);
+  calm.AdvanceTo(0);
+  for (const Grain& g : calm.grains()) ASSERT_EQ(g.gust_u, 0.0);
+}
+
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::stringstream ss;
