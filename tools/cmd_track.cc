@@ -132,6 +132,10 @@ class TrackCommand : public Command {
                  "points per quadratic fit");
     binder_->Add("velocity.end_window", "--velocity-end-window", &o.velocity.end_window,
                  "points per fit at the track ends, where the window is shifted");
+    binder_->Add("roi", "--roi", &o.roi,
+                 "region of interest x0,y0,x1,y1, px (x1, y1 < 0: to the edge; \"\": all)");
+    binder_->Add("bed_mask_px", "--bed-mask", &o.bed_mask_px,
+                 "drop detections more than this many px below the bed line (< 0: off)");
     binder_->Add("min_track_length", "--min-length", &o.min_track_length,
                  "shortest track giving samples");
     binder_->Add("max_accel", "", &o.max_accel, "flag |a_z + g~| above this many g~");

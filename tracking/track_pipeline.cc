@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <optional>
@@ -87,8 +88,30 @@ const std::vector<core::ExtendibleTable::ColumnSpec>& DetectionSpecs() {
 
 }  // namespace
 
+core::Status ParseRoi(const std::string& s, int* x0, int* y0, int* x1, int* y1) {
+  *x0 = *y0 = 0;
+  *x1 = *y1 = -1;
+  if (s.empty()) return core::Ok();
+  int v[4];
+  char tail = 0;
+  if (std::sscanf(s.c_str(), "%d,%d,%d,%d%c", &v[0], &v[1], &v[2], &v[3], &tail) != 4 || v[0] < 0 ||
+      v[1] < 0 || (v[2] >= 0 && v[2] < v[0]) || (v[3] >= 0 && v[3] < v[1])) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "roi (--roi) must be \"x0,y0,x1,y1\" in px with 0 <= x0 <= x1 and 0 <= y0 "
+                      "<= y1 (x1, y1 < 0: to the edge), got \"{}\"",
+                      s);
+  }
+  *x0 = v[0];
+  *y0 = v[1];
+  *x1 = v[2];
+  *y1 = v[3];
+  return core::Ok();
+}
+
 core::Status TrackOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(input.Validate());
+  int x0, y0, x1, y1;
+  SPLASH_RETURN_IF_ERROR(ParseRoi(roi, &x0, &y0, &x1, &y1));
   SPLASH_RETURN_IF_ERROR(StartDetector().Validate());
   SPLASH_RETURN_IF_ERROR(link.Validate());
   SPLASH_RETURN_IF_ERROR(velocity.Validate());
@@ -147,6 +170,7 @@ std::string TrackSummary::ToJson() const {
   j["frames"] = frames;
   j["skipped_frames"] = skipped_frames;
   j["detections"] = detections;
+  j["masked_detections"] = masked_detections;
   j["detections_per_frame"] = frames > 0 ? static_cast<double>(detections) / frames : 0.0;
   j["tracks"] = tracks;
   j["tracks_kept"] = tracks_kept;
@@ -441,6 +465,10 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   Stopwatch total_sw;
   const bool calibrated = calibration.has_value();
   if (calibrated) SPLASH_RETURN_IF_ERROR(calibration->Validate());
+  if (options.bed_mask_px >= 0 && !calibrated) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "bed_mask_px (--bed-mask) needs the bed line of a calibration (--calib)");
+  }
   auto source = FrameSource::Open(input, options.input);
   if (!source) return tl::unexpected(source.error());
   const BackgroundMode bg_mode = ResolveBackground(options, calibrated, source->get()->size());
@@ -718,6 +746,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     return core::Ok();
   };
   double full_scale = 1;
+  int roi_x0, roi_y0, roi_x1, roi_y1;
+  SPLASH_RETURN_IF_ERROR(ParseRoi(options.roi, &roi_x0, &roi_y0, &roi_x1, &roi_y1));
+  const bool masked = !options.roi.empty() || options.bed_mask_px >= 0;
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
     if (!min_mass_scaled) {
       full_scale = source->get()->full_scale() > 0 ? source->get()->full_scale() : 1.0;
@@ -729,6 +760,20 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     summary.seconds_background += sw.Lap();
     FrameNoise noise;
     std::vector<Detection> dets = DetectGrains(frame, bg, index, detect, &noise);
+    if (masked) {
+      const double rx1 = roi_x1 >= 0 ? roi_x1 : frame.cols - 1;
+      const double ry1 = roi_y1 >= 0 ? roi_y1 : frame.rows - 1;
+      const auto outside = [&](const Detection& d) {
+        if (d.x < roi_x0 - 0.5 || d.x > rx1 + 0.5 || d.y < roi_y0 - 0.5 || d.y > ry1 + 0.5) {
+          return true;
+        }
+        return options.bed_mask_px >= 0 &&
+               d.y > cal.bed_row_px + cal.bed_tilt * d.x + options.bed_mask_px;
+      };
+      const size_t before = dets.size();
+      dets.erase(std::remove_if(dets.begin(), dets.end(), outside), dets.end());
+      summary.masked_detections += static_cast<long>(before - dets.size());
+    }
     summary.seconds_detect += sw.Lap();
     noise_levels.push_back(noise.sigma);
     summary.detections += static_cast<long>(dets.size());

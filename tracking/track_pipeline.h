@@ -53,6 +53,13 @@ struct TrackOptions {
   // detections are streaks elongated beyond kStreakNoiseSigmas x the noise's rms eccentricity,
   // Detection::ecc_sigmas); "on", "off" (DetectorOptions::streaks).
   std::string streaks = "auto";
+  // Region of interest: detections whose centre lies outside "x0,y0,x1,y1" (px, inclusive; an
+  // x1 or y1 < 0 reaches the frame's edge) are dropped before linking. "": the whole frame.
+  std::string roi;
+  // Bed mask (needs a calibration's bed line, given or estimated): detections whose centre lies
+  // more than this many px below the bed line are dropped (the bright, textured bed band holds
+  // most false detections). < 0: off.
+  double bed_mask_px = -1;
   int min_track_length = 5;  // shorter tracks give no samples
   double max_accel = 10;     // flag samples with |a_z + g~| > max_accel * g~
   // The first and last `end_points_dropped` points of a track stay in /tracks only; the other
@@ -103,6 +110,7 @@ struct TrackSummary {
   std::vector<std::string> calibration_defaults;  // CameraCalibration::defaulted
   int frames = 0, skipped_frames = 0;
   long detections = 0, tracks = 0, tracks_kept = 0, samples = 0, flagged = 0;
+  long masked_detections = 0;  // dropped outside the region of interest or below the bed mask
   LinkStats link;
   std::vector<long> length_histogram;  // tracks of length 1, 2, 3-4, 5-9, 10-19, 20-49, >= 50
   double median_sigma_vz = 0;          // m/s

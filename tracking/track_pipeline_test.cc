@@ -609,3 +609,50 @@ TEST(TrackPipelineTest, SamplesCsvReadsBack) {
 
 }  // namespace
 }  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// The region of interest and the bed mask drop detections before linking, and are counted.
+TEST(TrackPipelineTest, RegionOfInterestAndBedMaskDropDetections) {
+  SceneOptions o = FineSmall(29);
+  o.frames = 20;
+  auto synth_dir = TempDir("synth_roi");
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, synth_dir, p));
+  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  ASSERT_TRUE(cal);
+  TrackOptions all;
+  auto whole = RunTracking(synth_dir / "frames", *cal, all, TempDir("roi_all"), p);
+  ASSERT_TRUE(whole) << whole.error().message;
+  EXPECT_EQ(whole->masked_detections, 0);
+  TrackOptions left = all;
+  left.roi = "0,0,150,-1";
+  auto out = TempDir("roi_left");
+  auto part = RunTracking(synth_dir / "frames", *cal, left, out, p);
+  ASSERT_TRUE(part) << part.error().message;
+  EXPECT_GT(part->masked_detections, 0);
+  EXPECT_EQ(part->detections + part->masked_detections, whole->detections);
+  auto dets = core::H5File::Open(out / "track.h5")->root().ReadTable("detections");
+  ASSERT_TRUE(dets);
+  ASSERT_GT(dets->num_rows(), 0u);
+  for (double x : dets->Get("x").values) EXPECT_LE(x, 150.5);
+  // A mask at the bed line itself: what it drops is counted.
+  TrackOptions high = all;
+  high.bed_mask_px = 0;
+  auto bed = RunTracking(synth_dir / "frames", *cal, high, TempDir("roi_bed"), p);
+  ASSERT_TRUE(bed) << bed.error().message;
+  EXPECT_EQ(bed->detections + bed->masked_detections, whole->detections);
+  // Bad values are named; the bed mask needs a calibration.
+  TrackOptions bad = all;
+  bad.roi = "10,10,5,5";
+  auto st = RunTracking(synth_dir / "frames", *cal, bad, TempDir("roi_bad"), p);
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("--roi"), std::string::npos);
+  auto pix = RunTracking(synth_dir / "frames", std::nullopt, high, TempDir("roi_pix"), p);
+  ASSERT_FALSE(pix);
+  EXPECT_NE(pix.error().message.find("--bed-mask"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace splash::tracking
