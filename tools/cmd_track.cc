@@ -99,7 +99,8 @@ class TrackCommand : public Command {
     binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
                  "gate around the prediction, px");
     binder_->Add("link.new_track_radius_px", "--new-track-radius", &o.link.new_track_radius_px,
-                 "gate for one-point tracks, px");
+                 "gate for one-point tracks, px (0: 10 u* / (frame rate x pixel) with a "
+                 "calibration's u_star, at least 25; else 25)");
     binder_->Add("link.gate_sigma", "", &o.link.gate_sigma,
                  "adaptive gate: this many rms prediction errors of the track (0: fixed gate)");
     binder_->Add("link.min_search_radius_px", "", &o.link.min_search_radius_px,

@@ -108,12 +108,22 @@ core::Status ParseRoi(const std::string& s, int* x0, int* y0, int* x1, int* y1) 
   return core::Ok();
 }
 
+double TrackOptions::NewTrackRadius(const std::optional<CameraCalibration>& c) {
+  if (!c || !(c->u_star > 0)) return kNewTrackRadiusPx;
+  return std::max(kNewTrackRadiusPx,
+                  kNewTrackSpeedUstar * c->u_star / (c->frame_rate_hz * c->pixel_size_m));
+}
+
 core::Status TrackOptions::Validate() const {
   SPLASH_RETURN_IF_ERROR(input.Validate());
   int x0, y0, x1, y1;
   SPLASH_RETURN_IF_ERROR(ParseRoi(roi, &x0, &y0, &x1, &y1));
   SPLASH_RETURN_IF_ERROR(StartDetector().Validate());
-  SPLASH_RETURN_IF_ERROR(link.Validate());
+  {
+    LinkerOptions l = link;
+    if (l.new_track_radius_px == 0) l.new_track_radius_px = kNewTrackRadiusPx;  // auto
+    SPLASH_RETURN_IF_ERROR(l.Validate());
+  }
   SPLASH_RETURN_IF_ERROR(velocity.Validate());
   if (background_window < 3) {
     return core::Fail(ErrorCode::kInvalidArgument, "background.window must be >= 3");
@@ -171,6 +181,7 @@ std::string TrackSummary::ToJson() const {
   j["skipped_frames"] = skipped_frames;
   j["detections"] = detections;
   j["masked_detections"] = masked_detections;
+  j["new_track_radius_px"] = new_track_radius_px;
   j["detections_per_frame"] = frames > 0 ? static_cast<double>(detections) / frames : 0.0;
   j["tracks"] = tracks;
   j["tracks_kept"] = tracks_kept;
@@ -568,6 +579,9 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       calibrated ? cal.ToSamplesCalibration() : core::Calibration{};
   const double g_red = calibrated ? samples_cal.g_reduced() : 0.0;
   LinkerOptions lo = options.link;
+  if (lo.new_track_radius_px == 0)
+    lo.new_track_radius_px = TrackOptions::NewTrackRadius(calibration);
+  summary.new_track_radius_px = lo.new_track_radius_px;
   lo.motion = options.motion == "auto"
                   ? (calibrated ? MotionModel::kBallistic : MotionModel::kConstantVelocity)
                   : *ParseMotionModel(options.motion, "link.motion");

@@ -36,7 +36,9 @@ struct TrackOptions {
   // from kStartSpotSigmaPx) and detect.streak_ecc < 0 (the default here: kStreakyEcc where at
   // least kStreakyFraction of the strong detections are streaks, else kRoundEcc).
   DetectorOptions detect = AutoDetector();
-  LinkerOptions link;  // gravity_px is filled from the calibration; link.motion from `motion`
+  // gravity_px is filled from the calibration; link.motion from `motion`; new_track_radius_px 0
+  // (the default here): NewTrackRadius() of the calibration.
+  LinkerOptions link = AutoLinker();
   VelocityFitOptions velocity;
   // "auto": ballistic with a calibration, constant-velocity in pixel mode; or "ballistic",
   // "constant-velocity", "nearest" (LinkerOptions::motion).
@@ -91,6 +93,18 @@ struct TrackOptions {
   static constexpr double kMaxSpeedUstar = 30;     // fastest grain, in u*, for the blur bound
   static constexpr int kMinMedianFrames = 5;       // fewer: no temporal median by default
   static constexpr double kStreakNoiseSigmas = 2;  // the measurement's elongation test
+  // The new-track gate where link.new_track_radius_px = 0: with a calibration whose u_star is
+  // known, max(kNewTrackRadiusPx, kNewTrackSpeedUstar u* / (frame rate x pixel size)), the step
+  // of a grain at 10 u* (twice the 99th percentile of the window's speeds on the disc preset; a
+  // fixed 25 px gate lost the fastest grains: bench/results/2026-12-21-tracking-disc-preset.md);
+  // else kNewTrackRadiusPx.
+  static constexpr double kNewTrackRadiusPx = 25, kNewTrackSpeedUstar = 10;
+  static double NewTrackRadius(const std::optional<CameraCalibration>& c);
+  static LinkerOptions AutoLinker() {
+    LinkerOptions l;
+    l.new_track_radius_px = 0;
+    return l;
+  }
   static DetectorOptions AutoDetector() {
     DetectorOptions d;
     d.spot_sigma_px = 0;
@@ -110,7 +124,8 @@ struct TrackSummary {
   std::vector<std::string> calibration_defaults;  // CameraCalibration::defaulted
   int frames = 0, skipped_frames = 0;
   long detections = 0, tracks = 0, tracks_kept = 0, samples = 0, flagged = 0;
-  long masked_detections = 0;  // dropped outside the region of interest or below the bed mask
+  long masked_detections = 0;      // dropped outside the region of interest or below the bed mask
+  double new_track_radius_px = 0;  // the new-track gate used (TrackOptions::NewTrackRadius)
   LinkStats link;
   std::vector<long> length_histogram;  // tracks of length 1, 2, 3-4, 5-9, 10-19, 20-49, >= 50
   double median_sigma_vz = 0;          // m/s

@@ -656,3 +656,30 @@ TEST(TrackPipelineTest, RegionOfInterestAndBedMaskDropDetections) {
 
 }  // namespace
 }  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+TEST(TrackPipelineTest, NewTrackGateScalesWithTheCalibrationsFastestGrains) {
+  EXPECT_EQ(TrackOptions::NewTrackRadius(std::nullopt), 25);
+  CameraCalibration c;
+  c.frame_rate_hz = 2000;
+  c.pixel_size_m = 40e-6;
+  c.u_star = 0;  // unknown
+  EXPECT_EQ(TrackOptions::NewTrackRadius(c), 25);
+  c.u_star = 0.45;  // a grain at 10 u* = 4.5 m/s steps 56.25 px per frame
+  EXPECT_DOUBLE_EQ(TrackOptions::NewTrackRadius(c), 56.25);
+  c.u_star = 0.1;  // slow: the fixed gate
+  EXPECT_EQ(TrackOptions::NewTrackRadius(c), 25);
+  // The automatic value passes validation; a negative gate is named.
+  TrackOptions o;
+  EXPECT_EQ(o.link.new_track_radius_px, 0);
+  EXPECT_TRUE(o.Validate());
+  o.link.new_track_radius_px = -3;
+  auto st = o.Validate();
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("new_track_radius_px"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace splash::tracking
