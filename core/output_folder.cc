@@ -58,21 +58,29 @@ int RemoveStaleTemporaries(const fs::path& dir) {
   return removed;
 }
 
-Status PrepareOutputFolder(const fs::path& dir, const std::vector<std::string>& outputs,
-                           const OutputFolderOptions& options) {
+Status CheckOutputFolder(const fs::path& dir, const std::vector<std::string>& outputs,
+                         const OutputFolderOptions& options) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
     return Fail(ErrorCode::kInvalidArgument, "{}: output folder is a file; give another {}",
                 dir.string(), options.folder_flag);
   }
+  if (options.overwrite) return Ok();
   const std::vector<fs::path> earlier = MatchingEntries(dir, outputs);
-  if (!earlier.empty() && !options.overwrite) {
+  if (!earlier.empty()) {
     return Fail(ErrorCode::kInvalidArgument,
                 "{} holds an earlier run ({}); give another {} or --overwrite (which removes that "
                 "run's files first)",
                 dir.string(), earlier.front().filename().string(), options.folder_flag);
   }
-  for (const fs::path& p : earlier) {
+  return Ok();
+}
+
+Status PrepareOutputFolder(const fs::path& dir, const std::vector<std::string>& outputs,
+                           const OutputFolderOptions& options) {
+  SPLASH_RETURN_IF_ERROR(CheckOutputFolder(dir, outputs, options));
+  std::error_code ec;
+  for (const fs::path& p : MatchingEntries(dir, outputs)) {
     fs::remove_all(p, ec);
     if (ec) {
       return Fail(ErrorCode::kIo, "{}: cannot remove the earlier run's file: {}", p.string(),

@@ -26,6 +26,12 @@ struct OutputFolderOptions {
   std::string folder_flag = "--output-dir";
 };
 
+// The refusal alone (no file touched): kInvalidArgument when `dir` is a file or, without
+// `overwrite`, holds any of `outputs`. For writers that refuse before hours of work and prepare
+// the folder only when they write.
+Status CheckOutputFolder(const std::filesystem::path& dir, const std::vector<std::string>& outputs,
+                         const OutputFolderOptions& options = {});
+
 Status PrepareOutputFolder(const std::filesystem::path& dir,
                            const std::vector<std::string>& outputs,
                            const OutputFolderOptions& options = {});

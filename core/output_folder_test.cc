@@ -50,6 +50,20 @@ TEST(OutputFolderTest, OverwriteRemovesOnlyTheWritersFiles) {
   EXPECT_TRUE(fs::exists(d / "notes.txt"));
 }
 
+TEST(OutputFolderTest, CheckRefusesWithoutTouchingAnything) {
+  auto d = TempDir("check");
+  Touch(d / "gamma.json");
+  auto st = CheckOutputFolder(d, {"gamma.json"});
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("gamma.json"), std::string::npos);
+  OutputFolderOptions o;
+  o.overwrite = true;
+  EXPECT_TRUE(CheckOutputFolder(d, {"gamma.json"}, o));
+  EXPECT_TRUE(fs::exists(d / "gamma.json"));  // only PrepareOutputFolder removes
+  EXPECT_TRUE(CheckOutputFolder(d / "missing", {"gamma.json"}));
+  EXPECT_FALSE(fs::exists(d / "missing"));
+}
+
 TEST(OutputFolderTest, AFileInPlaceOfTheFolderIsRefused) {
   auto d = TempDir("file");
   Touch(d / "out");

@@ -36,11 +36,12 @@ core::Result<CaseOutcome> Drive(TransportRun& run, const CaseOptions& co,
   long budget = co.max_steps > 0 ? co.max_steps : run.total_steps();
   while (!run.done() && budget > 0) {
     const long n = std::min(chunk - run.step() % chunk, budget);
+    const long from = run.step();  // where the last checkpoint (if any) was written
     auto st = run.Advance(n, progress);
     if (!st) {
       if (fs::exists(CheckpointPath(dir))) {
         spdlog::error("{}: stopped; the last checkpoint in {} stays readable (step {})", name,
-                      CheckpointPath(dir).string(), run.step() - run.step() % chunk);
+                      CheckpointPath(dir).string(), from);
       } else {
         spdlog::error("{}: stopped before the first checkpoint: {} holds no resumable state", name,
                       dir.string());
@@ -105,11 +106,11 @@ core::Status CheckSameRun(const TransportOptions& config, const TransportOptions
   if (config.seed != checkpoint.seed) {
     return fail("seed", std::to_string(config.seed), std::to_string(checkpoint.seed));
   }
-  if (config.tangential != checkpoint.tangential) {
-    return fail("contact.tangential", config.tangential, checkpoint.tangential);
-  }
-  if (config.fluid_solver != checkpoint.fluid_solver) {
-    return fail("fluid.solver", config.fluid_solver, checkpoint.fluid_solver);
+  const std::pair<const char*, std::string TransportOptions::*> words[] = {
+      {"contact.tangential", &TransportOptions::tangential},
+      {"fluid.solver", &TransportOptions::fluid_solver}};
+  for (const auto& [key, field] : words) {
+    if (config.*field != checkpoint.*field) return fail(key, config.*field, checkpoint.*field);
   }
   const std::pair<const char*, double TransportOptions::*> fields[] = {
       {"flow.s", &TransportOptions::s},

@@ -12,13 +12,13 @@
 
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "compare/dem_cases.h"
 #include "core/atomic_file.h"
-#include "core/config_file.h"
 #include "core/output_folder.h"
 #include "core/plot.h"
 #include "core/provenance.h"
@@ -168,12 +168,7 @@ class DemCommand : public Command {
     if (sweep_->parsed()) return Sweep();
     if (thr_->parsed()) return Threshold();
     if (!run_->parsed()) return 2;
-    if (run_->count("--max-steps") > 0 && max_steps_ < 1) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          fmt::format("--max-steps must be >= 1, got {} (leave it out to run to "
-                                      "the end)",
-                                      max_steps_)});
-    }
+    if (const int rc = CheckMaxSteps(run_); rc != 0) return rc;
     if (!resume_.empty()) {
       // A resumed run continues with its own options: a changed one would be silently ignored.
       for (const CLI::Option* opt : run_->get_options()) {
@@ -191,12 +186,12 @@ class DemCommand : public Command {
       }
       sim::CaseOptions co;
       co.dir = resume_;
-      auto expected = FolderOptions(co.dir);
-      if (!expected) return ReportError(expected.error());
-      co.expected = *expected;
+      auto folder = FolderOptions(co.dir);
+      if (!folder) return ReportError(folder.error());
+      co.expected = folder->options;
       co.command_line = global_.command_line;
       co.max_steps = max_steps_;
-      co.paraview = ReadParaviewFlag(co.dir);
+      co.paraview = folder->paraview;
       if (run_->count("--threads") > 0) co.threads = o_.threads;  // results do not depend on it
       return Report(sim::ResumeCase(co), co.dir);
     }
@@ -216,31 +211,50 @@ class DemCommand : public Command {
   }
 
  private:
-  // The resolved options of a run folder's config.toml (as `dem run` wrote it).
-  static core::Result<sim::TransportOptions> FolderOptions(const fs::path& dir) {
+  // --max-steps, where given, must leave something to run (0 is not "no limit": leave it out).
+  int CheckMaxSteps(const CLI::App* sub) const {
+    if (sub->count("--max-steps") == 0 || max_steps_ >= 1) return 0;
+    return ReportError({core::ErrorCode::kInvalidArgument,
+                        fmt::format("--max-steps must be >= 1, got {} (leave it out to run to "
+                                    "the end)",
+                                    max_steps_)});
+  }
+
+  // A case's options from TOML sources, bound as `dem run` binds them: `load` applies the files
+  // or texts in order onto `init`; then validated (`on_invalid` puts the error in context) and
+  // resolved, with the resolved options as TOML.
+  struct BoundCase {
+    sim::TransportOptions options;
+    bool paraview = true;
+    std::string toml;
+  };
+  static core::Result<BoundCase> BindCase(
+      BoundCase init, const std::function<core::Status(OptionBinder&)>& load,
+      const std::function<core::Error(const core::Error&)>& on_invalid) {
+    CLI::App dummy;
+    OptionBinder b(&dummy);
+    BindTransport(b, init.options, false);
+    b.Add("output.paraview", "", &init.paraview, "");
+    SPLASH_RETURN_IF_ERROR(load(b));
+    SPLASH_RETURN_IF_ERROR(init.options.Validate().map_error(on_invalid));
+    init.options = init.options.Resolved();
+    init.toml = b.ResolvedToml();  // the binder points at init.options: the resolved values
+    return init;
+  }
+
+  // The resolved options of a run folder's config.toml (as `dem run` wrote it); an invalid value
+  // there is a bad data file.
+  static core::Result<BoundCase> FolderOptions(const fs::path& dir) {
     const fs::path cfg = dir / "config.toml";
     if (!fs::exists(cfg)) {
       return core::Fail(core::ErrorCode::kIo, "{}: no config.toml: not a dem run folder",
                         dir.string());
     }
-    CLI::App dummy;
-    OptionBinder b(&dummy);
-    sim::TransportOptions o;
-    bool pv = false;
-    BindTransport(b, o, false);
-    b.Add("output.paraview", "", &pv, "");
-    SPLASH_RETURN_IF_ERROR(b.ApplyConfig(cfg.string()));
-    SPLASH_RETURN_IF_ERROR(o.Validate().map_error([&](const core::Error& e) {
-      return core::Error{core::ErrorCode::kData, cfg.string() + ": " + e.message};
-    }));
-    return o.Resolved();
-  }
-
-  static bool ReadParaviewFlag(const fs::path& dir) {
-    auto cf = core::ConfigFile::Load(dir / "config.toml");
-    bool pv = true;
-    if (cf) (void)cf->Get("output.paraview", &pv);
-    return pv;
+    return BindCase(
+        BoundCase{}, [&](OptionBinder& b) { return b.ApplyConfig(cfg.string()); },
+        [&](const core::Error& e) {
+          return core::Error{core::ErrorCode::kData, cfg.string() + ": " + e.message};
+        });
   }
 
   int Report(const core::Result<sim::CaseOutcome>& out, const fs::path& dir) {
@@ -261,28 +275,23 @@ class DemCommand : public Command {
   // Options of one sweep case: base file, then the case overlay; one thread per case.
   core::Result<std::pair<sim::TransportOptions, std::string>> CaseOptionsFor(
       const sim::SweepSpec& spec, const sim::SweepCase& c) {
-    CLI::App dummy;
-    OptionBinder b(&dummy);
-    sim::TransportOptions o;
-    o.threads = 1;
-    bool pv = sweep_paraview_;
-    BindTransport(b, o, false);
-    b.Add("output.paraview", "", &pv, "");
-    if (!spec.base.empty()) SPLASH_RETURN_IF_ERROR(b.ApplyConfig(spec.base.string()));
-    SPLASH_RETURN_IF_ERROR(
-        b.ApplyConfigText(c.overlay, fmt::format("{} (case {})", spec.source.string(), c.name)));
-    SPLASH_RETURN_IF_ERROR(o.Validate().map_error([&](const core::Error& e) {
-      return e.WithContext(fmt::format("{} (case {})", spec.source.string(), c.name));
-    }));
-    o = o.Resolved();
-    return std::make_pair(o, b.ResolvedToml());
+    BoundCase init;
+    init.options.threads = 1;
+    init.paraview = sweep_paraview_;
+    const std::string where = fmt::format("{} (case {})", spec.source.string(), c.name);
+    auto bound = BindCase(
+        init,
+        [&](OptionBinder& b) -> core::Status {
+          if (!spec.base.empty()) SPLASH_RETURN_IF_ERROR(b.ApplyConfig(spec.base.string()));
+          return b.ApplyConfigText(c.overlay, where);
+        },
+        [&](const core::Error& e) { return e.WithContext(where); });
+    if (!bound) return tl::unexpected(bound.error());
+    return std::make_pair(bound->options, bound->toml);
   }
 
   int Sweep() {
-    if (sweep_->count("--max-steps") > 0 && max_steps_ < 1) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          fmt::format("--max-steps must be >= 1, got {}", max_steps_)});
-    }
+    if (const int rc = CheckMaxSteps(sweep_); rc != 0) return rc;
     auto spec = sim::LoadSweep(sweep_file_);
     if (!spec) return ReportError(spec.error());
     const fs::path out = !output_dir_.empty() ? fs::path(output_dir_)

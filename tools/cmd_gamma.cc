@@ -124,14 +124,12 @@ class GammaCommand : public Command {
         }
       }
     }
-    if (!overwrite_) {  // refused before the work; removed (with --overwrite) just before writing
-      const auto earlier = core::MatchingEntries(output_dir_, compare::GammaOutputs());
-      if (!earlier.empty()) {
-        return ReportError({core::ErrorCode::kInvalidArgument,
-                            fmt::format("{} holds an earlier run ({}); give another --output-dir "
-                                        "or --overwrite (which removes that run's files first)",
-                                        output_dir_, earlier.front().filename().string())});
-      }
+    core::OutputFolderOptions folder;
+    folder.overwrite = overwrite_;
+    // Refused before the work; the earlier run's files (with --overwrite) removed just before
+    // writing.
+    if (auto st = core::CheckOutputFolder(output_dir_, compare::GammaOutputs(), folder); !st) {
+      return ReportError(st.error());
     }
 
     std::vector<core::SamplesFile> files;
@@ -175,8 +173,6 @@ class GammaCommand : public Command {
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds = entries.front().result.seeds;
     fmt::print("{}", compare::FormatGammaSummary(entries));
-    core::OutputFolderOptions folder;
-    folder.overwrite = overwrite_;
     if (auto st = core::PrepareOutputFolder(output_dir_, compare::GammaOutputs(), folder); !st) {
       return ReportError(st.error());
     }

@@ -183,15 +183,10 @@ class TrackCommand : public Command {
     if (!reference_.empty()) {
       auto ref = core::ReadCsv(reference_);
       if (!ref) return ReportError(ref.error().WithContext("--reference"));
-      for (const char* c : {"frame", "x", "y", "mass", "particle"}) {
-        if (!ref->Has(c)) {
-          return ReportError(
-              {core::ErrorCode::kData,
-               fmt::format("--reference {}: missing column '{}' (trackpy's features with "
-                           "trajectory ids: frame, x, y, mass, particle)",
-                           reference_, c)});
-        }
+      if (auto st = tracking::CheckTrackpyTable(*ref, "--reference " + reference_); !st) {
+        return ReportError(st.error());
       }
+      reference_table_ = std::move(*ref);  // compared after tracking
     }
     if (threads_ < 0) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--threads must be >= 0"});
@@ -264,15 +259,13 @@ class TrackCommand : public Command {
   // Compares the written track.h5 with trackpy's output `reference_`
   // (tracking/trackpy_comparison.h).
   int CompareReference() const {
-    auto ref = core::ReadCsv(reference_);
-    if (!ref) return ReportError(ref.error());
     auto out = core::H5File::Open(std::filesystem::path(output_dir_) / "track.h5");
     if (!out) return ReportError(out.error());
     auto dets = out->root().ReadTable("detections");
     if (!dets) return ReportError(dets.error());
     auto tracks = out->root().ReadTable("tracks");
     if (!tracks) return ReportError(tracks.error());
-    auto c = tracking::CompareWithTrackpy(*dets, *tracks, *ref);
+    auto c = tracking::CompareWithTrackpy(*dets, *tracks, *reference_table_);
     if (!c) {
       return ReportError({c.error().code, fmt::format("{}: {}", reference_, c.error().message)});
     }
@@ -322,6 +315,7 @@ class TrackCommand : public Command {
  private:
   std::unique_ptr<OptionBinder> binder_;
   std::string input_, calib_, config_, output_dir_, truth_, reference_;
+  std::optional<core::Table> reference_table_;  // --reference, read and checked before tracking
   bool suggest_ = false;
   int threads_ = 0;
   tracking::TrackOptions o_;

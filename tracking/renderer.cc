@@ -138,9 +138,18 @@ int Renderer::SubSteps(double path_px, double sigma) {
   return std::max(1, static_cast<int>(std::ceil(path_px / (0.25 * sigma))));
 }
 
+long Renderer::DiscKey(double d_p) const {
+  return std::lround(0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m / 0.02);
+}
+
+double Renderer::StepSigma(double d_p) const {
+  // A disc's rim is as sharp as the PSF, not as wide as its rms radius.
+  const double s = SpotSigmaPx(d_p);
+  return disc_ ? std::min(s, o_.optics.psf_sigma_px + 0.3) : s;
+}
+
 const Renderer::DiscTable& Renderer::Disc(double d_p) const {
-  const double radius = 0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m;
-  const long key = std::lround(radius / 0.02);
+  const long key = DiscKey(d_p);
   std::lock_guard<std::mutex> lock(cache_mu_);
   auto it = disc_tables_.find(key);
   if (it != disc_tables_.end()) return *it->second;
@@ -208,7 +217,7 @@ void Renderer::AddDisc(cv::Mat& img, double cx, double cy, const DiscTable& t,
 
 double Renderer::DiscSumSquares(double d_p, double len_px) const {
   const DiscTable& t = Disc(d_p);
-  const long rkey = std::lround(0.5 * o_.optics.disc_scale * d_p / o_.camera.pixel_size_m / 0.02);
+  const long rkey = DiscKey(d_p);
   const long lkey = std::lround(len_px / 0.25);
   {
     std::lock_guard<std::mutex> lock(cache_mu_);
@@ -218,7 +227,7 @@ double Renderer::DiscSumSquares(double d_p, double len_px) const {
   // A straight streak along x, rendered with RenderSignal's sub-steps, centred at a pixel
   // corner's quarter offset (the average phase).
   const double len = lkey * 0.25;
-  const int k = SubSteps(len, std::min(SpotSigmaPx(d_p), o_.optics.psf_sigma_px + 0.3));
+  const int k = SubSteps(len, StepSigma(d_p));
   const int pad = static_cast<int>(std::ceil(t.reach())) + 2;
   cv::Mat patch =
       cv::Mat::zeros(2 * pad + 1, 2 * pad + static_cast<int>(std::ceil(len)) + 1, CV_32F);
@@ -262,7 +271,7 @@ cv::Mat Renderer::RenderSignal(const std::vector<Grain>& grains, const FlightMod
     const Grain& g = grains[i];
     const double sigma = SpotSigmaPx(g.d_p);
     const double path_px = std::hypot(g.state.vx, g.state.vz) * e / px;
-    const int k = SubSteps(path_px, disc_ ? std::min(sigma, o_.optics.psf_sigma_px + 0.3) : sigma);
+    const int k = SubSteps(path_px, StepSigma(g.d_p));
     const Acceleration a = model.Accelerate(g.state, g.d_p, g.gust_u, g.gust_w);
     const DiscTable* disc = disc_ ? &Disc(g.d_p) : nullptr;
     for (int j = 0; j < k; ++j) {

@@ -88,8 +88,11 @@ class Renderer {
   const DiscTable& Disc(double d_p) const;  // the table of this grain's radius (cached)
   void AddDisc(cv::Mat& img, double cx, double cy, const DiscTable& t, double amplitude) const;
   double DiscSumSquares(double d_p, double len_px) const;  // unit brightness, straight streak
-  // Sub-exposure positions of a streak of `path_px` for an image of rms radius `sigma`.
+  // Sub-exposure positions of a streak of `path_px`, spaced a quarter of `sigma`: StepSigma(d_p),
+  // the image's rms radius, or for a disc its rim's blur.
   static int SubSteps(double path_px, double sigma);
+  double StepSigma(double d_p) const;
+  long DiscKey(double d_p) const;  // the disc radius in 0.02 px steps (the tables' key)
   SceneOptions o_;
   bool disc_ = false;
   cv::Mat background_;

@@ -30,16 +30,28 @@ std::string TrackpyComparison::ToJson() const {
   return j.dump(2);
 }
 
+core::Status CheckTrackpyTable(const core::Table& tp, const std::string& source) {
+  for (const char* c : {"frame", "x", "y", "mass", "particle"}) {
+    if (!tp.Has(c)) {
+      return core::Fail(core::ErrorCode::kData,
+                        "{}: missing column '{}' (trackpy's features with trajectory ids: frame, "
+                        "x, y, mass, particle)",
+                        source, c);
+    }
+  }
+  return core::Ok();
+}
+
 core::Result<TrackpyComparison> CompareWithTrackpy(const core::Table& det, const core::Table& trk,
                                                    const core::Table& tp, double radius_px) {
+  SPLASH_RETURN_IF_ERROR(CheckTrackpyTable(tp, "trackpy table"));
   struct Need {
     const core::Table* table;
     const char* name;
     std::vector<const char*> columns;
   };
   for (const Need& n : {Need{&det, "detections", {"frame", "x", "y"}},
-                        Need{&trk, "tracks", {"particle", "frame", "x", "y"}},
-                        Need{&tp, "trackpy", {"frame", "x", "y", "mass", "particle"}}}) {
+                        Need{&trk, "tracks", {"particle", "frame", "x", "y"}}}) {
     for (const char* c : n.columns) {
       if (!n.table->Has(c)) {
         return core::Fail(core::ErrorCode::kData, "{} table: missing column '{}'", n.name, c);

@@ -39,6 +39,10 @@ struct TrackpyComparison {
   std::string ToJson() const;
 };
 
+// trackpy's table has the columns the comparison needs (frame, x, y, mass, particle); kData
+// "SOURCE: missing column 'c' (...)" otherwise.
+core::Status CheckTrackpyTable(const core::Table& trackpy, const std::string& source);
+
 core::Result<TrackpyComparison> CompareWithTrackpy(const core::Table& detections,
                                                    const core::Table& tracks,
                                                    const core::Table& trackpy,
