@@ -59,6 +59,9 @@ class TrackCommand : public Command {
                  "band-pass box half-width, px (0: the fit window's diameter)");
     binder_->Add("detect.streaks", "--streaks", &o.streaks,
                  "streak fitting: auto (where the first frames show streaks), on, off");
+    binder_->Add("detect.grain_image", "--grain-image", &o.grain_image,
+                 "one grain's image: gaussian, flat (large grains imaged as discs), auto (flat "
+                 "where most strong round images fit a Gaussian poorly)");
     binder_->Add("detect.streak_noise_sigmas", "", &o.detect.streak_noise_sigmas,
                  "an image is elongated only beyond this many rms of the eccentricity noise alone "
                  "gives (0: the streak_ecc rule alone)");
@@ -91,8 +94,9 @@ class TrackCommand : public Command {
     binder_->Add("detect.split_streak_chi2", "", &o.detect.split_streak_chi2,
                  "try two streaks where a streak fit leaves more than this x the noise variance "
                  "per pixel");
-    binder_->Add("detect.split_streak_f", "", &o.detect.split_streak_f,
-                 "keep two streaks when their F statistic exceeds this (0: never split streaks)");
+    binder_->Add("detect.split_evidence", "", &o.detect.split_evidence,
+                 "keep two streaks when they lower the residual by more than this x the noise "
+                 "variance (0: never split streaks)");
     binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass,
                  "minimum mass, in the camera's counts (trackpy's minmass)");
     binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");
@@ -202,6 +206,7 @@ class TrackCommand : public Command {
           "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
           "suggestion, {:.0f} % of the strong ones streaks ({:.0f} % elongated beyond noise): "
           "{}\n"
+          "grain images: {}\n"
           "polarity {:.2f}: {}\n"
           "suggested: --spot-sigma {:.2f} --threshold {:.1f}{}\n"
           "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
@@ -209,6 +214,12 @@ class TrackCommand : public Command {
           sg->frames, sg->background, sg->noise, sg->detections, 100 * sg->streak_fraction,
           100 * sg->elongated_fraction,
           sg->streaks ? "streaked images (streak fits on)" : "round images (streak fits off)",
+          sg->poor_round_fraction < 0
+              ? std::string("no round image fitted")
+              : fmt::format("{:.0f} % of the strong round ones fit a Gaussian spot poorly: {}",
+                            100 * sg->poor_round_fraction,
+                            sg->flat ? "flat-topped (--grain-image flat)"
+                                     : "Gaussian (--grain-image gaussian)"),
           sg->polarity,
           dark_look ? (o_.input.dark_particles
                            ? "with --dark these look like bright particles on a dark "
@@ -234,13 +245,15 @@ class TrackCommand : public Command {
     for (const std::string& w : s->warnings) spdlog::warn("{}", w);
     fmt::print(
         "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames)\n"
-        "{}: background {}, motion model {}, streak fits {} ({}); spot sigma {:.2f} px{}\n",
+        "{}: background {}, motion model {}, streak fits {} ({}); spot sigma {:.2f} px{}; "
+        "grain image {} ({})\n",
         s->frames, s->skipped_frames, s->detections,
         s->frames > 0 ? static_cast<double>(s->detections) / s->frames : 0.0, s->tracks,
         s->tracks_kept, o_.min_track_length,
         s->pixel_mode ? "pixel mode (px, px/frame; no heights, no samples)" : "calibrated",
         s->background, s->motion, s->streaks ? "on" : "off", s->streaks_reason, s->spot_sigma_px,
-        s->spot_sigma_estimated ? " (measured)" : "");
+        s->spot_sigma_estimated ? " (measured)" : "", s->flat_grains ? "flat" : "gaussian",
+        s->grain_image_reason);
     if (!s->pixel_mode) {
       fmt::print(
           "{} samples ({} flagged); bed line: row {:.2f} + {:.5f} x{}; median sigma_vz = "

@@ -57,12 +57,14 @@ double Fit(const Cost& cost, double scale, double rel_tol, int iterations, doubl
   return pv.allFinite() ? sum.final_cost : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Two grains' streaks fitted as one streak q = (x, y, A, s, L, theta, b) over `pixels`, whose
-// fit left 1/2 RSS `cost1`: fits two streaks (GaussianStreakPairCost) started from the moments
-// of the pixels on either side of the single streak's centre (across and along its axis), and keeps
-// them in out[0..1] (with `det`'s other fields) when they lower the residual significantly (F
-// statistic of the 5 extra parameters above o.split_streak_f), leave at most
+// Two grains' streaks fitted as one streak q = (x, y, A, s, L, theta, b) over `pixels`, where
+// the best one-grain model (Gaussian or flat streak) left 1/2 RSS `cost1`: fits two streaks
+// (GaussianStreakPairCost) started from the moments of the pixels on either side of the single
+// streak's centre (across and along its axis), and keeps them in out[0..1] (with `det`'s other
+// fields) when the evidence for two grains, 2 (cost1 - cost2) / noise2 (the log-likelihood ratio
+// against the pixel noise `noise2`), exceeds o.split_evidence, they leave at most
 // o.split_streak_chi2 x `noise2` per pixel, and are two distinct streaks (DetectorOptions).
+constexpr double kFlatMismatch = 0.05;
 bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double cost1,
                  double noise2, const DetectorOptions& o, int radius, const Detection& det,
                  Detection* out) {
@@ -122,49 +124,79 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
     }
   }
   if (!std::isfinite(cost2) || !(cost2 > 0)) return false;
-  const double f = ((cost1 - cost2) / 5) / (cost2 / (n - 12));
-  if (!(f > o.split_streak_f)) return false;
+  // Each grain as (x, y, A, L, theta, width): the Gaussian pair's, or with flat_grains the pair of
+  // flat streaks started from it where that fits better (a disc pair's flat tops leave the
+  // Gaussian pair above the noise; its widths are then the second moments across).
+  double g[2][6];
+  double s = p[10], width[2] = {p[10], p[10]};
+  for (int half = 0; half < 2; ++half) std::copy(p + 5 * half, p + 5 * half + 5, g[half]);
+  if (o.flat_grains) {
+    double f[14] = {p[0], p[1], p[2], p[3], p[4],     M_PI / 2, p[5],
+                    p[6], p[7], p[8], p[9], M_PI / 2, p[10],    p[11]};
+    const double c = Fit(FlatStreakPairCost(&pixels), data2, 1e-5, 20, f);
+    if (std::isfinite(c) && c < cost2 && f[12] > 0.2) {
+      cost2 = c;
+      s = f[12];
+      for (int half = 0; half < 2; ++half) {
+        const double* h = f + 6 * half;
+        std::copy(h, h + 5, g[half]);
+        const double a = FlatStreakCost::Offset(s, h[5]);
+        width[half] = std::sqrt(s * s + a * a);
+      }
+    }
+  }
+  // Evidence against the noise, not against the pair's own residual: a flat-topped image that
+  // no one-grain model fits exactly is fitted better by two streaks too, by far more than the
+  // noise explains when measured against the pair's residual (an F statistic split 22-25 % of
+  // single disc streaks at a peak SNR of 40). The noise is the pixels' plus the models' own
+  // mismatch: 1 % of the peak for Gaussian images, kFlatMismatch where grains are discs (whose
+  // images the flat streaks only approach: at a peak SNR of 40, single disc streaks gave up to
+  // 115 noise variances of evidence against the raw noise, touching pairs 3 000-6 000).
+  const double noise2_eff =
+      noise2 + (o.flat_grains ? (kFlatMismatch * kFlatMismatch - 1e-4) * q[2] * q[2] : 0.0);
+  if (!(2 * (cost1 - cost2) > o.split_evidence * noise2_eff)) return false;
   // ... and explain the image: a pair that still leaves more than split_streak_chi2 x the noise is
   // not two grains' streaks (a third grain, a wrong start), and its positions are not to be
   // trusted (kept, it raised the rms vz error of a 10 000-frame fine-sand recording from 1.67 to
   // 2.41 % of sd(vz); rejected, 1.62 %).
-  if (!(2 * cost2 <= o.split_streak_chi2 * n * noise2)) return false;
-  const double s = p[10];
-  if (!(s > 0.2 && s < 3 * radius) || !(p[2] > 0) || !(p[7] > 0)) return false;
-  const double reach = 0.5 * std::fabs(q[4]) + 1.5 * s + 1;
+  if (!(2 * cost2 <= o.split_streak_chi2 * n * noise2_eff)) return false;
+  if (!(s > 0.2 && s < 3 * radius) || !(g[0][2] > 0) || !(g[1][2] > 0)) return false;
+  const double wide = std::max(width[0], width[1]);
+  const double reach = 0.5 * std::fabs(q[4]) + 1.5 * wide + 1;
   for (int half = 0; half < 2; ++half) {
-    const double* h = p + 5 * half;
+    const double* h = g[half];
     if (std::hypot(h[0] - q[0], h[1] - q[1]) > reach || std::fabs(h[3]) > 2 * std::fabs(q[4]) + 2) {
       return false;
     }
   }
   // Distinct: axes more than 15 degrees apart (crossing), or a centre off the other's axis.
-  double dth = std::fmod(std::fabs(p[4] - p[9]), M_PI);
+  double dth = std::fmod(std::fabs(g[0][4] - g[1][4]), M_PI);
   dth = std::min(dth, M_PI - dth);
   auto off_axis = [&](const double* a, const double* b) {
     return std::fabs(-(b[0] - a[0]) * std::sin(a[4]) + (b[1] - a[1]) * std::cos(a[4]));
   };
-  if (!(dth > 15 * M_PI / 180 || off_axis(p, p + 5) > 1.5 * s || off_axis(p + 5, p) > 1.5 * s)) {
+  if (!(dth > 15 * M_PI / 180 || off_axis(g[0], g[1]) > 1.5 * s ||
+        off_axis(g[1], g[0]) > 1.5 * s)) {
     return false;
   }
-  const double m1 = p[2] * std::sqrt(2 * M_PI) * s * std::fabs(p[3]);
-  const double m2 = p[7] * std::sqrt(2 * M_PI) * s * std::fabs(p[8]);
+  const double m1 = g[0][2] * std::sqrt(2 * M_PI) * s * std::fabs(g[0][3]);
+  const double m2 = g[1][2] * std::sqrt(2 * M_PI) * s * std::fabs(g[1][3]);
   const double rms = std::sqrt(2 * cost2 / n);
   for (int half = 0; half < 2; ++half) {
-    const double* h = p + 5 * half;
+    const double* h = g[half];
     Detection e = det;
     e.x = h[0];
     e.y = h[1];
     e.amplitude = h[2];
-    e.sigma_fit = s;
-    e.size = s;
+    e.sigma_fit = width[half];
+    e.size = width[half];
     e.streak_length = std::fabs(h[3]);
     double deg = std::fmod(h[4] * 180 / M_PI, 180.0);
     if (deg > 90) deg -= 180;
     if (deg <= -90) deg += 180;
     e.streak_angle = deg;
     const double l2 = e.streak_length * e.streak_length / 12;  // along-axis variance
-    e.ecc = l2 / (l2 + 2 * s * s);
+    e.ecc = l2 / (l2 + 2 * width[half] * width[half]);
     e.mass = half == 0 ? m1 : m2;
     e.raw_mass = det.raw_mass * e.mass / std::max(m1 + m2, 1e-12);
     e.fit_rms = rms;
@@ -239,9 +271,9 @@ core::Status DetectorOptions::Validate() const {
   if (!(min_streak_sigmas >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.min_streak_sigmas must be >= 0");
   }
-  if (!(split_streak_chi2 > 0) || !(split_streak_f >= 0)) {
+  if (!(split_streak_chi2 > 0) || !(split_evidence >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument,
-                      "detect.split_streak_chi2 must be > 0 and detect.split_streak_f >= 0");
+                      "detect.split_streak_chi2 must be > 0 and detect.split_evidence >= 0");
   }
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
@@ -264,9 +296,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       std::max(4, static_cast<int>(std::sqrt(static_cast<double>(smooth.total()) / 16384)));
   double med = 0;
   const double sigma_n = MadNoise(smooth, stride, &sample, &med);
-  if (noise_out) *noise_out = {med, sigma_n};
   // Noise of the unsmoothed image (on the same subsample), for the fits' residuals.
   const double sigma_raw = MadNoise(sub, stride, &sample, nullptr);
+  if (noise_out) *noise_out = {med, sigma_n, sigma_raw};
   // Residual variance per pixel a fit of peak `a` is held to: the raw image's noise, and 1 % of
   // the peak for the model's own mismatch (a camera's spot is not exactly Gaussian).
   auto fit_noise2 = [&](double a) { return sigma_raw * sigma_raw + 1e-4 * a * a; };
@@ -641,13 +673,49 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       // split_streak_chi2 x fit_noise2, or its fit failed (two ridges side
       // by side, with a valley along the moments' axis; then compared with no grain at all).
       const double floor2 = fit_noise2(sane ? q[2] : std::max(peak, 1e-6));
-      const bool bad_fit = !sane || 2 * final_cost > o.split_streak_chi2 * used * floor2;
+      // Poor beyond the noise: chi^2 above its mean n by 5 of its sd sqrt(2 n), or above
+      // split_streak_chi2 x n (dim images of two grains are not fitted poorly by much more than
+      // the noise, bright ones by far more).
+      auto poor_fit = [&](double cost, double noise2) {
+        return 2 * cost >
+               std::min(o.split_streak_chi2 * used, used + 5 * std::sqrt(2.0 * used)) * noise2;
+      };
+      bool bad_fit = !sane || poor_fit(final_cost, floor2);
+      // The best one-grain model: where the Gaussian streak fits badly, a flat-topped streak
+      // (a disc's image swept along its path, FlatStreakCost) is fitted too, and kept as the
+      // detection where it fits better (its width the second moment across, sqrt(s^2 + a^2)).
+      double cost_one = sane ? final_cost : 0.5 * data2;
+      double q_one[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+      if (sane) std::copy(q, q + 7, q_one);
+      if (bad_fit && o.flat_grains && used > 8) {
+        double f[8] = {q_one[0], q_one[1], q_one[2], q_one[3],
+                       q_one[4], q_one[5], q_one[6], M_PI / 2};
+        const double cost_flat = Fit(FlatStreakCost(&pixels), data2, 1e-5, 30, f);
+        const bool flat_sane = std::isfinite(cost_flat) && cost_flat < cost_one &&
+                               std::hypot(f[0] - x, f[1] - y) < 0.5 * len + 1.5 && f[2] > 0 &&
+                               f[3] > 0.2 && f[3] < 3 * radius &&
+                               std::fabs(f[4]) < 2 * len + 2 * half;
+        if (flat_sane) {
+          cost_one = cost_flat;
+          std::copy(f, f + 7, q_one);
+          const double a = FlatStreakCost::Offset(f[3], f[7]);
+          x = f[0];
+          y = f[1];
+          det.amplitude = f[2];
+          det.sigma_fit = std::sqrt(f[3] * f[3] + a * a);
+          det.streak_length = std::fabs(f[4]);
+          double deg = std::fmod(f[5] * 180 / M_PI, 180.0);
+          if (deg > 90) deg -= 180;
+          if (deg <= -90) deg += 180;
+          det.streak_angle = deg;
+          det.fit_rms = std::sqrt(2 * cost_flat / std::max(used, 1));
+          bad_fit = poor_fit(cost_flat, fit_noise2(f[2]));
+        }
+      }
       if (poor && bad_fit) *poor = true;
-      if (o.split_streak_f > 0 && used > 24 && bad_fit) {
-        const double q_moments[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+      if (o.split_evidence > 0 && used > 24 && bad_fit) {
         Detection pair[2];
-        if (SplitStreak(pixels, sane ? q : q_moments, sane ? final_cost : 0.5 * data2, floor2, o,
-                        radius, det, pair)) {
+        if (SplitStreak(pixels, q_one, cost_one, floor2, o, radius, det, pair)) {
           int kept_pair = 0;
           bool owned = true;  // both centres on this candidate's pixels, not a neighbour's
           for (Detection& e : pair) {
@@ -706,7 +774,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
                             std::fabs(-dx * st + dy * ct) > 1.5 * d.sigma_fit);
       }
     }
-    if (((poor && round) || beside) && count[k] <= 1 && o.split_streak_f > 0 && o.streaks) {
+    if (((poor && round) || beside) && count[k] <= 1 && o.split_evidence > 0 && o.streaks) {
       std::array<Detection, 2> pair;
       if (refine(static_cast<int>(k), pair.data(), false, true, nullptr) == 2) {
         refined[k] = pair;

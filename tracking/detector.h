@@ -64,14 +64,25 @@ struct DetectorOptions {
   bool streaks = true;
   // Two grains' streaks fitted as one (side by side or crossing): where the streak fit leaves
   // more than split_streak_chi2 x the noise variance per pixel (the raw image's noise plus 1 %
-  // of the peak for the model's own mismatch), or a round fit is poor, a fit of two streaks
-  // with a shared width is tried. It is kept when it lowers the residual significantly (F
-  // statistic of its 5 extra parameters above split_streak_f), leaves at most split_streak_chi2
-  // x the noise itself, and the two streaks are distinct (not one streak cut in two: axes more
-  // than 15 degrees apart or a centre more than 1.5 widths off the other's axis).
-  // split_streak_f 0: never.
+  // of the peak for the model's own mismatch), or a round fit is poor, and with flat_grains, one
+  // grain's flat-topped streak (a disc swept along its path; tracking/spot_models.h
+  // FlatStreakCost) is fitted too and kept where it fits better; where no one-grain model
+  // explains the image, a fit of two
+  // streaks with a shared width is tried. It is kept only on evidence: when it lowers the
+  // residual by more than split_evidence x the noise variance (the log-likelihood ratio 2 ln L2 /
+  // L1 against the pixel noise; the pair has 4 parameters more than the flat streak, so under
+  // one grain the ratio is about chi^2 with 4 degrees of freedom), leaves at most
+  // split_streak_chi2 x the noise itself, and the two streaks are distinct (not one streak cut
+  // in two: axes more than 15 degrees apart or a centre more than 1.5 widths off the other's
+  // axis). split_evidence 0: never split.
   double split_streak_chi2 = 1.5;
-  double split_streak_f = 20;
+  double split_evidence = 30;
+  // Grains large enough to be imaged as blurred discs (flat-topped), not as Gaussian spots: the
+  // flat streak is then a one-grain model above. Without it, two Gaussian streaks closer than
+  // two widths (no valley between them) are split; with it, they are one flat-topped grain, as
+  // single discs' streaks are (`splash track` decides from the first frames,
+  // TrackOptions::flat_grains).
+  bool flat_grains = false;
   double min_mass = 0;       // filters: mass in full-scale units (splash track converts counts)
   double max_size_px = 6.0;  // of Detection::size (the per-axis width, not the table's Rg)
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)
@@ -102,6 +113,7 @@ struct Detection {
 
 struct FrameNoise {
   double median = 0, sigma = 0;  // of the smoothed background-subtracted image
+  double raw_sigma = 0;          // of the background-subtracted image itself
 };
 
 // `frame` and `background` are CV_32F of the same size.

@@ -40,7 +40,7 @@ const Frame& F() {
 void BM_DetectGrains1Mpx(benchmark::State& state) {
   DetectorOptions o;
   o.spot_sigma_px = 1.3;
-  if (state.range(0) == 0) o.split_streak_f = 0;
+  if (state.range(0) == 0) o.split_evidence = 0;
   size_t n = 0;
   for (auto _ : state) n = DetectGrains(F().image, F().background, 0, o).size();
   state.counters["detections"] = static_cast<double>(n);

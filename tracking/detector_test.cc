@@ -189,7 +189,7 @@ PairResult RunStreakPairs(double gap_px, double cross_deg, bool split, uint64_t 
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions d;
   d.spot_sigma_px = 1.3;
-  if (!split) d.split_streak_f = 0;
+  if (!split) d.split_evidence = 0;
   PairResult res;
   for (int f = 0; f < 4; ++f) {
     std::vector<Grain> grains;
@@ -379,7 +379,7 @@ TEST(DetectorTest, TouchingGrainsAreSplit) {
     DetectorOptions o;
     o.spot_sigma_px = sig;
     o.split_saddle = split;
-    o.split_streak_f = split > 0 ? o.split_streak_f : 0;  // no split of any kind
+    o.split_evidence = split > 0 ? o.split_evidence : 0;  // no split of any kind
     double best = 1e9;
     for (const Detection& d : DetectGrains(img, bg, 0, o)) {
       best = std::min(best, std::hypot(d.x - sx[1], d.y - sy[1]));
@@ -680,7 +680,7 @@ TEST(DetectorTest, ElongationBeyondNoiseDecidesStreaks) {
   o.spot_sigma_px = 1.3;
   o.streak_ecc = 0.05;
   o.min_streak_sigmas = 0.5;
-  o.split_streak_f = 0;
+  o.split_evidence = 0;
   auto count_streaks = [&](const DetectorOptions& opt) {
     int n = 0;
     for (const Detection& d : DetectGrains(f, bg, 0, opt)) n += d.streak_length > 0;
@@ -754,6 +754,117 @@ TEST(DetectorTest, TableUsesTrackpysConventions) {
   }
   EXPECT_GT(dets[0].ep, 0);
   EXPECT_NEAR(dets[0].ep * dets[0].mass / std::sqrt(sx2), 0.004, 0.0006);  // the noise
+}
+
+// Grains imaged as blurred discs (optics.grain_image = "disc", 10 px across, PSF 0.8 px; not
+// the detector's Gaussian model), their streaks 1-30 px long at random angles, 16 per frame on a
+// 100 px grid, 8 frames: alone (`gap_d` 0) or beside a second grain whose centre lies `gap_d`
+// diameters away across the streak (1: the images touch), with a length within 20 % and a
+// centre up to 1 px along. Per grain (or pair): whether two or more detections lie on its
+// image (within 6 px of its segments), and whether every grain has a detection within 1.5 px.
+struct DiscSplitResult {
+  int cases = 0, several = 0, all_found = 0;
+};
+DiscSplitResult RunDiscStreaks(double gap_d, double snr, double spot_sigma, bool flat,
+                               uint64_t seed) {
+  SceneOptions o = SpotScene(snr, true);
+  o.sand.drag = false;
+  o.sand.g = 1e-9;
+  o.camera.exposure_s = 400e-6;
+  o.camera.pixel_size_m = 40e-6;
+  o.optics.grain_image = "disc";
+  o.optics.psf_sigma_px = 0.8;
+  o.seed = seed;
+  Renderer r(o);
+  FlightModel m(o);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  DetectorOptions d;
+  d.spot_sigma_px = spot_sigma;
+  d.max_size_px = 20;
+  d.flat_grains = flat;
+  constexpr double kDiameterPx = 10;
+  const int per = gap_d > 0 ? 2 : 1;
+  DiscSplitResult res;
+  for (int f = 0; f < 8; ++f) {
+    std::vector<Grain> grains;
+    std::vector<std::array<double, 4>> truth;
+    for (int k = 0; k < 16; ++k) {
+      const double x = 50 + 100 * (k % 4) + u(rng), y = 50 + 100 * (k / 4) + u(rng);
+      const double len = 1 + 29 * u(rng), ang = -90 + 180 * u(rng), a = ang * M_PI / 180;
+      truth.push_back({x, y, len, ang});
+      if (per == 2) {
+        const double along = 2 * (u(rng) - 0.5);
+        truth.push_back({x - gap_d * kDiameterPx * std::sin(a) + along * std::cos(a),
+                         y + gap_d * kDiameterPx * std::cos(a) + along * std::sin(a),
+                         std::max(1.0, len * (0.8 + 0.4 * u(rng))), ang});
+      }
+    }
+    for (const auto& [x, y, len, ang] : truth) {
+      grains.push_back(StreakGrain(o, x, y, len, ang));
+      grains.back().d_p = kDiameterPx * o.camera.pixel_size_m;
+    }
+    cv::Mat frame;
+    r.Finish(r.RenderSignal(grains, m), f).convertTo(frame, CV_32F, 1.0 / 255);
+    const auto dets = DetectGrains(frame, r.background(), f, d);
+    for (size_t k = 0; k < truth.size(); k += per) {
+      ++res.cases;
+      int on = 0, found = 0;
+      for (const Detection& det : dets) {
+        bool near = false;
+        for (int j = 0; j < per; ++j) {
+          const auto& [x, y, len, ang] = truth[k + j];
+          const double a = ang * M_PI / 180, dx = det.x - x, dy = det.y - y;
+          const double l = std::clamp(dx * std::cos(a) + dy * std::sin(a), -0.5 * len, 0.5 * len);
+          near = near || std::hypot(dx - l * std::cos(a), dy - l * std::sin(a)) < 6;
+        }
+        on += near;
+      }
+      for (int j = 0; j < per; ++j) {
+        const auto& [x, y, len, ang] = truth[k + j];
+        found += std::any_of(dets.begin(), dets.end(), [&](const Detection& det) {
+          return std::hypot(det.x - x, det.y - y) < 1.5;
+        });
+      }
+      res.several += on >= 2;
+      res.all_found += found == per;
+    }
+  }
+  return res;
+}
+
+// One grain's flat-topped streak is one detection (issue 23: fewer than 1 % split) at peak SNRs
+// of 8-40 and both spot sizes `splash track` may work with on discs (2.7 px, their rms radius,
+// and 3.5 px, the Gaussian fit's width): 0-0.8 % measured. Without the flat one-grain model the
+// evidence test, held to a Gaussian's mismatch, splits 20-30 % of them at SNR 40.
+TEST(DetectorTest, OneDiscsStreakIsNotSplit) {
+  for (double sigma : {2.7, 3.5}) {
+    for (double snr : {8.0, 15.0, 40.0}) {
+      const DiscSplitResult one = RunDiscStreaks(0, snr, sigma, true, 31);
+      std::printf("one disc, spot sigma %.1f px, SNR %.0f: %d of %d split\n", sigma, snr,
+                  one.several, one.cases);
+      EXPECT_LE(one.several, 0.01 * one.cases) << sigma << " " << snr;
+      EXPECT_GE(one.all_found, 0.97 * one.cases) << sigma << " " << snr;
+    }
+    const DiscSplitResult gaussian = RunDiscStreaks(0, 40, sigma, false, 31);
+    std::printf("one disc, spot sigma %.1f px, SNR 40, Gaussian model only: %d of %d split\n",
+                sigma, gaussian.several, gaussian.cases);
+    EXPECT_GE(gaussian.several, 0.1 * gaussian.cases) << sigma;
+  }
+}
+
+// Two discs' streaks whose images touch (centres one diameter apart across the motion) are two
+// detections (issue 23: at least 90 % split): with the measured spot size 2.7 px, 100 % at peak
+// SNR 8-40, both centres within 1.5 px for 80-88 %. (With 3.5 px, 72-86 % split; at 0.75
+// diameters, images overlapping, 26-75 %.)
+TEST(DetectorTest, TouchingDiscsStreaksAreSplit) {
+  for (double snr : {8.0, 15.0, 40.0}) {
+    const DiscSplitResult two = RunDiscStreaks(1.0, snr, 2.7, true, 31);
+    std::printf("touching discs, SNR %.0f: %d of %d pairs split, both found in %d\n", snr,
+                two.several, two.cases, two.all_found);
+    EXPECT_GE(two.several, 0.95 * two.cases) << snr;
+    EXPECT_GE(two.all_found, 0.75 * two.cases) << snr;
+  }
 }
 
 }  // namespace

@@ -263,4 +263,107 @@ struct GaussianStreakPairCost {
   }
 };
 
+// One grain's flat-topped streak (a disc's image swept along a segment, or a large grain's
+// round image): two Gaussian streaks of width s, amplitude A/2, one length L and angle theta,
+// side by side at +-a across the axis from (x0, y0), with a = s (1 - cos t) / 2 in [0, s]: the
+// sum never dips between them (an image of one convex grain has no valley), and a = 0 is the
+// Gaussian streak of peak A. Parameters p = (x0, y0, A, s, L, theta, b, t); analytic Jacobian,
+// column-major. The detector's one-grain alternative to two grains' streaks
+// (DetectorOptions::split_evidence).
+struct FlatStreakCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 8 };
+  explicit FlatStreakCost(const std::vector<StreakPixel>* pixels) : px(pixels) {}
+  const std::vector<StreakPixel>* px;
+  int NumResiduals() const { return static_cast<int>(px->size()); }
+  static double Offset(double s, double t) { return 0.5 * s * (1 - std::cos(t)); }
+  // The two halves share the pixel's offset l along the axis, so the along-axis erf factor (and
+  // its derivatives) is computed once; only the across Gaussians differ.
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
+    const StreakShape sh(p[3], p[5]);
+    const double s = sh.s, ct = sh.ct, st = sh.st, amp = 0.5 * p[2], len = p[4];
+    const double a = Offset(s, p[7]);
+    const double da_ds = 0.5 * (1 - std::cos(p[7])), da_dt = 0.5 * s * std::sin(p[7]);
+    const int n = NumResiduals();
+    for (int i = 0; i < n; ++i) {
+      const StreakPixel& e = (*px)[i];
+      const double dx = e.x - p[0], dy = e.y - p[1];
+      const double l = dx * ct + dy * st, q = -dx * st + dy * ct;
+      const double u1 = q - a, u2 = q + a;
+      const double g1 = std::exp(-u1 * u1 * sh.inv2s2), g2 = std::exp(-u2 * u2 * sh.inv2s2);
+      const double gg = g1 + g2;
+      const double ap = (l + 0.5 * len) * sh.isq2s, am = (l - 0.5 * len) * sh.isq2s;
+      double ep, em;
+      const double hh = 0.5 * (ErfWithGaussian(ap, &ep) - ErfWithGaussian(am, &em));
+      residuals[i] = amp * gg * hh + p[6] - e.v;
+      if (jacobian) {
+        const double dh_dl = sh.k * (ep - em), dh_dlen = 0.5 * sh.k * (ep + em);
+        const double dh_ds = -(ap * ep - am * em) / (std::sqrt(M_PI) * s);
+        const double g_q = -(u1 * g1 + u2 * g2) * sh.is2;  // d gg / dq
+        const double g_a = (u1 * g1 - u2 * g2) * sh.is2;   // d gg / da
+        const double g_s = (u1 * u1 * g1 + u2 * u2 * g2) * sh.is2 / s;
+        jacobian[0 * n + i] = amp * (g_q * st * hh - gg * dh_dl * ct);
+        jacobian[1 * n + i] = amp * (-g_q * ct * hh - gg * dh_dl * st);
+        jacobian[2 * n + i] = 0.5 * gg * hh;
+        jacobian[3 * n + i] = amp * (g_s * hh + gg * dh_ds + g_a * hh * da_ds);
+        jacobian[4 * n + i] = amp * gg * dh_dlen;
+        jacobian[5 * n + i] = amp * (-g_q * l * hh + gg * dh_dl * q);
+        jacobian[6 * n + i] = 1;
+        jacobian[7 * n + i] = amp * g_a * hh * da_dt;
+      }
+    }
+    return true;
+  }
+};
+
+// Two grains' flat-topped streaks (FlatStreakCost each) of one width s over a common background:
+// p = (x1, y1, A1, L1, theta1, t1, x2, y2, A2, L2, theta2, t2, s, b). Analytic Jacobian,
+// column-major. The two-grain model where grains are imaged as discs.
+struct FlatStreakPairCost {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 14 };
+  explicit FlatStreakPairCost(const std::vector<StreakPixel>* pixels) : px(pixels), one(pixels) {}
+  const std::vector<StreakPixel>* px;
+  FlatStreakCost one;
+  int NumResiduals() const { return static_cast<int>(px->size()); }
+  // The FlatStreakCost parameters (x0, y0, A, s, L, theta, b, t) of streak k (0 or 1); the
+  // background goes with the first.
+  static void Single(const double* p, int k, double* q) {
+    const double* h = p + 6 * k;
+    const double v[8] = {h[0], h[1], h[2], p[12], h[3], h[4], k == 0 ? p[13] : 0.0, h[5]};
+    std::copy(v, v + 8, q);
+  }
+  bool operator()(const double* p, double* residuals, double* jacobian) const {
+    const int n = NumResiduals();
+    thread_local std::vector<double> r2, j1, j2;
+    r2.resize(n);
+    if (jacobian) {
+      j1.resize(8 * static_cast<size_t>(n));
+      j2.resize(8 * static_cast<size_t>(n));
+    }
+    double q1[8], q2[8];
+    Single(p, 0, q1);
+    Single(p, 1, q2);
+    one(q1, residuals, jacobian ? j1.data() : nullptr);  // m1 + b - v
+    one(q2, r2.data(), jacobian ? j2.data() : nullptr);  // m2 - v
+    for (int i = 0; i < n; ++i) residuals[i] += r2[i] + (*px)[i].v;
+    if (jacobian) {
+      // FlatStreakCost columns (x0, y0, A, s, L, theta, b, t) -> this cost's columns.
+      const int col[8] = {0, 1, 2, 12, 3, 4, 13, 5};
+      for (int k = 0; k < 2; ++k) {
+        const std::vector<double>& j = k == 0 ? j1 : j2;
+        for (int c = 0; c < 8; ++c) {
+          if (c == 3 || c == 6) continue;
+          std::copy(j.begin() + c * n, j.begin() + (c + 1) * n, jacobian + (col[c] + 6 * k) * n);
+        }
+      }
+      for (int i = 0; i < n; ++i) {
+        jacobian[12 * n + i] = j1[3 * n + i] + j2[3 * n + i];
+        jacobian[13 * n + i] = 1;
+      }
+    }
+    return true;
+  }
+};
+
 }  // namespace splash::tracking

@@ -107,6 +107,76 @@ TEST(SpotModelsTest, StreakPairIsTwoStreaksAndItsJacobianIsTheDerivative) {
   EXPECT_LT(worst, 1e-12);
 }
 
+// The flat streak is the pair of half-amplitude streaks at +-a = +-s (1 - cos t)/2 across its
+// axis, a = 0 is the Gaussian streak, it never dips between its halves, and its Jacobian is the
+// derivative.
+TEST(SpotModelsTest, FlatStreakIsTwoHalfStreaksWithoutAValley) {
+  const std::vector<StreakPixel> px = Pixels(31, 31, 0.1);
+  for (double theta : {0.0, 0.52, -1.3, 2.9}) {
+    for (double t : {0.4, 1.6, 2.8}) {
+      ExpectJacobianMatchesDifferences(FlatStreakCost(&px),
+                                       {15.4, 14.7, 0.5, 1.6, 11.0, theta, 0.01, t}, 1e-7);
+    }
+  }
+  const double s = 1.6, theta = 0.52, t = 1.9, a = FlatStreakCost::Offset(s, t);
+  EXPECT_NEAR(a, 0.5 * s * (1 - std::cos(t)), 1e-15);
+  const double flat[8] = {15.4, 14.7, 0.5, s, 11.0, theta, 0.01, t};
+  const double pair[12] = {15.4 - a * std::sin(theta),
+                           14.7 + a * std::cos(theta),
+                           0.25,
+                           11.0,
+                           theta,
+                           15.4 + a * std::sin(theta),
+                           14.7 - a * std::cos(theta),
+                           0.25,
+                           11.0,
+                           theta,
+                           s,
+                           0.01};
+  std::vector<double> r(px.size()), r2(px.size());
+  ASSERT_TRUE(FlatStreakCost(&px)(flat, r.data(), nullptr));
+  ASSERT_TRUE(GaussianStreakPairCost(&px)(pair, r2.data(), nullptr));
+  double worst = 0;
+  for (size_t i = 0; i < px.size(); ++i) worst = std::max(worst, std::fabs(r[i] - r2[i]));
+  EXPECT_LT(worst, 1e-12);
+  // t = 0: the Gaussian streak of peak A.
+  const double zero[8] = {15.4, 14.7, 0.5, s, 11.0, theta, 0.01, 0.0};
+  const double single[7] = {15.4, 14.7, 0.5, s, 11.0, theta, 0.01};
+  ASSERT_TRUE(FlatStreakCost(&px)(zero, r.data(), nullptr));
+  ASSERT_TRUE(GaussianStreakCost(&px)(single, r2.data(), nullptr));
+  worst = 0;
+  for (size_t i = 0; i < px.size(); ++i) worst = std::max(worst, std::fabs(r[i] - r2[i]));
+  EXPECT_LT(worst, 1e-12);
+  // No valley across the middle of the streak, even at the widest offset (t = pi: a = s): the
+  // profile falls monotonically from the axis.
+  const double widest[8] = {15.0, 15.0, 1.0, s, 11.0, 0.0, 0.0, M_PI};
+  std::vector<StreakPixel> across;
+  for (int k = 0; k <= 60; ++k) across.push_back({15.0, 15.0 + 0.1 * k, 0.0});
+  std::vector<double> v(across.size());
+  ASSERT_TRUE(FlatStreakCost(&across)(widest, v.data(), nullptr));
+  for (size_t k = 1; k < v.size(); ++k) EXPECT_LE(v[k], v[k - 1] + 1e-15) << k;
+}
+
+// The flat pair is the sum of two flat streaks of one width over one background, and its
+// Jacobian is the derivative.
+TEST(SpotModelsTest, FlatStreakPairIsTwoFlatStreaks) {
+  const std::vector<StreakPixel> px = Pixels(31, 31, 0.1);
+  const std::vector<double> p = {12.2, 14.1, 0.5, 9.0, -0.1, 1.1, 19.6,
+                                 17.3, 0.8,  6.5, 0.3, 2.2,  1.4, 0.02};
+  ExpectJacobianMatchesDifferences(FlatStreakPairCost(&px), p, 1e-7);
+  std::vector<double> r(px.size()), r1(px.size()), r2(px.size());
+  const double one[8] = {p[0], p[1], p[2], p[12], p[3], p[4], p[13], p[5]};
+  const double two[8] = {p[6], p[7], p[8], p[12], p[9], p[10], 0.0, p[11]};
+  ASSERT_TRUE(FlatStreakPairCost(&px)(p.data(), r.data(), nullptr));
+  ASSERT_TRUE(FlatStreakCost(&px)(one, r1.data(), nullptr));
+  ASSERT_TRUE(FlatStreakCost(&px)(two, r2.data(), nullptr));
+  double worst = 0;
+  for (size_t i = 0; i < px.size(); ++i) {
+    worst = std::max(worst, std::fabs(r[i] - (r1[i] + r2[i] + px[i].v)));
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
 // The streak model against its definition: a spot integrated along the segment (numerically,
 // 4000 points), and its long-streak peak A + b at the centre.
 TEST(SpotModelsTest, StreakIsTheIntegratedSpot) {

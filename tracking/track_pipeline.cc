@@ -136,6 +136,11 @@ core::Status TrackOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "detect.streaks must be \"auto\", \"on\" or \"off\", got \"{}\"", streaks);
   }
+  if (grain_image != "auto" && grain_image != "gaussian" && grain_image != "flat") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.grain_image must be \"auto\", \"gaussian\" or \"flat\", got \"{}\"",
+                      grain_image);
+  }
   if (bandpass_px < 0) {
     return core::Fail(ErrorCode::kInvalidArgument, "background.bandpass_px must be >= 0");
   }
@@ -210,6 +215,7 @@ std::string TrackSummary::ToJson() const {
   j["bed_line"] = {{"row_px", bed_row_px}, {"tilt", bed_tilt}, {"estimated", bed_estimated}};
   j["spot_sigma_px"] = {{"value", spot_sigma_px}, {"estimated", spot_sigma_estimated}};
   j["streaks"]["streak_ecc"] = streak_ecc;
+  j["grain_image"] = {{"model", flat_grains ? "flat" : "gaussian"}, {"reason", grain_image_reason}};
   j["streaks"]["fraction_of_strong_detections"] =
       streak_fraction >= 0 ? nlohmann::json(streak_fraction) : nlohmann::json(nullptr);
   j["seconds"] = {{"read", seconds_read},
@@ -384,12 +390,15 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
   loose.min_mass = options.detect.min_mass / std::max(full_scale, 1e-300);  // given in counts
-  // In pixel mode the measurement needs widths and elongations, not two grains' streaks (whose
-  // pair fits, tried on every poorly fitting round image, made it 6x slower on round tracers);
-  // a calibrated recording is measured as it is tracked.
-  if (!calibrated) loose.split_streak_f = 0;
-  // With the spot size given, whether the images are streaks is told by their moments alone.
-  if (!measure_size) loose.gaussian_fit = false;
+  // The measurement needs widths and elongations of single images, not two grains' streaks
+  // (whose pair fits, tried on every poorly fitting round image, made it 6x slower on round
+  // tracers, and which cut flat-topped images of one grain in two before it is known whether
+  // the grains are flat-topped).
+  loose.split_evidence = 0;
+  // With the spot size given, whether the images are streaks is told by their moments alone
+  // (and the spot fits are needed only to tell flat-topped images).
+  if (!measure_size && options.grain_image != "auto") loose.gaussian_fit = false;
+  loose.flat_grains = false;
   if (options.streaks == "off") loose.streaks = false;
   FrameBackground background(mode, options.background_window, options.background_window,
                              BandpassHalfWidth(options, loose.spot_sigma_px));
@@ -399,7 +408,7 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   std::vector<double> sigmas, signals, noises;
   // Streaks as the run measures them set streak_ecc; those elongated beyond noise in the round
   // window (a round tracer's noisy moments are not a streak) decide whether there are streaks.
-  long n_strong = 0, n_streaks = 0, n_streaks_beyond_noise = 0;
+  long n_strong = 0, n_streaks = 0, n_streaks_beyond_noise = 0, n_round = 0, n_poor_round = 0;
   const int start = std::max(0, static_cast<int>(kept.size()) - frames);
   double polarity = 0;
   for (int k = start; k < static_cast<int>(kept.size()); ++k) {
@@ -415,6 +424,12 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
             d.streak_length > 0 && d.ecc_sigmas > TrackOptions::kStreakNoiseSigmas;
         const bool described = d.ecc < 0.1 || d.streak_length > 0;  // a round spot or a streak
         if (described) sigmas.push_back(d.sigma_fit);
+        if (loose.gaussian_fit && d.ecc < 0.1 && d.streak_length == 0 && d.fit_rms > 0) {
+          ++n_round;  // as the detector judges a poor fit (DetectorOptions::split_streak_chi2)
+          const double floor2 =
+              noise.raw_sigma * noise.raw_sigma + 1e-4 * d.amplitude * d.amplitude;
+          n_poor_round += d.fit_rms * d.fit_rms > loose.split_streak_chi2 * floor2;
+        }
       }
     }
     noises.push_back(noise.sigma);
@@ -437,6 +452,8 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   out.elongated_fraction =
       n_strong > 0 ? static_cast<double>(n_streaks_beyond_noise) / n_strong : 0.0;
   out.streaks = out.elongated_fraction >= TrackOptions::kStreakyFraction;
+  if (n_round > 0) out.poor_round_fraction = static_cast<double>(n_poor_round) / n_round;
+  out.flat = n_round >= kFlatMinimum && out.poor_round_fraction > kFlatFraction;
   out.streak_ecc = out.streak_fraction >= TrackOptions::kStreakyFraction ? TrackOptions::kStreakyEcc
                                                                          : TrackOptions::kRoundEcc;
   std::vector<double> strong;
@@ -496,11 +513,14 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   DetectorOptions detect = options.detect;
   detect.streaks = options.streaks != "off";
   summary.streaks_reason = options.streaks == "auto" ? "" : "given";
+  detect.flat_grains = options.grain_image == "flat";
+  summary.grain_image_reason = options.grain_image == "auto" ? "" : "given";
   // Frames read ahead for the measurement below; the main loop takes them before reading on.
   std::vector<cv::Mat> first_frames;
   std::vector<int> first_indices;
   const bool measure = detect.spot_sigma_px == 0 || detect.streak_ecc < 0 ||
-                       options.streaks == "auto" || !options.input.dark_particles;
+                       options.streaks == "auto" || options.grain_image == "auto" ||
+                       !options.input.dark_particles;
   if (measure) {  // from the first frames
     const int ahead = bg_mode == BackgroundMode::kMedian ? options.background_window : 0;
     if (show_progress) {
@@ -520,6 +540,16 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       summary.spot_sigma_estimated = true;
     }
     if (detect.streak_ecc < 0) detect.streak_ecc = suggestion.streak_ecc;
+    if (options.grain_image == "auto") {
+      detect.flat_grains = suggestion.flat;
+      summary.grain_image_reason =
+          suggestion.poor_round_fraction < 0
+              ? "no round detection in the first frames was fitted"
+              : fmt::format(
+                    "{:.1f} % of the strong round detections in the first frames fit a Gaussian "
+                    "spot poorly (flat-topped images need {:.0f} % of at least {})",
+                    100 * suggestion.poor_round_fraction, 100 * kFlatFraction, kFlatMinimum);
+    }
     summary.streak_fraction = suggestion.streak_fraction;
     summary.polarity = suggestion.polarity;
     // In pixel mode the first frames decide; with a calibration the exposure does (below).
@@ -569,6 +599,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   }
 
   summary.streaks = detect.streaks;
+  summary.flat_grains = detect.flat_grains;
   summary.spot_sigma_px = detect.spot_sigma_px;
   summary.streak_ecc = detect.streak_ecc;
   // Pixel mode: `cal` stays default-constructed (pixel size and frame rate 0) and is never used

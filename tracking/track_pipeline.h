@@ -55,6 +55,11 @@ struct TrackOptions {
   // detections are streaks elongated beyond kStreakNoiseSigmas x the noise's rms eccentricity,
   // Detection::ecc_sigmas); "on", "off" (DetectorOptions::streaks).
   std::string streaks = "auto";
+  // The one-grain image model beside the Gaussian (DetectorOptions::flat_grains): "auto": flat
+  // where most of the strong round detections of the first frames fit a Gaussian spot poorly
+  // (residual above split_streak_chi2 x the noise: grains imaged as discs), else Gaussian;
+  // "gaussian", "flat".
+  std::string grain_image = "auto";
   // Region of interest: detections whose centre lies outside "x0,y0,x1,y1" (px, inclusive; an
   // x1 or y1 < 0 reaches the frame's edge) are dropped before linking. "": the whole frame.
   std::string roi;
@@ -120,6 +125,8 @@ struct TrackSummary {
   std::string background, motion;  // as used (resolved from "auto")
   bool streaks = true;             // streak fits on
   std::string streaks_reason;      // why (auto) or "given"
+  bool flat_grains = false;        // one grain's image may be flat-topped (grain_image)
+  std::string grain_image_reason;  // why (auto) or "given"
   double polarity = 0;  // (bright - dark) / (bright + dark) outliers of the first frames, [-1, 1]
   std::vector<std::string> calibration_defaults;  // CameraCalibration::defaulted
   int frames = 0, skipped_frames = 0;
@@ -164,6 +171,11 @@ struct DetectorSuggestion {
   // kStreakNoiseSigmas x the noise's (Detection::ecc_sigmas).
   double elongated_fraction = 0;
   bool streaks = true;  // elongated_fraction >= kStreakyFraction (decides in pixel mode)
+  // Of the strong round detections (eccentricity < 0.1, no streak): those whose Gaussian spot
+  // fit leaves more than split_streak_chi2 x the noise (flat-topped images of large grains);
+  // -1 where none was fitted. flat: more than kFlatFraction of at least kFlatMinimum of them.
+  double poor_round_fraction = -1;
+  bool flat = false;
   // (bright - dark) / (bright + dark) pixels beyond 8 noise sd of the smoothed frames as the
   // detector sees them (inverted with dark_particles): near -1 the particles are dark on a
   // bright background (toggle --dark), near +1 bright.
@@ -181,6 +193,8 @@ struct DetectorSuggestion {
 // left out), and a threshold of 0.3 times the signal (in noise sd) of the dimmest
 // third of those, clamped to [5, 10] (5 sd keeps noise maxima to well under one per frame).
 constexpr int kSuggestFrames = 10;
+constexpr double kFlatFraction = 0.5;
+constexpr long kFlatMinimum = 10;
 // ... or, in pixel mode, fewer (at least 2) once this many strong detections, or four times as
 // many of any brightness, are seen (dense recordings).
 constexpr long kSuggestEnoughStrong = 500;

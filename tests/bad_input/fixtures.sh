@@ -29,6 +29,7 @@ for k in pixel_size_m frame_rate_hz exposure_s d_m rho_p rho_f g; do
 done
 sed 's/^exposure_s *=.*/exposure_s = 0.5/' "$cal" > cal_long_exposure.toml
 grep -v '^bed_tilt *=' "$cal" > cal_no_tilt.toml
+printf "[detect]\nsplit_evidence = -1\n" > neg_evidence.toml
 sed 's/^pixel_size_m *=.*/pixel_size_m = -1e-5/' "$cal" > cal_negative_pixel.toml
 sed 's/^rho_p *=.*/rho_p = 1.0/' "$cal" > cal_light_grains.toml
 sed 's/^frame_rate_hz *=.*/frame_rate_hz = "fast"/' "$cal" > cal_wrong_type.toml
