@@ -47,6 +47,11 @@ core::Result<Window> SelectWindow(const core::SamplesFile& in, const GammaOption
   if (o.weighting == Weighting::kMass && mass == nullptr) {
     return Fail(ErrorCode::kData, "mass weighting needs a 'mass' column in the samples table");
   }
+  const core::Column* extra = o.weight_column.empty() ? nullptr : t.Find(o.weight_column);
+  if (!o.weight_column.empty() && extra == nullptr) {
+    return Fail(ErrorCode::kData, "no '{}' column (the weight column) in the samples table",
+                o.weight_column);
+  }
   if (o.noise_correction && sigma == nullptr) {
     return Fail(ErrorCode::kData, "noise correction needs a 'sigma_vz' column");
   }
@@ -55,7 +60,8 @@ core::Result<Window> SelectWindow(const core::SamplesFile& in, const GammaOption
   size_t first_nan_row = SIZE_MAX;
   res->n_rows = t.num_rows();
   for (size_t i = 0; i < t.num_rows(); ++i) {
-    const double weight = o.weighting == Weighting::kMass ? mass->values[i] : 1.0;
+    const double weight = (o.weighting == Weighting::kMass ? mass->values[i] : 1.0) *
+                          (extra ? extra->values[i] : 1.0);
     const double s = sigma ? sigma->values[i] : 0.0;
     if (!std::isfinite(z[i]) || !std::isfinite(vz[i]) || !std::isfinite(weight) ||
         !std::isfinite(particle[i]) || !std::isfinite(frame[i]) ||

@@ -15,10 +15,13 @@ struct GammaOptions {
   double z_lo = 8.0;   // lower window edge, in grain diameters above the bed (open)
   double z_hi = 18.0;  // upper window edge, in grain diameters above the bed (open)
   Weighting weighting = Weighting::kNumber;  // number: experiment; mass: simulation
-  int resamples = 9999;                      // B; never below 1999
-  uint64_t seed = 20150122;                  // documented default seed
-  int threads = 0;                           // OpenMP threads; 0: all cores
-  int block_length = 0;  // frames per time block; 0: Politis-White rule (and >= longest track)
+  // A column of the samples table whose values multiply every sample's weight (finite and > 0;
+  // the selection weights of compare/selection_weights.h). "": none.
+  std::string weight_column;
+  int resamples = 9999;      // B; never below 1999
+  uint64_t seed = 20150122;  // documented default seed
+  int threads = 0;           // OpenMP threads; 0: all cores
+  int block_length = 0;      // frames per time block; 0: Politis-White rule (and >= longest track)
   // Scale of the time-block bootstrap-t interval: the block delta SE times
   // sqrt(max(1, 1 + 2 sum_{k=1..lags} r_k)), r_k the lag-k autocorrelation of the block
   // influence totals in time order. Blocks that share a slow forcing (gusts) are not

@@ -8,6 +8,7 @@
 #include "compare/gamma_estimator.h"
 #include "compare/gamma_report.h"
 #include "compare/profiles.h"
+#include "compare/selection_weights.h"
 #include "core/output_folder.h"
 #include "core/provenance.h"
 #include "core/samples.h"
@@ -84,6 +85,13 @@ class GammaCommand : public Command {
                  "lags of block autocorrelation added to the time-block SE (0: none)");
     binder_->Add("bootstrap.bca", "--bca", &opts_.bca, "also report BCa");
     binder_->Add("bootstrap.threads", "--threads", &opts_.threads, "threads (0: all cores)");
+    binder_->Add("selection.file", "--selection", &selection_,
+                 "selection.h5 of `splash track --selection` for the one input: also report the "
+                 "selection-weighted gamma");
+    binder_->Add("selection.min_probability", "", &selection_opts_.min_probability,
+                 "lowest selection probability a weight is taken from");
+    binder_->Add("selection.injection_draws", "", &selection_opts_.injection_draws,
+                 "redraws of the selection for its own uncertainty");
     binder_->Add("profile.enabled", "", &profiles_enabled_, "compute profiles");
     binder_->Add("profile.bin_width", "--bin-width", &profile_.bin_width, "profile bin width, d");
     binder_->Add("profile.z_max", "--profile-z-max", &profile_.z_max, "top of profiles, d");
@@ -111,6 +119,14 @@ class GammaCommand : public Command {
     profile_.threads = opts_.threads;
     profile_.confidence = opts_.confidence;
     if (auto st = profile_.Validate(); !st) return ReportError(st.error());
+    if (!selection_.empty()) {
+      if (inputs_.size() != 1) {
+        return ReportError({core::ErrorCode::kInvalidArgument,
+                            fmt::format("--selection weighs one recording: give one input, got {}",
+                                        inputs_.size())});
+      }
+      if (auto st = selection_opts_.Validate(); !st) return ReportError(st.error());
+    }
     // The same file twice would be pooled as two independent runs (intervals too narrow).
     for (size_t i = 0; i < inputs_.size(); ++i) {
       for (size_t j = 0; j < i; ++j) {
@@ -157,6 +173,18 @@ class GammaCommand : public Command {
       auto e = Estimate(files.back(), label, path);
       if (!e) return ReportError(e.error().WithContext(path));
       entries.push_back(std::move(*e));
+      if (!selection_.empty()) {
+        auto m = compare::ReadSelectionModel(selection_, opts_.z_lo, opts_.z_hi, selection_opts_);
+        if (!m) return ReportError(m.error());
+        auto wg = compare::EstimateWeightedGamma(files.back(), *m, opts_);
+        if (!wg) return ReportError(wg.error().WithContext(path));
+        compare::GammaEntry we = entries.back();
+        we.label = label + "_weighted";
+        we.source = path + " (weights: " + selection_ + ")";
+        we.result = std::move(wg->result);
+        labels.insert(we.label);
+        entries.push_back(std::move(we));
+      }
     }
     if (files.size() > 1) {
       auto pooled = compare::PoolSamples(files);
@@ -209,6 +237,8 @@ class GammaCommand : public Command {
   std::string output_dir_;
   std::string window_ = "8:18";
   std::string weights_ = "number";
+  std::string selection_;
+  compare::SelectionWeightOptions selection_opts_;
   bool overwrite_ = false;
   bool profiles_enabled_ = true;
   compare::GammaOptions opts_;

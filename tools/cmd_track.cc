@@ -59,6 +59,22 @@ class TrackCommand : public Command {
                  "band-pass box half-width, px (0: the fit window's diameter)");
     binder_->Add("detect.streaks", "--streaks", &o.streaks,
                  "streak fitting: auto (where the first frames show streaks), on, off");
+    binder_->Add("selection.per_frame", "--selection", &o.selection.per_frame,
+                 "measure the run's selection by injecting this many synthetic grains per frame "
+                 "into a second run (selection.h5; 0: off)");
+    binder_->Add("selection.lifetime_frames", "", &o.selection.lifetime_frames,
+                 "frames each injected grain stays in view");
+    binder_->Add("selection.z_min_d", "", &o.selection.z_min_d,
+                 "lowest mid-life height of injected grains, d above the bed line");
+    binder_->Add("selection.z_max_d", "", &o.selection.z_max_d,
+                 "highest mid-life height of injected grains, d above the bed line");
+    binder_->Add("selection.velocity_margin", "", &o.selection.velocity_margin,
+                 "the real samples' velocity box is widened by this fraction");
+    binder_->Add("selection.flux_margin", "", &o.selection.flux_margin,
+                 "the real samples' flux range is widened by this factor either way");
+    binder_->Add("selection.match_px", "", &o.selection.match_px,
+                 "an injected grain-frame is found with a sample this close, px");
+    binder_->Add("selection.seed", "", &o.selection.seed, "seed of the injected grains");
     binder_->Add("detect.grain_image", "--grain-image", &o.grain_image,
                  "one grain's image: gaussian, flat (large grains imaged as discs), auto (flat "
                  "where most strong round images fit a Gaussian poorly)");

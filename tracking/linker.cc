@@ -539,7 +539,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
         ++t.innovations;
       }
       t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length,
-                                dets[j].streak_angle, dets[j].weak});
+                                dets[j].streak_angle, dets[j].weak, dets[j].mass});
       t.last_frame = frame;
       next.push_back(std::move(t));
     } else if (frame - t.last_frame > o_.max_gap) {
@@ -557,7 +557,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     Live t;
     t.track.id = next_id_++;
     t.track.points.push_back({frame, j, dets[j].x, dets[j].y, dets[j].streak_length,
-                              dets[j].streak_angle, dets[j].weak});
+                              dets[j].streak_angle, dets[j].weak, dets[j].mass});
     t.last_frame = frame;
     ++stats_.tracks_started;
     next.push_back(std::move(t));

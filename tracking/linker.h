@@ -118,6 +118,7 @@ struct TrackPoint {
   double streak_length = 0;  // px, the detection's
   double streak_angle = 0;   // degrees, the detection's (image axes: x right, y down)
   bool weak = false;         // the detection's (Detection::weak)
+  double mass = 0;           // the detection's (Detection::mass, full scale)
 };
 
 struct Track {

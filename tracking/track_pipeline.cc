@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
+#include <map>
 #include <optional>
 
 #include "core/atomic_file.h"
@@ -136,6 +137,7 @@ core::Status TrackOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "detect.streaks must be \"auto\", \"on\" or \"off\", got \"{}\"", streaks);
   }
+  SPLASH_RETURN_IF_ERROR(selection.Validate());
   if (grain_image != "auto" && grain_image != "gaussian" && grain_image != "flat") {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "detect.grain_image must be \"auto\", \"gaussian\" or \"flat\", got \"{}\"",
@@ -225,14 +227,19 @@ std::string TrackSummary::ToJson() const {
                   {"link", seconds_link},
                   {"fit_and_write", seconds_fit_write + seconds_write},
                   {"total", seconds_total}};
+  if (selection_injected >= 0) {
+    j["selection"] = {{"injected_grain_frames", selection_injected},
+                      {"in_window", selection_in_window},
+                      {"found_fraction_in_window", selection_found_fraction}};
+  }
   j["warnings"] = warnings;
   return j.dump(2);
 }
 
 const std::vector<std::string>& TrackOutputs() {
   static const std::vector<std::string> kOutputs = {
-      "track.h5",    "summary.json", "detections.csv", "tracks.csv",
-      "samples.csv", "overlay",      "overlay.avi",    "trackpy_comparison.json"};
+      "track.h5", "summary.json", "detections.csv",          "tracks.csv",   "samples.csv",
+      "overlay",  "overlay.avi",  "trackpy_comparison.json", "selection.h5", ".selection-run"};
   return kOutputs;
 }
 
@@ -484,6 +491,77 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
                            source->get()->full_scale(), frames);
 }
 
+namespace {
+// The selection of the run just made (TrackOptions::selection): the same recording with injected
+// grains, tracked with the settings it resolved (spot size, streaks, grain image, bed line, gates,
+// motion model), into output_dir/.selection-run (removed afterwards), scored into selection.h5.
+core::Status MeasureSelection(const std::filesystem::path& input, const CameraCalibration& cal,
+                              const TrackOptions& options, const DetectorOptions& detect,
+                              const LinkerOptions& link, double full_scale,
+                              const std::map<int, std::vector<double>>& window_samples,
+                              const std::filesystem::path& output_dir,
+                              const core::Provenance& provenance, bool show_progress,
+                              TrackSummary* summary) {
+  core::SamplesFile real;
+  real.calibration = cal.ToSamplesCalibration();
+  const char* names[] = {"z", "vx", "vz", "flux"};
+  const int cols[] = {4, 6, 7, 10};
+  for (int k = 0; k < 4; ++k) {
+    auto it = window_samples.find(cols[k]);
+    real.table.AddColumn(names[k], k == 3 ? "counts" : (k == 0 ? "m" : "m/s"),
+                         it == window_samples.end() ? std::vector<double>{} : it->second);
+  }
+  constexpr double kWindowLo = 8, kWindowHi = 18;  // the gamma window (docs/statistics.md)
+  auto box = InjectionBoxOf(real, kWindowLo, kWindowHi, options.selection);
+  if (!box) {
+    return core::Fail(ErrorCode::kData, "{}: selection: {}", input.string(), box.error().message);
+  }
+  TrackOptions o = options;
+  o.selection.per_frame = 0;
+  o.detect = detect;
+  o.streaks = detect.streaks ? "on" : "off";
+  o.grain_image = detect.flat_grains ? "flat" : "gaussian";
+  o.link = link;
+  o.motion = MotionModelName(link.motion);
+  o.write_csv = false;
+  o.overlay_frames = 0;
+  Injector injector(options.selection, *box, cal, detect.spot_sigma_px, detect.flat_grains,
+                    full_scale);
+  o.frame_hook = [&](int index, cv::Mat& frame) { injector.Inject(index, frame); };
+  const std::filesystem::path run_dir = output_dir / ".selection-run";
+  std::error_code ec;
+  std::filesystem::remove_all(run_dir, ec);
+  std::filesystem::create_directories(run_dir, ec);
+  if (ec)
+    return core::Fail(ErrorCode::kIo, "{}: cannot create: {}", run_dir.string(), ec.message());
+  if (show_progress) {
+    spdlog::info("track: measuring the selection: {} injected grains per frame",
+                 options.selection.per_frame);
+  }
+  auto run = RunTracking(input, cal, o, run_dir, provenance, show_progress);
+  if (!run) return tl::unexpected(run.error());
+  auto injected_samples = core::ReadSamples(run_dir / "track.h5");
+  if (!injected_samples) return tl::unexpected(injected_samples.error());
+  std::vector<InjectedPoint>& points = injector.points();
+  MatchInjected(*injected_samples, cal, options.selection.match_px, &points);
+  long in_window = 0, found = 0;
+  for (const InjectedPoint& p : points) {
+    const double zd = p.z / cal.d_m;
+    if (zd > kWindowLo && zd < kWindowHi) {
+      ++in_window;
+      found += p.found;
+    }
+  }
+  SPLASH_RETURN_IF_ERROR(WriteSelectionFile(output_dir / "selection.h5", points, cal, *box,
+                                            options.selection, provenance));
+  std::filesystem::remove_all(run_dir, ec);
+  summary->selection_injected = static_cast<long>(points.size());
+  summary->selection_in_window = in_window;
+  summary->selection_found_fraction = in_window > 0 ? static_cast<double>(found) / in_window : 0;
+  return core::Ok();
+}
+}  // namespace
+
 core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                        const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
@@ -496,6 +574,11 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   if (options.bed_mask_px >= 0 && !calibrated) {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "bed_mask_px (--bed-mask) needs the bed line of a calibration (--calib)");
+  }
+  if (options.selection.per_frame > 0 && !calibrated) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "selection.per_frame (--selection) needs a calibration (--calib): the "
+                      "selection is measured for heights and velocities");
   }
   auto source = FrameSource::Open(input, options.input);
   if (!source) return tl::unexpected(source.error());
@@ -664,14 +747,17 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                                   {"vz", "m/s", false},
                                                   {"sigma_vx", "m/s", false},
                                                   {"sigma_vz", "m/s", false},
+                                                  {"flux", "counts", false},
                                                   {"flags", "1", true}});
     if (!created) return tl::unexpected(created.error());
     sample_table.emplace(std::move(*created));
   }
 
   ToSi si{cal};
+  std::map<int, std::vector<double>> window_samples;  // for the selection's injection box
+  double full_scale = 1;  // of the frames' format (set from the first frame)
   auto flush_tracks = [&](std::vector<Track> tracks) -> core::Status {
-    std::vector<std::vector<double>> tc(13), sc(11);
+    std::vector<std::vector<double>> tc(13), sc(12);
     for (const Track& t : tracks) {
       ++summary.tracks;
       ++summary.length_histogram[LengthBin(t.points.size())];
@@ -708,6 +794,15 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       const bool gives_samples =
           calibrated && static_cast<int>(t.points.size()) >= options.min_track_length;
       if (static_cast<int>(t.points.size()) >= options.min_track_length) ++summary.tracks_kept;
+      // The grain's brightness, a covariate of the selection (tracking/selection.h): the median
+      // of its detections' integrated intensities, in counts.
+      double flux = 0;
+      if (gives_samples) {
+        std::vector<double> m;
+        for (const TrackPoint& p : t.points) m.push_back(p.mass);
+        std::nth_element(m.begin(), m.begin() + m.size() / 2, m.end());
+        flux = m[m.size() / 2] * full_scale;
+      }
       for (size_t k = 0; k < fit.size(); ++k) {
         const FittedPoint& f = fit[k];
         const TrackPoint& p = t.points[k];
@@ -734,7 +829,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
         if (std::fabs(az + g_red) > options.max_accel * g_red) flags |= 1;
         if (f.at_end) flags |= 2;
         if (f.residual_rms > options.max_residual_px) flags |= 4;
-        const double svals[11] = {static_cast<double>(t.id),
+        const double svals[12] = {static_cast<double>(t.id),
                                   static_cast<double>(f.frame),
                                   f.frame / cal.frame_rate_hz,
                                   si.X(f.x),
@@ -744,13 +839,17 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                                   vz,
                                   f.sigma_vx * cal.pixel_size_m * cal.frame_rate_hz,
                                   sv,
+                                  flux,
                                   static_cast<double>(flags)};
         const int from_end = static_cast<int>(std::min(k, fit.size() - 1 - k));
         if ((flags & (1 | 4)) || from_end < options.end_points_dropped) {
           if (flags & (1 | 4)) ++summary.flagged;
           continue;  // implausible accelerations, bad fits and end points stay in /tracks only
         }
-        for (int c = 0; c < 11; ++c) sc[c].push_back(svals[c]);
+        for (int c = 0; c < 12; ++c) sc[c].push_back(svals[c]);
+        if (options.selection.per_frame > 0) {
+          for (int c : {4, 6, 7, 10}) window_samples[c].push_back(svals[c]);  // z vx vz flux
+        }
         sigma_vz.push_back(sv);
         ++summary.samples;
       }
@@ -790,7 +889,6 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     video.write(o8);
     return core::Ok();
   };
-  double full_scale = 1;
   int roi_x0, roi_y0, roi_x1, roi_y1;
   SPLASH_RETURN_IF_ERROR(ParseRoi(options.roi, &roi_x0, &roi_y0, &roi_x1, &roi_y1));
   const bool masked = !options.roi.empty() || options.bed_mask_px >= 0;
@@ -889,6 +987,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       if (!more) return tl::unexpected(more.error());
       if (!*more) break;
     }
+    if (options.frame_hook) options.frame_hook(index, frame);
     if (frame.cols != cal.width_px && cal.width_px > 0) {
       return core::Fail(ErrorCode::kData,
                         "{} frame {}: width {} px differs from calibration.width_px = {}",
@@ -979,6 +1078,11 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   if (video.isOpened()) {
     video.release();
     SPLASH_RETURN_IF_ERROR(video_out->Commit());
+  }
+  if (calibrated && options.selection.per_frame > 0) {
+    SPLASH_RETURN_IF_ERROR(MeasureSelection(input, cal, options, detect, lo, full_scale,
+                                            window_samples, output_dir, provenance, show_progress,
+                                            &summary));
   }
   // Last: the file that marks the run complete.
   summary.seconds_total = total_sw.Lap();

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "tracking/detector.h"
 #include "tracking/frame_source.h"
 #include "tracking/linker.h"
+#include "tracking/selection.h"
 #include "tracking/velocity_fit.h"
 
 namespace splash::tracking {
@@ -60,6 +62,13 @@ struct TrackOptions {
   // (residual above split_streak_chi2 x the noise: grains imaged as discs), else Gaussian;
   // "gaussian", "flat".
   std::string grain_image = "auto";
+  // Called on every frame (CV_32F, full scale 1, as read; after the first frames' measurement)
+  // before it is background-subtracted and detected: the selection measurement injects
+  // synthetic grains here (tracking/selection.h). Empty: none.
+  std::function<void(int index, cv::Mat& frame)> frame_hook;
+  // selection.per_frame > 0 (calibrated only): after the run, its selection is measured by
+  // injection (tracking/selection.h) with the settings the run resolved, into selection.h5.
+  SelectionOptions selection;
   // Region of interest: detections whose centre lies outside "x0,y0,x1,y1" (px, inclusive; an
   // x1 or y1 < 0 reaches the frame's edge) are dropped before linking. "": the whole frame.
   std::string roi;
@@ -150,6 +159,10 @@ struct TrackSummary {
   double seconds_read = 0, seconds_background = 0, seconds_detect = 0, seconds_link = 0;
   double seconds_write = 0, seconds_fit_write = 0, seconds_total = 0;
   double seconds_measure = 0;  // the spot size and streak measurement of the first frames
+  // The selection measurement (selection.per_frame > 0): injected grain-frames in the window
+  // 8 < z/d < 18 and the fraction of them found in a sample.
+  long selection_injected = -1, selection_in_window = 0;
+  double selection_found_fraction = 0;
   std::string ToJson() const;
 };
 
