@@ -51,13 +51,19 @@ endfunction()
 
 # splash_add_validation_test(<module> <test name> <source>): a long statistical check, label
 # `validation` (not in the default run).
+# One executable per validation source: <module>_validation for the first of a module (the name
+# the bench notes cite), <module>_<name> for any further one. Extra arguments: libraries.
 function(splash_add_validation_test module name source)
   if(NOT SPLASH_BUILD_TESTS)
     return()
   endif()
-  add_executable(${module}_validation ${source})
-  target_link_libraries(${module}_validation PRIVATE splash_${module} GTest::gtest_main)
-  add_test(NAME ${name} COMMAND ${module}_validation)
+  set(exe ${module}_validation)
+  if(TARGET ${exe})
+    set(exe ${module}_${name})
+  endif()
+  add_executable(${exe} ${source})
+  target_link_libraries(${exe} PRIVATE splash_${module} ${ARGN} GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${exe})
   set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 3600
                                          ENVIRONMENT ${SPLASH_TEST_ENV})
 endfunction()

@@ -188,12 +188,9 @@ core::Result<WeightedGamma> EstimateWeightedGamma(const core::SamplesFile& sampl
                                                   const SelectionModel& model,
                                                   const GammaOptions& options) {
   const core::Table& t = samples.table;
-  const core::Column* flux = t.Find("flux");
-  if (!flux) {
-    return Fail(ErrorCode::kData,
-                "the samples have no 'flux' column: selection weights need each grain's "
-                "brightness (samples of splash track since 2026-12-21)");
-  }
+  auto flux_column = core::RequireFlux(t, "the selection weighting");
+  if (!flux_column) return tl::unexpected(flux_column.error());
+  const core::Column* flux = *flux_column;
   const auto& z = t.Get("z").values;
   const auto& vx = t.Get("vx").values;
   const auto& vz = t.Get("vz").values;

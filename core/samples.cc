@@ -97,6 +97,17 @@ Status WriteCalibrationGroup(H5Group& root, const Calibration& c) {
   return cal->WriteScalar("frame_rate", c.frame_rate, si ? "1/s" : "U/d");
 }
 
+Result<const Column*> RequireFlux(const Table& table, const std::string& needed_by) {
+  const Column* flux = table.Find("flux");
+  if (!flux) {
+    return Fail(ErrorCode::kData,
+                "the samples have no 'flux' column: {} needs each grain's brightness (samples of "
+                "splash track since 2026-12-21)",
+                needed_by);
+  }
+  return flux;
+}
+
 Status WriteSamplesHdf5(const std::filesystem::path& path, const SamplesFile& samples,
                         const Provenance& provenance) {
   SPLASH_RETURN_IF_ERROR(ValidateSamples(samples.table, samples.calibration, path.string()));

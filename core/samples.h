@@ -55,6 +55,10 @@ struct SamplesFile {
   Calibration calibration;
 };
 
+// The optional `flux` column (counts: each grain's brightness, the covariate of the selection
+// correction; samples of `splash track` since 2026-12-21). kData naming `needed_by` when absent.
+Result<const Column*> RequireFlux(const Table& table, const std::string& needed_by);
+
 // Names of the required columns, in file order.
 const std::vector<std::string>& RequiredSampleColumns();
 

@@ -767,10 +767,8 @@ struct DiscSplitResult {
 };
 DiscSplitResult RunDiscStreaks(double gap_d, double snr, double spot_sigma, bool flat,
                                uint64_t seed) {
-  SceneOptions o = SpotScene(snr, true);
-  o.sand.drag = false;
-  o.sand.g = 1e-9;
-  o.camera.exposure_s = 400e-6;
+  SceneOptions o = StreakScene(true);
+  o.noise.snr = snr;
   o.camera.pixel_size_m = 40e-6;
   o.optics.grain_image = "disc";
   o.optics.psf_sigma_px = 0.8;

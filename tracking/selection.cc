@@ -44,12 +44,9 @@ double Quantile(std::vector<double> v, double q) {
 core::Result<InjectionBox> InjectionBoxOf(const core::SamplesFile& samples, double z_lo_d,
                                           double z_hi_d, const SelectionOptions& o) {
   const core::Table& t = samples.table;
-  const core::Column* flux = t.Find("flux");
-  if (!flux) {
-    return core::Fail(ErrorCode::kData,
-                      "the samples have no 'flux' column: the selection needs each grain's "
-                      "brightness (samples of splash track since 2026-12-21)");
-  }
+  auto flux_column = core::RequireFlux(t, "the selection");
+  if (!flux_column) return tl::unexpected(flux_column.error());
+  const core::Column* flux = *flux_column;
   const auto& z = t.Get("z").values;
   const auto& vx = t.Get("vx").values;
   const auto& vz = t.Get("vz").values;

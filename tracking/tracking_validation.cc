@@ -10,6 +10,7 @@
 #include "core/hdf5_file.h"
 #include "core/samples.h"
 #include "tracking/detector.h"
+#include "tracking/preset_scenes.h"
 #include "tracking/renderer.h"
 #include "tracking/spot_test_util.h"
 #include "tracking/synth.h"
@@ -19,37 +20,7 @@
 namespace splash::tracking {
 namespace {
 
-SceneOptions Preset(const std::string& name) {
-  SceneOptions o;
-  o.frames = 400;
-  if (name == "fine") {  // data_samples/synth_fine.toml
-    o.sand.d_m = 230e-6;
-    o.wind.u_star = 0.35;
-    o.launch.grains_in_flight = 300;
-    o.camera.pixel_size_m = 60e-6;
-    o.camera.width_px = 512;
-    o.camera.height_px = 256;
-    o.camera.bed_row_px = 230;
-    o.camera.bed_tilt = 0.005;
-    o.camera.exposure_s = 50e-6;
-    o.seed = 230;
-  } else {  // data_samples/synth_fast.toml
-    o.sand.d_m = 630e-6;
-    o.wind.u_star = 0.7;
-    o.launch.grains_in_flight = 150;
-    o.launch.speed_mean = 1.2;
-    o.launch.angle_mean_deg = 40;
-    o.camera.pixel_size_m = 100e-6;
-    o.camera.width_px = 512;
-    o.camera.height_px = 320;
-    o.camera.bed_row_px = 295;
-    o.camera.frame_rate_hz = 1000;
-    o.camera.exposure_s = 500e-6;
-    o.optics.sheet_sigma_m = 1e-3;
-    o.seed = 11;
-  }
-  return o;
-}
+SceneOptions Preset(const std::string& name) { return testing::PresetScene(name); }
 
 TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
   for (const std::string name : {"fine", "fast"}) {
