@@ -5,7 +5,8 @@
 // bench/results/<date>-tracking-selection.md and checks the issue's targets: weighted gamma
 // within 2 % of the truth on every recording, the truth inside its interval on every seed, and
 // the mean bias over the seeds below a quarter of the mean half-width. Frames per recording:
-// $SPLASH_SELECTION_FRAMES (4000). Long: about 40 minutes on 2 cores.
+// $SPLASH_SELECTION_FRAMES (4000); presets: $SPLASH_SELECTION_PRESETS ("fast,fine,disc"). Long:
+// about 40 minutes on 2 cores (the disc seed alone ~20).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -26,7 +27,10 @@ namespace {
 TEST(SelectionValidation, WeightedGammaMeetsTheIssueTargets) {
   const char* env = std::getenv("SPLASH_SELECTION_FRAMES");
   const int frames = env ? std::atoi(env) : 4000;
+  const char* presets_env = std::getenv("SPLASH_SELECTION_PRESETS");
+  const std::string presets = presets_env ? presets_env : "fast,fine,disc";
   for (const std::string name : {"fast", "fine", "disc"}) {
+    if (presets.find(name) == std::string::npos) continue;
     double sum_bias = 0, sum_half = 0;
     int n = 0;
     for (uint64_t seed : {1001, 1002}) {
