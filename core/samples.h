@@ -8,7 +8,8 @@
 //   x         streamwise position     [length unit]
 //   z         height above the bed surface (z = 0 at the bed) [length unit]
 //   vx, vz    velocity components     [length unit / time unit]
-// Optional: sigma_vx, sigma_vz (velocity uncertainty, same unit as vz), mass [mass unit].
+// Optional: sigma_vx, sigma_vz (velocity uncertainty, same unit as vz), mass [mass unit], flux
+// [counts] (the grain's brightness; RequireFlux).
 //
 // Units: either SI (length "m", time "s", velocity "m/s", mass "kg") or the DEM's dimensionless
 // units (length "d", time "d/U", velocity "U", mass "rho_p d^3", with U = sqrt((s-1) g d)).
