@@ -263,6 +263,11 @@ core::Result<WeightedGamma> EstimateWeightedGamma(const core::SamplesFile& sampl
     iv.lo = gm - std::sqrt(lo * lo + add * add);
     iv.hi = gm + std::sqrt(hi * hi + add * add);
   }
+  out.result.warnings.push_back(
+      "EXPERIMENTAL: the selection correction fails its validation (on the fast and fine "
+      "presets the weighted gamma came out 3-5 points less negative than the truth on every "
+      "4000-frame recording, worse than unweighted; bench/results/2026-12-21-tracking-selection.md)"
+      ": do not use the weighted value for results yet");
   out.result.warnings.push_back(fmt::format(
       "selection-weighted (logistic model of {} injected grain-frames in the window, {:.1f} % "
       "found; measured / true flux {:.3g} to {:.3g} with speed): the injection's sd {:.4g} is in "
