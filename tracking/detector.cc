@@ -64,6 +64,17 @@ double Fit(const Cost& cost, double scale, double rel_tol, int iterations, doubl
 // fields) when the evidence for two grains, 2 (cost1 - cost2) / noise2 (the log-likelihood ratio
 // against the pixel noise `noise2`), exceeds o.split_evidence, they leave at most
 // o.split_streak_chi2 x `noise2` per pixel, and are two distinct streaks (DetectorOptions).
+// A segment's angle (radians, any turn) in degrees in (-90, 90]: a segment's angle is modulo
+// 180.
+double SegmentAngleDeg(double rad) {
+  double deg = std::fmod(rad * 180 / M_PI, 180.0);
+  if (deg > 90) deg -= 180;
+  if (deg <= -90) deg += 180;
+  return deg;
+}
+
+// The flat models' own mismatch to a disc's image, as a fraction of the peak (for Gaussian
+// grains FitNoise2's 1 %, kGaussianMismatch2 its square).
 constexpr double kFlatMismatch = 0.05;
 bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double cost1,
                  double noise2, const DetectorOptions& o, int radius, const Detection& det,
@@ -153,7 +164,8 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
   // images the flat streaks only approach: at a peak SNR of 40, single disc streaks gave up to
   // 115 noise variances of evidence against the raw noise, touching pairs 3 000-6 000).
   const double noise2_eff =
-      noise2 + (o.flat_grains ? (kFlatMismatch * kFlatMismatch - 1e-4) * q[2] * q[2] : 0.0);
+      noise2 +
+      (o.flat_grains ? (kFlatMismatch * kFlatMismatch - kGaussianMismatch2) * q[2] * q[2] : 0.0);
   if (!(2 * (cost1 - cost2) > o.split_evidence * noise2_eff)) return false;
   // ... and explain the image: a pair that still leaves more than split_streak_chi2 x the noise is
   // not two grains' streaks (a third grain, a wrong start), and its positions are not to be
@@ -191,10 +203,7 @@ bool SplitStreak(const std::vector<StreakPixel>& pixels, const double* q, double
     e.sigma_fit = width[half];
     e.size = width[half];
     e.streak_length = std::fabs(h[3]);
-    double deg = std::fmod(h[4] * 180 / M_PI, 180.0);
-    if (deg > 90) deg -= 180;
-    if (deg <= -90) deg += 180;
-    e.streak_angle = deg;
+    e.streak_angle = SegmentAngleDeg(h[4]);
     const double l2 = e.streak_length * e.streak_length / 12;  // along-axis variance
     e.ecc = l2 / (l2 + 2 * width[half] * width[half]);
     e.mass = half == 0 ? m1 : m2;
@@ -299,9 +308,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   // Noise of the unsmoothed image (on the same subsample), for the fits' residuals.
   const double sigma_raw = MadNoise(sub, stride, &sample, nullptr);
   if (noise_out) *noise_out = {med, sigma_n, sigma_raw};
-  // Residual variance per pixel a fit of peak `a` is held to: the raw image's noise, and 1 % of
-  // the peak for the model's own mismatch (a camera's spot is not exactly Gaussian).
-  auto fit_noise2 = [&](double a) { return sigma_raw * sigma_raw + 1e-4 * a * a; };
+  auto fit_noise2 = [&](double a) { return FitNoise2(sigma_raw, a); };
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
@@ -663,10 +670,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
         det.amplitude = q[2];
         det.sigma_fit = q[3];
         det.streak_length = std::fabs(q[4]);
-        double deg = std::fmod(q[5] * 180 / M_PI, 180.0);  // a segment's angle is modulo 180
-        if (deg > 90) deg -= 180;
-        if (deg <= -90) deg += 180;
-        det.streak_angle = deg;
+        det.streak_angle = SegmentAngleDeg(q[5]);
         det.fit_rms = std::sqrt(2 * final_cost / std::max(used, 1));
       }
       // Two grains' streaks? Where the single streak fits badly: its residual above
@@ -704,10 +708,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
           det.amplitude = f[2];
           det.sigma_fit = std::sqrt(f[3] * f[3] + a * a);
           det.streak_length = std::fabs(f[4]);
-          double deg = std::fmod(f[5] * 180 / M_PI, 180.0);
-          if (deg > 90) deg -= 180;
-          if (deg <= -90) deg += 180;
-          det.streak_angle = deg;
+          det.streak_angle = SegmentAngleDeg(f[5]);
           det.fit_rms = std::sqrt(2 * cost_flat / std::max(used, 1));
           bad_fit = poor_fit(cost_flat, fit_noise2(f[2]));
         }
@@ -850,6 +851,10 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     return a.y != b.y ? a.y < b.y : a.x < b.x;
   });
   return kept;
+}
+
+double FitNoise2(double raw_sigma, double amplitude) {
+  return raw_sigma * raw_sigma + kGaussianMismatch2 * amplitude * amplitude;
 }
 
 double RadiusOfGyration(const Detection& d) {

@@ -120,6 +120,12 @@ struct FrameNoise {
 std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& background, int index,
                                     const DetectorOptions& options, FrameNoise* noise = nullptr);
 
+// The residual variance per pixel a fit of peak `amplitude` is held to: the raw image's noise
+// (FrameNoise::raw_sigma) squared, plus kGaussianMismatch2 x the peak squared (1 % of the peak)
+// for the model's own mismatch (a camera's spot is not exactly Gaussian). Full-scale units.
+constexpr double kGaussianMismatch2 = 1e-4;  // (1 %)^2
+double FitNoise2(double raw_sigma, double amplitude);
+
 // trackpy's `size`: the radius of gyration sqrt(<r^2>) of the fitted image, sqrt(2 s^2 + L^2 /
 // 12) for a width s (sigma_fit, or the moments' width where there was no fit) and a streak
 // length L (0 for a round spot: sqrt(2) s), px. (The moments' own <r^2> over the window is

@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
-#include <map>
 #include <optional>
 
 #include "core/atomic_file.h"
@@ -433,8 +432,7 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
         if (described) sigmas.push_back(d.sigma_fit);
         if (loose.gaussian_fit && d.ecc < 0.1 && d.streak_length == 0 && d.fit_rms > 0) {
           ++n_round;  // as the detector judges a poor fit (DetectorOptions::split_streak_chi2)
-          const double floor2 =
-              noise.raw_sigma * noise.raw_sigma + 1e-4 * d.amplitude * d.amplitude;
+          const double floor2 = FitNoise2(noise.raw_sigma, d.amplitude);
           n_poor_round += d.fit_rms * d.fit_rms > loose.split_streak_chi2 * floor2;
         }
       }
@@ -498,19 +496,10 @@ namespace {
 core::Status MeasureSelection(const std::filesystem::path& input, const CameraCalibration& cal,
                               const TrackOptions& options, const DetectorOptions& detect,
                               const LinkerOptions& link, double full_scale,
-                              const std::map<int, std::vector<double>>& window_samples,
+                              const core::SamplesFile& real,
                               const std::filesystem::path& output_dir,
                               const core::Provenance& provenance, bool show_progress,
                               TrackSummary* summary) {
-  core::SamplesFile real;
-  real.calibration = cal.ToSamplesCalibration();
-  const char* names[] = {"z", "vx", "vz", "flux"};
-  const int cols[] = {4, 6, 7, 10};
-  for (int k = 0; k < 4; ++k) {
-    auto it = window_samples.find(cols[k]);
-    real.table.AddColumn(names[k], k == 3 ? "counts" : (k == 0 ? "m" : "m/s"),
-                         it == window_samples.end() ? std::vector<double>{} : it->second);
-  }
   constexpr double kWindowLo = 8, kWindowHi = 18;  // the gamma window (docs/statistics.md)
   auto box = InjectionBoxOf(real, kWindowLo, kWindowHi, options.selection);
   if (!box) {
@@ -754,7 +743,13 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   }
 
   ToSi si{cal};
-  std::map<int, std::vector<double>> window_samples;  // for the selection's injection box
+  // The run's samples (z, vx, vz, flux) for the selection's injection box.
+  core::SamplesFile box_samples;
+  box_samples.calibration = samples_cal;
+  core::Column& box_z = box_samples.table.AddColumn("z", "m");
+  core::Column& box_vx = box_samples.table.AddColumn("vx", "m/s");
+  core::Column& box_vz = box_samples.table.AddColumn("vz", "m/s");
+  core::Column& box_flux = box_samples.table.AddColumn("flux", "counts");
   double full_scale = 1;  // of the frames' format (set from the first frame)
   auto flush_tracks = [&](std::vector<Track> tracks) -> core::Status {
     std::vector<std::vector<double>> tc(13), sc(12);
@@ -848,7 +843,10 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
         }
         for (int c = 0; c < 12; ++c) sc[c].push_back(svals[c]);
         if (options.selection.per_frame > 0) {
-          for (int c : {4, 6, 7, 10}) window_samples[c].push_back(svals[c]);  // z vx vz flux
+          box_z.values.push_back(z);
+          box_vx.values.push_back(si.Vx(f.vx));
+          box_vz.values.push_back(vz);
+          box_flux.values.push_back(flux);
         }
         sigma_vz.push_back(sv);
         ++summary.samples;
@@ -1081,7 +1079,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   }
   if (calibrated && options.selection.per_frame > 0) {
     SPLASH_RETURN_IF_ERROR(MeasureSelection(input, cal, options, detect, lo, full_scale,
-                                            window_samples, output_dir, provenance, show_progress,
+                                            box_samples, output_dir, provenance, show_progress,
                                             &summary));
   }
   // Last: the file that marks the run complete.
