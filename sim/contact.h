@@ -2,8 +2,11 @@
 //
 // Normal: linear spring-dashpot F_n = k_n delta + nu_n d(delta)/dt, clamped at F_n >= 0 (no
 // attraction; the unclamped law is an option). Tangential, default: regularised Coulomb
-// (Luding 1998 eq. 48) F_t = -min(nu_t |v_t|, mu F_n) t^; option: Cundall-Strack (1979) spring
-// k_t = 2/7 k_n with history, capped at mu F_n. Constants from Duran et al. 2012 as cited by
+// (Luding 1998 eq. 48) F_t = -min(nu_t |v_t|, mu F_n) t^; option: damped Cundall-Strack (1979,
+// model.md 2.4 revision 2) F_t = -k_t xi - nu_t v_t with the spring xi integrated from the slip,
+// k_t = 2/7 k_n, capped at mu F_n; while sliding the spring is reset to the cap, k_t |xi| <= mu F_n
+// (it is shortened, never lengthened: the law never gains energy). nu_t = 0 gives a spring-only
+// law close to earlier versions'. Constants from Duran et al. 2012 as cited by
 // Campmans & Wijnberg 2022: k_n = 5000 m g/d, nu_n = 4.7 m sqrt(g/d), m the mean-sphere mass.
 //
 // Conventions (model.md 2.4): x right, z up, +y into the page, omega > 0 clockwise;
@@ -25,7 +28,7 @@ struct ContactOptions {
   double k_n = 0;   // normal stiffness
   double nu_n = 0;  // normal damping
   double mu = 0.5;  // Coulomb friction coefficient
-  double nu_t = 0;  // tangential damping (regularised Coulomb)
+  double nu_t = 0;  // tangential damping (both laws)
   double k_t = 0;   // tangential stiffness (Cundall-Strack)
   TangentialLaw tangential = TangentialLaw::kRegularisedCoulomb;
   bool clamp_normal = true;
@@ -102,12 +105,24 @@ inline ContactForce ContactKernel(const Body& m, const Body& n, Vec2 r, double d
     // Keep the spring in the current tangent plane, then integrate the slip.
     const double sn = s.x * nh.x + s.z * nh.z;
     s = {s.x - sn * nh.x + vts * th.x * dt, s.z - sn * nh.z + vts * th.z * dt};
-    Vec2 ft{-o.k_t * s.x, -o.k_t * s.z};
+    // Sliding (Cundall & Strack 1979): the spring alone beyond the cap is shrunk to it; then
+    // spring and dashpot together are capped. The spring is only ever shortened here, never
+    // loaded to the cap by the dashpot's share: resetting it to the cap whenever the sum
+    // exceeds it would store elastic energy out of nothing (ContactTest.ObliqueImpact...).
+    const double fmax2 = fmax * fmax;
+    Vec2 fs{-o.k_t * s.x, -o.k_t * s.z};
+    const double fs2 = fs.x * fs.x + fs.z * fs.z;
+    if (fs2 > fmax2) {  // fs2 > 0 here
+      const double scale = fmax / std::sqrt(fs2);
+      s = {s.x * scale, s.z * scale};
+      fs = {fs.x * scale, fs.z * scale};
+    }
+    const double dash = o.nu_t * vts;
+    Vec2 ft{fs.x - dash * th.x, fs.z - dash * th.z};
     const double f2 = ft.x * ft.x + ft.z * ft.z;
-    if (f2 > fmax * fmax) {  // sliding: cap the force and the spring (Cundall & Strack 1979)
-      const double scale = f2 > 0 ? fmax / std::sqrt(f2) : 0.0;
+    if (f2 > fmax2) {
+      const double scale = fmax / std::sqrt(f2);
       ft = {ft.x * scale, ft.z * scale};
-      s = {-ft.x / o.k_t, -ft.z / o.k_t};
     }
     fts = ft.x * th.x + ft.z * th.z;  // the spring lies in the tangent plane
   }

@@ -70,7 +70,8 @@ long LoopAvx2(const ContactBatchInput& in, long k0, long k1, const ContactBatchO
   const __m256d nhalfL = _mm256_set1_pd(-0.5 * in.length_x);
   const __m256d k_n = _mm256_set1_pd(o.k_n), nu_n0 = _mm256_set1_pd(o.nu_n);
   const __m256d mu = _mm256_set1_pd(o.mu), neg_nu_t = _mm256_set1_pd(-o.nu_t);
-  const __m256d k_t = _mm256_set1_pd(o.k_t), neg_k_t = _mm256_set1_pd(-o.k_t);
+  const __m256d nu_t = _mm256_set1_pd(o.nu_t);
+  const __m256d neg_k_t = _mm256_set1_pd(-o.k_t);
   const __m256d dt = _mm256_set1_pd(in.dt);
   const bool clamp = o.clamp_normal;
   __m256d vmax = zero;
@@ -149,18 +150,29 @@ long LoopAvx2(const ContactBatchInput& in, long k0, long k1, const ContactBatchO
                                  _mm256_mul_pd(_mm256_mul_pd(vts, thx), dt));
       __m256d sz = _mm256_add_pd(_mm256_sub_pd(sz0, _mm256_mul_pd(sn, nhz)),
                                  _mm256_mul_pd(_mm256_mul_pd(vts, thz), dt));
-      __m256d ftx = _mm256_mul_pd(neg_k_t, sx), ftz = _mm256_mul_pd(neg_k_t, sz);
+      // As ContactKernel: the spring alone shrunk to the cap, then spring + dashpot capped.
+      // Most groups of four have no sliding contact: the square roots and divisions of the
+      // caps (the slowest instructions here) only where one slides.
+      const __m256d fmax2 = _mm256_mul_pd(fmax, fmax);
+      __m256d fsx = _mm256_mul_pd(neg_k_t, sx), fsz = _mm256_mul_pd(neg_k_t, sz);
+      const __m256d fs2 = _mm256_add_pd(_mm256_mul_pd(fsx, fsx), _mm256_mul_pd(fsz, fsz));
+      const __m256d over = _mm256_cmp_pd(fs2, fmax2, _CMP_GT_OQ);
+      if (_mm256_movemask_pd(over) != 0) {
+        const __m256d scale = _mm256_div_pd(fmax, _mm256_sqrt_pd(fs2));  // used where fs2 > 0
+        sx = SPLASH_SEL(over, _mm256_mul_pd(sx, scale), sx);
+        sz = SPLASH_SEL(over, _mm256_mul_pd(sz, scale), sz);
+        fsx = SPLASH_SEL(over, _mm256_mul_pd(fsx, scale), fsx);
+        fsz = SPLASH_SEL(over, _mm256_mul_pd(fsz, scale), fsz);
+      }
+      const __m256d dash = _mm256_mul_pd(nu_t, vts);
+      __m256d ftx = _mm256_sub_pd(fsx, _mm256_mul_pd(dash, thx));
+      __m256d ftz = _mm256_sub_pd(fsz, _mm256_mul_pd(dash, thz));
       const __m256d f2 = _mm256_add_pd(_mm256_mul_pd(ftx, ftx), _mm256_mul_pd(ftz, ftz));
-      const __m256d slide = _mm256_cmp_pd(f2, _mm256_mul_pd(fmax, fmax), _CMP_GT_OQ);
-      // Most groups of four have no sliding contact: the square root and the three divisions
-      // of the cap (the slowest instructions here) only where one slides.
+      const __m256d slide = _mm256_cmp_pd(f2, fmax2, _CMP_GT_OQ);
       if (_mm256_movemask_pd(slide) != 0) {
-        const __m256d scale = SPLASH_SEL(_mm256_cmp_pd(f2, zero, _CMP_GT_OQ),
-                                         _mm256_div_pd(fmax, _mm256_sqrt_pd(f2)), zero);
+        const __m256d scale = _mm256_div_pd(fmax, _mm256_sqrt_pd(f2));
         ftx = SPLASH_SEL(slide, _mm256_mul_pd(ftx, scale), ftx);
         ftz = SPLASH_SEL(slide, _mm256_mul_pd(ftz, scale), ftz);
-        sx = SPLASH_SEL(slide, _mm256_div_pd(_mm256_xor_pd(sign, ftx), k_t), sx);
-        sz = SPLASH_SEL(slide, _mm256_div_pd(_mm256_xor_pd(sign, ftz), k_t), sz);
       }
       fts = _mm256_add_pd(_mm256_mul_pd(ftx, thx), _mm256_mul_pd(ftz, thz));
       sx = _mm256_andnot_pd(apart, sx);  // a separate pair's spring is reset

@@ -122,7 +122,7 @@ TEST(ContactBatchTest, VectorPathEqualsReferenceBitForBit) {
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2 here: only the reference runs";
   const double L = 20;
   const Pairs s = MakePairs(1003, L, 7);
-  int sliding = 0, compared = 0;
+  int sliding = 0, dashpot_capped = 0, compared = 0;
   for (const TangentialLaw law :
        {TangentialLaw::kRegularisedCoulomb, TangentialLaw::kCundallStrack})
     for (const bool per_pair_nu : {false, true})
@@ -137,6 +137,9 @@ TEST(ContactBatchTest, VectorPathEqualsReferenceBitForBit) {
                          << clamp << " branch " << branch << " range " << k0 << "-" << k1);
             const Result v = RunBatch(s, o, L, per_pair_nu, branch, false, k0, k1);
             const Result r = RunBatch(s, o, L, per_pair_nu, branch, true, k0, k1);
+            ContactOptions no_cap = o;
+            no_cap.mu = 1e12;
+            const Result u = RunBatch(s, no_cap, L, per_pair_nu, branch, true, k0, k1);
             EXPECT_EQ(v.max_overlap, r.max_overlap);
             for (long k = 0; k < 1003; ++k) {
               ASSERT_EQ(v.fx[k], r.fx[k]) << k;
@@ -156,10 +159,16 @@ TEST(ContactBatchTest, VectorPathEqualsReferenceBitForBit) {
                   std::hypot(r.spring[k].x, r.spring[k].z) <
                       0.999 * std::hypot(s.spring[k].x, s.spring[k].z))
                 ++sliding;
+              // The second cap: the spring within it, spring + dashpot beyond it.
+              if (law == TangentialLaw::kCundallStrack && r.ov[k] > 0 &&
+                  r.spring[k].x == u.spring[k].x && r.spring[k].z == u.spring[k].z &&
+                  std::fabs(r.ti[k]) < 0.999 * std::fabs(u.ti[k]))
+                ++dashpot_capped;
             }
           }
   EXPECT_GT(compared, 40000);
-  EXPECT_GT(sliding, 100);  // the cap (the masked square root and divisions) was exercised
+  EXPECT_GT(sliding, 100);  // the caps (the masked square roots and divisions) were exercised
+  EXPECT_GT(dashpot_capped, 100);
 }
 
 }  // namespace

@@ -42,16 +42,24 @@ struct Stepper {
   ContactOptions o;
   double g = 0;
   ContactForce last;
+  ContactHistory history;  // Cundall-Strack spring
+  double dt = 0;           // the step the spring is integrated with
   void Kick(Sphere& s, Vec2 f, double torque, double h) const {
     if (s.fixed) return;
     s.v.x += h * f.x / s.m;
     s.v.z += h * (f.z / s.m - g);
     s.omega += h * torque / s.inertia;
   }
-  ContactForce Force(const Sphere& a, const Sphere& b) const {
-    return ComputeContact(a.body(), b.body(), {a.x.x - b.x.x, a.x.z - b.x.z}, o);
+  ContactForce Force(const Sphere& a, const Sphere& b) {
+    return ComputeContact(a.body(), b.body(), {a.x.x - b.x.x, a.x.z - b.x.z}, o, dt, &history);
+  }
+  double SpringEnergy() const {
+    const Vec2 s = history.spring;
+    return o.tangential == TangentialLaw::kCundallStrack ? 0.5 * o.k_t * (s.x * s.x + s.z * s.z)
+                                                         : 0.0;
   }
   void Step(Sphere& a, Sphere& b, double dt) {
+    this->dt = dt;
     Kick(a, last.on_m, last.torque_m, dt / 2);
     Kick(b, {-last.on_m.x, -last.on_m.z}, last.torque_n, dt / 2);
     for (Sphere* s : {&a, &b}) {
@@ -76,7 +84,7 @@ CollisionResult HeadOn(double d1, double d2, bool fixed2, bool clamp) {
   Sphere b = Make(d2, {(d1 + d2) / 4 + gap, 0}, {fixed2 ? 0.0 : -0.2, 0}, fixed2);
   const double m_eff = fixed2 ? a.m : a.m * b.m / (a.m + b.m);
   const double dt = o.ContactTime(m_eff) / 2000;
-  Stepper st{o, 0.0, {}};
+  Stepper st{o, 0.0, {}, {}, 0};
   const double v_in = a.v.x - b.v.x;
   double active = 0;
   bool touched = false;
@@ -171,34 +179,46 @@ TEST(ContactTest, ObliqueImpactDissipatesAndReducesSlip) {
 TEST(ContactTest, SlidingSphereReachesRollingWithoutGainingEnergy) {
   // A sphere slides with v0 and no spin on a (nearly flat) fixed sphere of radius 1e6 d under
   // gravity; friction must bring it to rolling, v_x = omega r, at v = (5/7) v0 for a solid sphere.
-  // Coulomb sliding decelerates at mu g: rolling after (2/7) v0 / (mu g) = 114 time units.
-  const double g = 1.0 / 2000.0;  // g~ at s = 2000
-  ContactOptions o = ContactOptions::Cited(1.0 / 1999.0);
-  const double R = 1e6;
-  Sphere a = Make(1.0, {0, 0}, {0.1, 0});
-  Sphere floor = Make(2 * R, {0, 0}, {0, 0}, true);
-  const double sag = a.m * g / o.k_n;  // static overlap
-  floor.x = {0, -(R + 0.5) + sag};
-  Stepper st{o, g, {}};
-  st.last = st.Force(a, floor);
-  const double dt = o.ContactTime(a.m) / 200;
-  const double e0 = Energy(a, g) + 0.5 * o.k_n * sag * sag;
-  double e_prev = e0, max_gain = 0, max_friction_power = -INFINITY;
-  for (int i = 0; i < static_cast<int>(300 / dt); ++i) {
-    st.Step(a, floor, dt);
-    const double e = Energy(a, g) + 0.5 * o.k_n * st.last.overlap * st.last.overlap;
-    max_gain = std::max(max_gain, e - e_prev);
-    e_prev = e;
-    // Power of the tangential force on the contact-point slip (floor at rest): never positive.
-    const double slip = a.v.x - a.omega * 0.5;
-    max_friction_power = std::max(max_friction_power, st.last.tangential.x * slip);
+  // Coulomb sliding decelerates at mu g: rolling after (2/7) v0 / (mu g) = 114 time units. Both
+  // tangential laws; Cundall-Strack's energy includes its spring's.
+  for (TangentialLaw law : {TangentialLaw::kRegularisedCoulomb, TangentialLaw::kCundallStrack}) {
+    SCOPED_TRACE(law == TangentialLaw::kCundallStrack ? "Cundall-Strack" : "regularised Coulomb");
+    const double g = 1.0 / 2000.0;  // g~ at s = 2000
+    ContactOptions o = ContactOptions::Cited(1.0 / 1999.0);
+    o.tangential = law;
+    const double R = 1e6;
+    Sphere a = Make(1.0, {0, 0}, {0.1, 0});
+    Sphere floor = Make(2 * R, {0, 0}, {0, 0}, true);
+    const double sag = a.m * g / o.k_n;  // static overlap
+    floor.x = {0, -(R + 0.5) + sag};
+    Stepper st{o, g, {}, {}, 0};
+    const double dt = o.ContactTime(a.m) / 200;
+    st.dt = dt;
+    st.last = st.Force(a, floor);
+    const double e0 = Energy(a, g) + 0.5 * o.k_n * sag * sag + st.SpringEnergy();
+    double e_prev = e0, max_gain = 0, max_friction_power = -INFINITY;
+    for (int i = 0; i < static_cast<int>(300 / dt); ++i) {
+      st.Step(a, floor, dt);
+      const double e =
+          Energy(a, g) + 0.5 * o.k_n * st.last.overlap * st.last.overlap + st.SpringEnergy();
+      max_gain = std::max(max_gain, e - e_prev);
+      e_prev = e;
+      if (law == TangentialLaw::kRegularisedCoulomb) {
+        // Power of the tangential force on the contact-point slip (floor at rest): never
+        // positive (with a spring it is positive while the spring unloads).
+        const double slip = a.v.x - a.omega * 0.5;
+        max_friction_power = std::max(max_friction_power, st.last.tangential.x * slip);
+      }
+    }
+    if (law == TangentialLaw::kRegularisedCoulomb) {
+      EXPECT_LE(max_friction_power, 0.0);
+    }
+    // Mechanical energy: the integrator's round-off only, far below the kinetic energy.
+    EXPECT_LT(max_gain, 1e-9 * e0) << "energy gained in a step";
+    EXPECT_LT(e_prev, e0);
+    EXPECT_NEAR(a.v.x / (5.0 / 7.0 * 0.1), 1.0, 0.01);
+    EXPECT_NEAR(a.omega * 0.5 / a.v.x, 1.0, 0.01);  // omega > 0 (clockwise) rolls to the right
   }
-  EXPECT_LE(max_friction_power, 0.0);
-  // Mechanical energy: the integrator's round-off only, far below the kinetic energy.
-  EXPECT_LT(max_gain, 1e-9 * e0) << "energy gained in a step";
-  EXPECT_LT(e_prev, e0);
-  EXPECT_NEAR(a.v.x / (5.0 / 7.0 * 0.1), 1.0, 0.01);
-  EXPECT_NEAR(a.omega * 0.5 / a.v.x, 1.0, 0.01);  // omega > 0 (clockwise) rolls to the right
 }
 
 TEST(ContactTest, ValidateNamesField) {

@@ -225,6 +225,68 @@ TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
 namespace splash::sim {
 namespace {
 
+// A settled pile on a slope of 10 degrees (below atan(mu) = 26.6 degrees) under the tilted
+// gravity's downslope part: the damped Cundall-Strack spring holds the shear load at rest, while
+// regularised Coulomb friction (no static friction: F_t = -nu_t v_t below the cap) can only
+// carry it by slipping, so the pile creeps (model.md 2.4 revision 2).
+double PileCreep(TangentialLaw law, double* max_speed) {
+  const FlowParameters flow{2.0, 10.0, 0.06};
+  DemOptions o;
+  o.length_x = 16;
+  o.g_reduced = flow.g_reduced();
+  o.contact = ContactOptions::Cited(flow.g());
+  o.contact.tangential = law;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Particle> ps;
+  for (int i = 0; i < 16; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
+  for (int layer = 0; layer < 4; ++layer) {
+    for (int i = 0; i < 13; ++i) {
+      ps.push_back({(i + 0.5) * 16.0 / 13 + 0.1 * u(rng), 1.2 + 1.25 * layer, 0, 0, 0,
+                    0.8 + 0.4 * u(rng), false});
+    }
+  }
+  auto s = DemSystem::Create(ps, o);
+  EXPECT_TRUE(s) << s.error().message;
+  if (!s) return NAN;
+  EXPECT_TRUE(s->Run(static_cast<long>(40 / s->dt())));  // settle on the level bed
+  const double slope = std::tan(10.0 * M_PI / 180);
+  const DemSystem* sys = &*s;
+  s->set_body_force([&](size_t i, const Particle&, Vec2* f) {
+    *f = {sys->mass(i) * o.g_reduced * slope, 0};
+  });
+  EXPECT_TRUE(s->Run(static_cast<long>(20 / s->dt())));  // load it (elastic response)
+  auto mean_x = [&] {
+    double sum = 0;
+    int n = 0;
+    for (const Particle& p : s->particles()) {
+      if (!p.fixed) sum += p.x, ++n;  // x is wrapped: displacements here are far below L_x/2
+    }
+    return sum / n;
+  };
+  const double x0 = mean_x();
+  *max_speed = 0;
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_TRUE(s->Run(static_cast<long>(1 / s->dt())));
+    for (const Particle& p : s->particles())
+      *max_speed = std::max(*max_speed, std::hypot(p.vx, p.vz));
+  }
+  return mean_x() - x0;  // d moved in 20 d/U
+}
+
+TEST(DemSystemTest, DampedCundallStrackHoldsAPileOnASlopeWhereCoulombCreeps) {
+  double v_cs = 0, v_rc = 0;
+  const double creep_cs = PileCreep(TangentialLaw::kCundallStrack, &v_cs);
+  const double creep_rc = PileCreep(TangentialLaw::kRegularisedCoulomb, &v_rc);
+  EXPECT_LT(std::fabs(creep_cs), 1e-4) << "Cundall-Strack pile moved";
+  EXPECT_LT(v_cs, 1e-3);  // contact vibration only (regularised Coulomb: 0.2 U)
+  EXPECT_GT(creep_rc, 3e-3) << "regularised Coulomb pile did not creep";
+  std::printf(
+      "mean downslope displacement over 20 d/U: Cundall-Strack %.3g d (max speed %.3g U), "
+      "regularised Coulomb %.3g d (max speed %.3g U)\n",
+      creep_cs, v_cs, creep_rc, v_rc);
+}
+
 TEST(DemSystemTest, EscapedGrainStopsTheRunNamingItsPosition) {
   DemOptions o = Options(0.0);
   o.escape_height = 50;
