@@ -6,6 +6,6 @@ add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc contact_ba
 target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
 splash_add_module_test(sim contact_test.cc contact_batch_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc
-  energy_balance_test.cc fluid_coupling_test.cc sweep_test.cc threshold_test.cc
+  energy_balance_test.cc fluid_coupling_test.cc steady_state_test.cc sweep_test.cc threshold_test.cc
   transport_run_test.cc)
 splash_add_validation_test(sim energy_closure_study sim_validation.cc)

@@ -8,7 +8,8 @@
 namespace splash::sim {
 namespace {
 constexpr char kMagic[8] = {'S', 'P', 'L', 'A', 'S', 'H', 'C', 'K'};
-constexpr uint32_t kVersion = 2;  // 2: output.contact_every, the planes' contact samples
+constexpr uint32_t kVersion = 3;  // 2: output.contact_every, the planes' contact samples; 3:
+                                  // contact.nu_t_ratio, contact.restitution, drag.law
 constexpr size_t kHeader = 8 + 4 + 8 + 8;
 }  // namespace
 
@@ -72,7 +73,14 @@ core::Result<CheckpointReader> CheckpointReader::Open(const std::filesystem::pat
   std::memcpy(&version, all.data() + 8, 4);
   std::memcpy(&len, all.data() + 12, 8);
   std::memcpy(&hash, all.data() + 20, 8);
-  if (version != kVersion) return corrupt("unknown format version");
+  if (version != kVersion) {
+    return core::Fail(core::ErrorCode::kData,
+                      "{}: checkpoint format version {}, this splash reads version {} (written by "
+                      "{} splash: resume it with that version, or start the case again); not "
+                      "loaded",
+                      path.string(), version, kVersion,
+                      version < kVersion ? "an older" : "a newer");
+  }
   if (all.size() - kHeader != len) return corrupt("truncated or padded payload");
   if (Fnv1a64(all.data() + kHeader, len) != hash) return corrupt("checksum mismatch");
   CheckpointReader r;

@@ -18,6 +18,11 @@ ContactOptions ContactOptions::Cited(double g, double stiffness_multiplier) {
   return o;
 }
 
+double ContactOptions::DampingForRestitution(double e) {
+  const double l = std::log(e);
+  return -2 * l / std::sqrt(M_PI * M_PI + l * l);
+}
+
 core::Status ContactOptions::Validate() const {
   using core::ErrorCode;
   if (!(k_n > 0)) return core::Fail(ErrorCode::kInvalidArgument, "contact.k_n must be > 0");

@@ -40,6 +40,9 @@ struct ContactOptions {
   // `stiffness_multiplier` and nu_n by its square root, which keeps the restitution.
   // nu_t = nu_n, k_t = 2/7 k_n.
   static ContactOptions Cited(double g, double stiffness_multiplier = 1.0);
+  // damping_alpha = 2 zeta with zeta = -ln e / sqrt(pi^2 + ln^2 e): the unclamped linear law's
+  // restitution is e for every pair (the clamped law's is slightly higher, model.md 2.3).
+  static double DampingForRestitution(double e);
   core::Status Validate() const;
 
   // Luding's contact time pi / sqrt(k_n/m_eff - (nu_n/(2 m_eff))^2) for reduced mass m_eff.

@@ -79,6 +79,9 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"bed_solid_fraction", s.phi_b},
       {"Q", s.Q},
       {"Q_se", s.Q_se},
+      {"Q_sd", s.Q_sd},
+      {"Q_acf_min", s.Q_acf_min},
+      {"Q_acf_min_lag", s.Q_acf_min_lag},
       {"M", s.M},
       {"M_se", s.M_se},
       {"M_moving", s.M_moving},
@@ -306,6 +309,9 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
   j["bed_solid_fraction"] = s.phi_b;
   j["Q"] = {{"value", s.Q},
             {"se", s.Q_se},
+            {"sd", s.Q_sd},
+            {"autocorrelation_min", num(s.Q_acf_min)},
+            {"autocorrelation_min_lag", num(s.Q_acf_min_lag)},
             {"reference_model_md_7_3", s.Q_reference},
             {"unit", "rho_p d U"}};
   j["M"] = {{"value", s.M},

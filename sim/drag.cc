@@ -17,10 +17,19 @@ core::Status DragOptions::Validate() const {
   if (!(a >= 0)) {
     return core::Fail(core::ErrorCode::kInvalidArgument, "drag.a must be >= 0, got {}", a);
   }
+  if (!(c1 > 0)) {
+    return core::Fail(core::ErrorCode::kInvalidArgument, "drag.c1 must be > 0, got {}", c1);
+  }
+  if (!(c2 > 0)) {
+    return core::Fail(core::ErrorCode::kInvalidArgument, "drag.c2 must be > 0, got {}", c2);
+  }
   return core::Ok();
 }
 
 double DragMagnitude(double u, double d_p, double rho_f, double nu, const DragOptions& o) {
+  if (o.law == DragLaw::kNatural) {
+    return u > 0 ? DragCoefficients::For(d_p, rho_f, nu, o).PerSpeed(u * u) * u : 0.0;
+  }
   return core::DragForceMagnitude(u, d_p, rho_f, nu, o.c_inf, o.a);
 }
 

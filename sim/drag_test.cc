@@ -39,6 +39,52 @@ TEST(DragTest, StokesAndNewtonLimits) {
       1e-3);
 }
 
+// The natural-grain law's settling velocity is Ferguson & Church's closed form
+// w = R g D^2 / (C1 nu + sqrt(0.75 C2 R g D^3)), with R g = g~ / rho_f in the DEM's units.
+TEST(DragTest, NaturalLawSettlesAtFergusonAndChurchsVelocity) {
+  DragOptions o;
+  o.law = DragLaw::kNatural;
+  for (double s : {2.0, 2000.0}) {
+    for (double re : {1.0, 10.0, 100.0}) {
+      FlowParameters flow{s, re, 0.01};
+      for (double d : {0.8, 1.0, 1.2}) {
+        const double rg = flow.g_reduced() / flow.rho_f();
+        const double w = rg * d * d / (o.c1 * flow.nu() + std::sqrt(0.75 * o.c2 * rg * d * d * d));
+        auto v = SettlingVelocity(d, flow, o);
+        ASSERT_TRUE(v) << v.error().message;
+        EXPECT_NEAR(*v / w, 1.0, 1e-9) << "s " << s << " Re " << re << " d " << d;
+      }
+    }
+  }
+  // In the Newton regime natural grains settle slower than the sphere law's (C2 = 1 > C_inf =
+  // 0.5); at Re = 10 faster (F&C's C_d is below (sqrt(0.5) + sqrt(24/Re_r))^2 at Re_r ~ 3).
+  const FlowParameters newton{2000, 1000, 0.01}, viscous{2000, 10, 0.01};
+  EXPECT_LT(*SettlingVelocity(1.0, newton, o), *SettlingVelocity(1.0, newton, DragOptions{}));
+  EXPECT_GT(*SettlingVelocity(1.0, viscous, o), *SettlingVelocity(1.0, viscous, DragOptions{}));
+}
+
+TEST(DragTest, NaturalLawLimitsAndCoefficientForm) {
+  DragOptions o;
+  o.law = DragLaw::kNatural;
+  const double rho_f = 0.5, nu = 0.1, d = 1.0;
+  EXPECT_EQ(o.StokesA(), 24.0);
+  const double u_small = 1e-9, u_big = 1e9;
+  EXPECT_NEAR(DragMagnitude(u_small, d, rho_f, nu, o) / (3 * M_PI * rho_f * nu * d * u_small), 1.0,
+              1e-3);
+  EXPECT_NEAR(
+      DragMagnitude(u_big, d, rho_f, nu, o) / (M_PI / 8 * rho_f * d * d * o.c2 * u_big * u_big),
+      1.0, 1e-3);
+  const DragCoefficients k = DragCoefficients::For(d, rho_f, nu, o);
+  for (double u = 1e-9; u < 1e6; u *= 3.7) {
+    const double re = u * d / nu;
+    const double cd =
+        std::pow(0.5 * std::sqrt(o.c2) + std::sqrt(o.c2 / 4 + 4 * o.c1 / (3 * re)), 2);
+    const Vec2 f = k.Force({0.6 * u, -0.8 * u});
+    EXPECT_NEAR(std::hypot(f.x, f.z) / (M_PI / 8 * rho_f * d * d * cd * u * u), 1.0, 1e-12) << u;
+  }
+  EXPECT_EQ(k.Force({0, 0}).x, 0);
+}
+
 TEST(DragTest, ForceIsAlongRelativeVelocity) {
   DragOptions o;
   Vec2 f = DragForce({3.0, -4.0}, 1.0, 0.5, 0.1, o);

@@ -108,7 +108,8 @@ core::Status CheckSameRun(const TransportOptions& config, const TransportOptions
   }
   const std::pair<const char*, std::string TransportOptions::*> words[] = {
       {"contact.tangential", &TransportOptions::tangential},
-      {"fluid.solver", &TransportOptions::fluid_solver}};
+      {"fluid.solver", &TransportOptions::fluid_solver},
+      {"drag.law", &TransportOptions::drag_law}};
   for (const auto& [key, field] : words) {
     if (config.*field != checkpoint.*field) return fail(key, config.*field, checkpoint.*field);
   }
@@ -123,6 +124,8 @@ core::Status CheckSameRun(const TransportOptions& config, const TransportOptions
       {"domain.fluid_height", &TransportOptions::fluid_height},
       {"contact.stiffness_multiplier", &TransportOptions::stiffness_multiplier},
       {"contact.mu", &TransportOptions::mu},
+      {"contact.nu_t_ratio", &TransportOptions::nu_t_ratio},
+      {"contact.restitution", &TransportOptions::restitution},
       {"time.dt", &TransportOptions::dt},
       {"time.spinup_time", &TransportOptions::spinup_time},
       {"time.averaging_time", &TransportOptions::averaging_time}};

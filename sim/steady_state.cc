@@ -1,8 +1,33 @@
 #include "sim/steady_state.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace splash::sim {
+
+SeriesFluctuation MeasureFluctuation(const std::vector<double>& y, int max_lag) {
+  SeriesFluctuation r;
+  const size_t n = y.size();
+  if (n < 2) return r;
+  double mean = 0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(n);
+  double c0 = 0;
+  for (double v : y) c0 += (v - mean) * (v - mean);
+  r.sd = std::sqrt(c0 / static_cast<double>(n - 1));
+  if (n < 4 || max_lag < 1 || !(c0 > 0)) return r;
+  const size_t lags = std::min<size_t>(static_cast<size_t>(max_lag), n - 1);
+  for (size_t lag = 1; lag <= lags; ++lag) {
+    double c = 0;
+    for (size_t i = 0; i + lag < n; ++i) c += (y[i] - mean) * (y[i + lag] - mean);
+    const double acf = c / c0;
+    if (std::isnan(r.acf_min) || acf < r.acf_min) {
+      r.acf_min = acf;
+      r.acf_min_lag = static_cast<int>(lag);
+    }
+  }
+  return r;
+}
 
 TrendTest TestTrend(const std::vector<double>& t, const std::vector<double>& y, int blocks) {
   TrendTest r;

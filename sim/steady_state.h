@@ -7,6 +7,7 @@
 // Pure functions, thread-safe.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 namespace splash::sim {
@@ -24,6 +25,18 @@ struct TrendTest {
 // Fits y(t) over all samples given (call with the second half of the run). Needs >= 3 blocks
 // with at least one sample each; otherwise blocks = 0 and no_trend = false.
 TrendTest TestTrend(const std::vector<double>& t, const std::vector<double>& y, int blocks = 20);
+
+// Fluctuation of an evenly sampled series (the averaging window's Q): its standard deviation
+// and the most negative autocorrelation over lags 1 .. max_lag samples. A whole-bed shear
+// oscillation shows as a strongly negative value at half its period (spring-only Cundall-Strack
+// in bedload: -0.97 at 4 d/U); uncorrelated noise gives values within a few 1/sqrt(n) of zero.
+// Fewer than 4 samples, or max_lag < 1: sd as far as defined, acf_min = NaN, lag = 0.
+struct SeriesFluctuation {
+  double sd = 0;         // sample standard deviation (n - 1)
+  double acf_min = NAN;  // min over the lags of the autocorrelation (biased estimator)
+  int acf_min_lag = 0;   // samples
+};
+SeriesFluctuation MeasureFluctuation(const std::vector<double>& y, int max_lag);
 
 struct StressClosure {
   double max_relative_error = 0;  // max over planes of |tau_f + tau_p - tau| / tau

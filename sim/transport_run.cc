@@ -74,6 +74,16 @@ core::Status TransportOptions::Validate() const {
         "contact.tangential must be \"coulomb\" or \"cundall-strack\", got \"{}\"", tangential));
   }
   if (!(mu >= 0)) return Bad("contact.mu must be >= 0");
+  if (!(nu_t_ratio >= 0) || !std::isfinite(nu_t_ratio)) {
+    return Bad(fmt::format("contact.nu_t_ratio must be >= 0, got {}", nu_t_ratio));
+  }
+  if (!(restitution == 0 || (restitution > 0 && restitution < 1))) {
+    return Bad(fmt::format(
+        "contact.restitution must be 0 (the cited constants) or in (0, 1), got {}", restitution));
+  }
+  if (drag_law != "sphere" && drag_law != "natural") {
+    return Bad(fmt::format("drag.law must be \"sphere\" or \"natural\", got \"{}\"", drag_law));
+  }
   for (auto [v, name] : {std::pair{dt, "time.dt"},
                          {settle_time, "time.settle_time"},
                          {spinup_time, "time.spinup_time"},
@@ -108,13 +118,29 @@ core::Status TransportOptions::Validate() const {
   }
   if (threads < 0) return Bad("threads must be >= 0");
   // The time step against the stability limit of the contact law.
-  const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
+  const ContactOptions c = Contact();
   const double tc = c.ContactTime(SphereMass(d_min) / 2);
   if (dt > tc / 5) {
     return Bad(
         fmt::format("time.dt = {} is above the stability limit t_c,min/5 = {:.4g}", dt, tc / 5));
   }
   return core::Ok();
+}
+
+ContactOptions TransportOptions::Contact() const {
+  ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
+  c.mu = mu;
+  c.tangential = tangential == "cundall-strack" ? TangentialLaw::kCundallStrack
+                                                : TangentialLaw::kRegularisedCoulomb;
+  c.nu_t = nu_t_ratio * c.nu_n;
+  if (restitution > 0) c.damping_alpha = ContactOptions::DampingForRestitution(restitution);
+  return c;
+}
+
+DragOptions TransportOptions::Drag() const {
+  DragOptions d;
+  if (drag_law == "natural") d.law = DragLaw::kNatural;
+  return d;
 }
 
 TransportOptions TransportOptions::Resolved() const {
@@ -126,7 +152,7 @@ TransportOptions TransportOptions::Resolved() const {
   if (r.fluid_height == 0) r.fluid_height = salt ? 2000 : 100;
   if (r.neighbour_skin == 0) r.neighbour_skin = salt ? 0.5 : 0.2;
   if (r.neighbour_horizon < 0) r.neighbour_horizon = salt ? 2.0 : 0;
-  const ContactOptions c = ContactOptions::Cited(1.0 / (s - 1), stiffness_multiplier);
+  const ContactOptions c = Contact();
   if (r.dt == 0) r.dt = c.ContactTime(SphereMass(d_min) / 2) / 20;
   if (r.settle_time == 0) {
     const double h_loose = 1.35 * r.bed_depth * 1.25 + 2;
@@ -190,10 +216,8 @@ core::Result<TransportRun> TransportRun::Create(const TransportOptions& options)
   DemOptions d;
   d.length_x = o.length_x;
   d.g_reduced = run.flow_.g_reduced();
-  d.contact = ContactOptions::Cited(run.flow_.g(), o.stiffness_multiplier);
-  d.contact.mu = o.mu;
-  d.contact.tangential = o.tangential == "cundall-strack" ? TangentialLaw::kCundallStrack
-                                                          : TangentialLaw::kRegularisedCoulomb;
+  d.contact = o.Contact();
+  d.drag_law = o.Drag();
   d.dt = o.dt;
   d.rho_f = run.flow_.rho_f();
   d.nu = run.flow_.nu();
@@ -341,7 +365,7 @@ void TransportRun::UpdateFluid(double alpha) {
       const double ux = column_.VelocityAt(p[i].z) - p[i].vx, uz = -p[i].vz;
       const double ur = std::sqrt(ux * ux + uz * uz);
       b = ur > 1e-12 ? DragMagnitude(ur, p[i].d, d.rho_f, d.nu, d.drag_law) / ur
-                     : M_PI / 8 * d.rho_f * p[i].d * d.nu * d.drag_law.a;
+                     : M_PI / 8 * d.rho_f * p[i].d * d.nu * d.drag_law.StokesA();
     }
     ForEachSliceWeight(column_.z(), p[i].z, 0.5 * p[i].d, [&](size_t k, double w) {
       f[k] += fx * w;
@@ -655,6 +679,14 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   s.M_moving = mm_t.mean;
   s.M_moving_se = mm_t.mean_se;
   s.Q_trend = TestTrend(th, qh);
+  {
+    const double interval = static_cast<double>(series_every_) * sys_->dt();
+    const SeriesFluctuation f = MeasureFluctuation(
+        qa, static_cast<int>(std::max(1L, std::lround(kOscillationLag / interval))));
+    s.Q_sd = f.sd;
+    s.Q_acf_min = f.acf_min;
+    s.Q_acf_min_lag = f.acf_min_lag * interval;
+  }
   s.M_trend = TestTrend(th, mh);
   // Transport-layer height: mass-weighted mean height of the grains above the bed.
   double mz = 0, mm = 0;
@@ -777,6 +809,12 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
         100 * s.Q / s.Q_reference, s.theta_t > 0 ? s.theta / s.theta_t : NAN));
   }
   if (!s.Q_trend.no_trend) s.health.push_back("Q has a trend (not steady)");
+  if (s.Q_acf_min < kOscillationAcf) {
+    s.health.push_back(fmt::format(
+        "Q oscillates: autocorrelation {:.2f} at a lag of {:g} d/U (a whole-bed shear oscillation? "
+        "spring-only tangential contacts give one, model.md 2.4)",
+        s.Q_acf_min, s.Q_acf_min_lag));
+  }
   if (!s.M_trend.no_trend) s.health.push_back("M has a trend (not steady)");
   if (!s.closure.closed) {
     s.health.push_back(fmt::format("T3 stress closure off by {:.1f} % (> 2 %)",
@@ -834,11 +872,14 @@ void PutOptions(CheckpointWriter& w, const TransportOptions& o) {
                    o.checkpoint_interval,
                    o.profile_dz,
                    o.profile_height,
-                   o.plane_dz}) {
+                   o.plane_dz,
+                   o.nu_t_ratio,
+                   o.restitution}) {
     w.Put(v);
   }
   w.Put(o.tangential);
   w.Put(o.fluid_solver);
+  w.Put(o.drag_law);
   for (int64_t v : {static_cast<int64_t>(o.fluid_every), static_cast<int64_t>(o.sample_every),
                     static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
                     static_cast<int64_t>(o.contact_every)}) {
@@ -870,7 +911,9 @@ core::Status GetOptions(CheckpointReader& r, TransportOptions& o) {
                     &o.checkpoint_interval,
                     &o.profile_dz,
                     &o.profile_height,
-                    &o.plane_dz}) {
+                    &o.plane_dz,
+                    &o.nu_t_ratio,
+                    &o.restitution}) {
     auto x = r.GetDouble("options");
     if (!x) return tl::unexpected(x.error());
     *v = *x;
@@ -881,6 +924,9 @@ core::Status GetOptions(CheckpointReader& r, TransportOptions& o) {
   auto fsolver = r.GetString("options.fluid_solver");
   if (!fsolver) return tl::unexpected(fsolver.error());
   o.fluid_solver = *fsolver;
+  auto dlaw = r.GetString("options.drag_law");
+  if (!dlaw) return tl::unexpected(dlaw.error());
+  o.drag_law = *dlaw;
   int64_t iv[5];
   for (int64_t& v : iv) {
     auto x = r.GetInt("options");

@@ -48,6 +48,12 @@ struct TransportOptions {
   double stiffness_multiplier = 1;
   std::string tangential = "coulomb";  // "coulomb" (regularised) or "cundall-strack"
   double mu = 0.5;
+  double nu_t_ratio = 1;  // tangential damping nu_t / nu_n (both laws; Cundall-Strack's dashpot)
+  // Normal restitution: 0 = the cited constants (nu_n fixed: e = 0.82-0.90 by the pair's
+  // masses, model.md 2.3); in (0, 1): this e for every pair (per-pair damping, ContactOptions::
+  // DampingForRestitution).
+  double restitution = 0;
+  std::string drag_law = "sphere";  // [drag] law: "sphere" (model.md 4.2) or "natural" (sim/drag.h)
   // Time ([time]); 0 = automatic.
   double dt = 0;              // t_c,min / 20
   double settle_time = 0;     // 3 sqrt(2 h_loose / g~)
@@ -102,6 +108,10 @@ struct TransportOptions {
   // Fills every automatic value (idempotent). Call after Validate().
   TransportOptions Resolved() const;
   bool saltation() const { return s >= 100; }
+  // The contact law these options give (the cited constants for this s and stiffness, with mu,
+  // the tangential law, nu_t and the restitution applied).
+  ContactOptions Contact() const;
+  DragOptions Drag() const;
   double Theta() const;
   double ThetaT() const;
 };
@@ -110,8 +120,11 @@ struct TransportSummary {
   double theta = 0, theta_t = 0, s = 0, Re = 0;
   long particles = 0, steps = 0;
   double dt = 0, time = 0;
-  double z0 = 0, phi_b = 0;                 // bed surface (DEM coordinates) and bed solid fraction
-  double Q = 0, Q_se = 0;                   // rho_p d U, block standard error
+  double z0 = 0, phi_b = 0;  // bed surface (DEM coordinates) and bed solid fraction
+  double Q = 0, Q_se = 0;    // rho_p d U, block standard error
+  // The Q series over the averaging window: its sd and its most negative autocorrelation up to
+  // a lag of 50 d/U (sim/steady_state.h MeasureFluctuation); < -0.5 is flagged as an oscillation.
+  double Q_sd = 0, Q_acf_min = NAN, Q_acf_min_lag = NAN;  // lag in d/U
   double M = 0, M_se = 0;                   // rho_p d (mass above z0 per unit bed area)
   double M_moving = 0, M_moving_se = 0;     // moving (> 0.05 U) grains above z0: transport load
   double M_reference = 0, Q_reference = 0;  // model.md 7.3
@@ -202,6 +215,9 @@ class TransportRun {
   // remainder), each block's own accumulation: block means and their spread give the error bars
   // (SE = sd over blocks / sqrt(blocks)). Only the blocks completed so far.
   static constexpr int kErrorBlocks = 10;
+  // The Q oscillation check of the summary: autocorrelations up to this lag (d/U), flagged
+  // below this value.
+  static constexpr double kOscillationLag = 50, kOscillationAcf = -0.5;
   // The contact terms of a step go parallel (each thread a height range) from this many
   // contacts per thread.
   static constexpr size_t kContactsPerThread = 128;

@@ -338,6 +338,55 @@ TEST(TransportRunTest, ImpossibleParametersNameTheField) {
   o.neighbour_skin = 0;
   o.neighbour_horizon = 1e3;
   expect_field(o, "contact.neighbour_horizon");
+  o = SmallBedload();
+  o.nu_t_ratio = -1;
+  expect_field(o, "contact.nu_t_ratio");
+  o = SmallBedload();
+  o.restitution = 1.0;
+  expect_field(o, "contact.restitution");
+  o = SmallBedload();
+  o.drag_law = "stokes";
+  expect_field(o, "drag.law");
+}
+
+// The open-choice options reach the contact and drag laws the run uses (issue 25 item 5).
+TEST(TransportRunTest, OptionsSetTheContactAndDragLaws) {
+  TransportOptions o = SmallBedload();
+  const ContactOptions c0 = o.Contact();
+  EXPECT_EQ(c0.nu_t, c0.nu_n);  // default nu_t = nu_n, the cited constants (damping_alpha 0)
+  EXPECT_EQ(c0.damping_alpha, 0.0);
+  EXPECT_EQ(c0.tangential, TangentialLaw::kRegularisedCoulomb);
+  o.nu_t_ratio = 0.25;
+  o.tangential = "cundall-strack";
+  o.restitution = 0.9;
+  o.mu = 0.4;
+  const ContactOptions c = o.Contact();
+  EXPECT_DOUBLE_EQ(c.nu_t, 0.25 * c.nu_n);
+  EXPECT_EQ(c.tangential, TangentialLaw::kCundallStrack);
+  EXPECT_EQ(c.mu, 0.4);
+  // One e for every pair: small-small, mean-mean and grain-on-glued-row pairs alike.
+  for (double m_eff : {SphereMass(0.8) / 2, SphereMass(1.0) / 2, SphereMass(1.2)}) {
+    EXPECT_NEAR(c.LinearRestitution(m_eff), 0.9, 1e-12) << m_eff;
+  }
+  EXPECT_EQ(o.Drag().law, DragLaw::kSphere);
+  o.drag_law = "natural";
+  EXPECT_EQ(o.Drag().law, DragLaw::kNatural);
+  // A run with all of them set runs, and resumes bit for bit with them (checkpoint format 3).
+  TransportOptions t = Tiny();
+  t.tangential = "cundall-strack";
+  t.nu_t_ratio = 0.5;
+  t.restitution = 0.85;
+  t.drag_law = "natural";
+  auto whole = TransportRun::Create(t);
+  ASSERT_TRUE(whole) << whole.error().message;
+  EXPECT_EQ(whole->system().options().drag_law.law, DragLaw::kNatural);
+  EXPECT_GT(whole->system().options().contact.damping_alpha, 0.0);
+  ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
+  ExpectResumedRunIsTheSame(t, *whole, 1234, "splash_options_restart_test.bin");
+  auto other = TransportRun::Create(Tiny());
+  ASSERT_TRUE(other);
+  ASSERT_TRUE(other->Advance(other->total_steps(), nullptr));
+  EXPECT_NE(whole->series().Q, other->series().Q);  // the options changed the run
 }
 
 TEST(TransportRunTest, SubThresholdBedStaysAtRestInTheRunDriver) {

@@ -56,6 +56,13 @@ void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
   b.Add("contact.tangential", f("--tangential"), &o.tangential,
         "coulomb (regularised) or cundall-strack");
   b.Add("contact.mu", "", &o.mu, "friction coefficient");
+  b.Add("contact.nu_t_ratio", "", &o.nu_t_ratio,
+        "tangential damping nu_t / nu_n (both laws; Cundall-Strack's dashpot; 0: spring only)");
+  b.Add("contact.restitution", "", &o.restitution,
+        "normal restitution: 0 = the cited constants (e = 0.82-0.90 by pair), or one e in (0, 1) "
+        "for every pair");
+  b.Add("drag.law", "", &o.drag_law,
+        "drag law: sphere (model.md 4.2) or natural (Ferguson & Church 2004, C1 = 18, C2 = 1)");
   b.Add("contact.neighbour_skin", "", &o.neighbour_skin,
         "Verlet-list skin of the neighbour search, d (0: 0.5 saltation, 0.2 bedload; speed "
         "only: the results do not depend on it)");
