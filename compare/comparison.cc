@@ -321,8 +321,8 @@ core::Status WriteComparison(const fs::path& dir, const std::string& title, cons
   if (!c.dem.empty()) {
     figs.push_back({"dem_figures/p_coll_vs_theta.png",
                     "P^coll, the fraction of fluctuation energy dissipated in collisions (rather "
-                    "than by drag), for each DEM regime, over z - z0 >= -4 d (solid, +- 2 block "
-                    "SE) and over the whole analysed bed (dashed)."});
+                    "than by drag), for each DEM regime, over the whole column (solid, +- 2 block "
+                    "SE: the reference paper's integral) and over z - z0 >= -4 d (dashed)."});
     std::map<double, bool> seen;
     for (const DemCaseRow& r : c.dem) {
       if (seen[r.s]) continue;
@@ -374,23 +374,24 @@ core::Status WriteComparison(const fs::path& dir, const std::string& title, cons
   if (!c.dem.empty()) {
     dem =
         "| case | s | Theta/Theta_t | steady | sustained | T1 | T2 | T3 | E1* | E2* | E2[c]* | "
-        "P^coll (z >= -4 d) | T_xx/T_zz (0-2 d) | health |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "P^coll (whole column) | P^coll (z >= -4 d) | T_xx/T_zz (0-2 d) | health |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const DemCaseRow& r : c.dem) {
       dem += fmt::format(
           "| {} | {:g} | {:.3g} | {} | {} | {:.2f} % | {:.2f} % | {:.2f} % | {:.1f} % | {:.1f} % | "
-          "{:.1f} % | {:.3f} ± {:.3f} | {:.2f} | {} |\n",
+          "{:.1f} % | {:.3f} ± {:.3f} | {:.3f} ± {:.3f} | {:.2f} | {} |\n",
           r.name, r.s, r.theta_ratio, r.steady ? "yes" : "**no**", r.sustained ? "yes" : "**no**",
           100 * r.t1_error, 100 * r.t2_error, 100 * r.stress_closure_error, 100 * r.e1_excess,
-          100 * r.e2_excess, 100 * r.e2c_excess, r.p_coll_above_minus4,
-          2 * r.p_coll_above_minus4_se, r.anisotropy_near_bed,
+          100 * r.e2_excess, 100 * r.e2c_excess, r.p_coll_all, 2 * r.p_coll_all_se,
+          r.p_coll_above_minus4, 2 * r.p_coll_above_minus4_se, r.anisotropy_near_bed,
           r.closure_ok && r.steady ? "ok" : "**FLAGGED**");
     }
     dem +=
         "\nT1, T2, T3: momentum identities (model.md 6.7), tolerance 2 %; E1*, E2*, E2[c]*: "
         "energy closures beyond 3 block standard errors (model.md 6.8), over the peak flux, "
         "tolerance 5 %. "
-        "P^coll ± 2 block SE.\n";
+        "P^coll ± 2 block SE: the whole column is the reference paper's integral (compare it "
+        "with its 45-55 % in saltation), z >= -4 d the range its figures plot.\n";
   }
   md += "## gamma against Theta/Theta_t\n\n![gamma](gamma_vs_theta.png)\n\n" + figs[0].caption +
         "\n\n" + pts + "\n";

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -163,9 +164,19 @@ TEST(ComparisonTest, ExperimentAndDemOnOneAxisWithFlagsAndReport) {
   EXPECT_EQ(dm.series, "DEM, mass-weighted");
   EXPECT_TRUE(dm.flagged);
   EXPECT_THAT(dm.note, HasSubstr("not steady"));
+  // P^coll: the whole column is the headline (model.md 6.6 revision 2), read with its error.
+  ASSERT_EQ(cmp->dem.size(), 1u);
+  EXPECT_TRUE(std::isfinite(cmp->dem[0].p_coll_all_se));
+  cmp->dem[0].p_coll_all = 0.456;  // distinct values, to see which the report puts first
+  cmp->dem[0].p_coll_all_se = 0.0125;
+  cmp->dem[0].p_coll_above_minus4 = 0.321;
+  cmp->dem[0].p_coll_above_minus4_se = 0.02;
   const fs::path out = f.dir / "out";
   core::Provenance prov = core::Provenance::Current("test", "");
   ASSERT_TRUE(WriteComparison(out, c->title, *cmp, prov));
+  const std::string md = Read(out / "report.md");
+  EXPECT_THAT(md, HasSubstr("P^coll (whole column) | P^coll (z >= -4 d)"));
+  EXPECT_THAT(md, HasSubstr("| 0.456 ± 0.025 | 0.321 ± 0.040 |"));
   for (const char* file :
        {"gamma_vs_theta.png", "gamma_vs_theta.svg", "gamma_vs_theta.pdf", "compare_points.csv",
         "compare_points.h5", "report.md", "report.html", "dem_figures/p_coll_vs_theta.png",

@@ -76,6 +76,7 @@ core::Result<DemCaseRow> ReadDemCase(const fs::path& dir, const GammaOptions& ga
   r.stress_closure_error = Num(ss, "stress_closure_max_relative_error");
   r.p_coll_above_minus4 = Num(eb, "P_coll_above_minus_4d");
   r.p_coll_all = Num(eb, "P_coll_whole_range");
+  r.p_coll_all_se = Num(eb, "P_coll_whole_range_se");
   r.e1_residual = Num(eb, "E1_residual_over_peak");
   r.e2_residual = Num(eb, "E2_residual_over_peak");
   r.anisotropy_near_bed = Num(eb, "Txx_over_Tzz_0_2d_above_bed");
@@ -150,10 +151,11 @@ core::Table DemCaseTable(const std::vector<DemCaseRow>& rows) {
   add("Q_se", "rho_p d U", [](const DemCaseRow& r) { return r.Q_se; });
   add("M", "rho_p d", [](const DemCaseRow& r) { return r.M; });
   add("M_se", "rho_p d", [](const DemCaseRow& r) { return r.M_se; });
+  add("P_coll_whole_range", "1", [](const DemCaseRow& r) { return r.p_coll_all; });
+  add("P_coll_whole_range_se", "1", [](const DemCaseRow& r) { return r.p_coll_all_se; });
   add("P_coll_above_minus_4d", "1", [](const DemCaseRow& r) { return r.p_coll_above_minus4; });
   add("P_coll_above_minus_4d_se", "1",
       [](const DemCaseRow& r) { return r.p_coll_above_minus4_se; });
-  add("P_coll_whole_range", "1", [](const DemCaseRow& r) { return r.p_coll_all; });
   add("Txx_over_Tzz_near_bed", "1", [](const DemCaseRow& r) { return r.anisotropy_near_bed; });
   add("gamma_mass", "U^3/d", [](const DemCaseRow& r) { return r.gamma_mass; });
   add("gamma_mass_lo", "U^3/d", [](const DemCaseRow& r) { return r.gamma_mass_lo; });
@@ -292,18 +294,21 @@ core::Status WriteDemCaseFigures(const std::vector<DemCaseRow>& rows, const fs::
   int colour = 0;
   for (auto& [s, group] : by_s) {
     const std::string regime = s >= 100 ? "saltation" : "bedload";
+    // The whole column is the paper's integral (model.md 6.6 revision 2): solid, with errors;
+    // z - z0 >= -4 d dashed, as the secondary figure.
     pc.series.push_back(series(
+        group, fmt::format("{} s = {:g}, whole column", regime, s),
+        [](const DemCaseRow& r) { return r.p_coll_all; },
+        [](const DemCaseRow& r) { return r.p_coll_all - 2 * r.p_coll_all_se; },
+        [](const DemCaseRow& r) { return r.p_coll_all + 2 * r.p_coll_all_se; }, colour));
+    auto upper = series(
         group, fmt::format("{} s = {:g}, z - z#d0#u ≥ -4 d", regime, s),
         [](const DemCaseRow& r) { return r.p_coll_above_minus4; },
         [](const DemCaseRow& r) { return r.p_coll_above_minus4 - 2 * r.p_coll_above_minus4_se; },
         [](const DemCaseRow& r) { return r.p_coll_above_minus4 + 2 * r.p_coll_above_minus4_se; },
-        colour));
-    auto whole = series(
-        group, fmt::format("{} s = {:g}, whole bed", regime, s),
-        [](const DemCaseRow& r) { return r.p_coll_all; }, [](const DemCaseRow&) { return NAN; },
-        [](const DemCaseRow&) { return NAN; }, colour);
-    whole.line_style = 2;
-    pc.series.push_back(std::move(whole));
+        colour);
+    upper.line_style = 2;
+    pc.series.push_back(std::move(upper));
     // gamma in g~ U: the dimensionless value of the estimator.
     auto scale = [](const DemCaseRow& r, double v) {
       return r.gamma_mass != 0 && std::isfinite(r.gamma_mass)

@@ -28,11 +28,12 @@ struct DemCaseRow {
   long particles = 0;
   double time = 0;
   double Q = 0, Q_se = 0, M = 0, M_se = 0;
+  // P^coll over the whole column (the headline, model.md 6.6 revision 2) and over z - z0 >= -4 d.
   double p_coll_above_minus4 = 0, p_coll_all = 0;
   double anisotropy_near_bed = 0;
   double t1_error = 0, t2_error = 0, stress_closure_error = 0, e1_residual = 0, e2_residual = 0;
   double e1_excess = 0, e2_excess = 0, e2c_excess = 0;  // residuals beyond 3 block SEs
-  double gamma_mass_run_se = 0, p_coll_above_minus4_se = 0;
+  double gamma_mass_run_se = 0, p_coll_above_minus4_se = 0, p_coll_all_se = 0;
   bool steady = false, sustained = false, closure_ok = false;
   // gamma(13d +- 5d), U^3/d: pooled from the run's accumulators (summary.json) and, with
   // intervals, from samples.h5 (time-block bootstrap-t).

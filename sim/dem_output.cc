@@ -392,7 +392,8 @@ std::string FormatSummary(const TransportSummary& s) {
       "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
       "method of planes T1 max error {:.2f} % of tau)\n"
       "energy balance: gamma(13d +- 5d) = {:.3g} +- {:.2g} (mass) / {:.3g} +- {:.2g} (number) "
-      "U^3/d; P^coll = {:.3f} +- {:.3f} (z - z0 >= -4 d), {:.3f} +- {:.3f} (all); closures E1 "
+      "U^3/d; P^coll = {:.3f} +- {:.3f} (whole column), {:.3f} +- {:.3f} (z - z0 >= -4 d); "
+      "closures E1 "
       "{:.1f} %, E2 {:.1f} %, E2[c] {:.1f} % of the peak flux ({:.1f} %, {:.1f} %, {:.1f} % beyond "
       "3 se; {} error blocks); T2 {:.2f} %\n"
       "health: {}\n",
@@ -407,7 +408,7 @@ std::string FormatSummary(const TransportSummary& s) {
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,
       s.gamma_window_mass, s.gamma_window_mass_se, s.gamma_window_number, s.gamma_window_number_se,
-      s.p_coll_above_minus4, s.p_coll_above_minus4_se, s.p_coll_all, s.p_coll_all_se,
+      s.p_coll_all, s.p_coll_all_se, s.p_coll_above_minus4, s.p_coll_above_minus4_se,
       100 * s.e1_residual, 100 * s.e2_residual, 100 * s.e2c_residual, 100 * s.e1_excess,
       100 * s.e2_excess, 100 * s.e2c_excess, s.energy_blocks, 100 * s.t2_max_error,
       s.health.empty() ? std::string("all checks passed")

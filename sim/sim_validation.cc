@@ -25,10 +25,10 @@ void ExpectClosed(const TransportOptions& o, const char* name) {
   std::printf("%s\n%s", name, FormatSummary(*s).c_str());
   std::printf(
       "%s: T1 %.4f T2 %.4f | E1 %.4f (%.4f beyond 3 se) E2 %.4f (%.4f) E2[c] %.4f (%.4f) | "
-      "P^coll %.3f +- %.3f\n",
+      "P^coll %.3f +- %.3f (whole column), %.3f +- %.3f (z - z0 >= -4 d)\n",
       name, s->t1_max_error, s->t2_max_error, s->e1_residual, s->e1_excess, s->e2_residual,
-      s->e2_excess, s->e2c_residual, s->e2c_excess, s->p_coll_above_minus4,
-      s->p_coll_above_minus4_se);
+      s->e2_excess, s->e2c_residual, s->e2c_excess, s->p_coll_all, s->p_coll_all_se,
+      s->p_coll_above_minus4, s->p_coll_above_minus4_se);
   EXPECT_TRUE(s->sustained) << name;
   EXPECT_LT(s->t1_max_error, 0.02) << name;
   EXPECT_LT(s->t2_max_error, 0.02) << name;

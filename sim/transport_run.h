@@ -137,7 +137,9 @@ struct TransportSummary {
   bool sustained = false;   // transport alive: Q > 5 % of the model.md 7.3 rate (or > 5 se)
   // Fluctuation-energy balance (sim/energy_balance.h; issue 7 in progress).
   double gamma_window_mass = 0, gamma_window_number = 0;  // gamma(13d +- 5d), U^3/d
-  double p_coll_above_minus4 = 0, p_coll_all = 0;         // P^coll over z - z0 >= -4 d, whole range
+  // P^coll over z - z0 >= -4 d and over the whole column above the glued row's exclusion zone
+  // (the headline: the reference paper integrates from -inf, model.md 6.6 revision 2).
+  double p_coll_above_minus4 = 0, p_coll_all = 0;
   double e1_residual = 0, e2_residual = 0;  // max residual / peak flux above the exclusion
   double anisotropy_near_bed = NAN;  // T_xx/T_zz from the mass-weighted sums over 0-2 d above z0
   // Block standard errors (TransportRun::kErrorBlocks blocks of the averaging window) and the

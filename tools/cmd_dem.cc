@@ -404,14 +404,14 @@ class DemCommand : public Command {
         return ReportError(st.error());
       }
       fmt::print("{:<34s} {:>6s} {:>5s} {:>8s} {:>9s} {:>9s} {:>7s} {:>24s} {:>6s} {:>7s}\n",
-                 "case", "s", "Th/Tt", "Q", "M", "P^coll", "Txx/Tzz", "gamma(13d) mass [95%]",
+                 "case", "s", "Th/Tt", "Q", "M", "P^coll all", "Txx/Tzz", "gamma(13d) mass [95%]",
                  "steady", "closure");
       for (const auto& r : rows) {
         fmt::print(
             "{:<34s} {:>6g} {:>5.2f} {:>8.3g} {:>9.3g} {:>9.3f} {:>7.2f} {:>9.3g} [{:.3g}, {:.3g}] "
             "{:>6s} {:>7s}\n",
-            r.name, r.s, r.theta_ratio, r.Q, r.M, r.p_coll_above_minus4, r.anisotropy_near_bed,
-            r.gamma_mass, r.gamma_mass_lo, r.gamma_mass_hi, r.steady ? "yes" : "NO",
+            r.name, r.s, r.theta_ratio, r.Q, r.M, r.p_coll_all, r.anisotropy_near_bed, r.gamma_mass,
+            r.gamma_mass_lo, r.gamma_mass_hi, r.steady ? "yes" : "NO",
             r.closure_ok ? "ok" : "FAILED");
       }
       if (auto st = compare::WriteDemCaseFigures(rows, out / "figures"); !st) {
