@@ -86,6 +86,7 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"M_se", s.M_se},
       {"M_moving", s.M_moving},
       {"M_moving_se", s.M_moving_se},
+      {"N_fly", s.n_fly},
       {"Q_reference_model_md_7_3", s.Q_reference},
       {"M_reference_model_md_7_3", s.M_reference},
       {"transport_layer_height", s.transport_height},
@@ -318,6 +319,11 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
             {"se", s.M_se},
             {"reference_model_md_7_3", s.M_reference},
             {"unit", "rho_p d"}};
+  j["M_moving"] = {{"value", s.M_moving},
+                   {"se", s.M_moving_se},
+                   {"reference_model_md_7_3", s.M_reference},
+                   {"unit", "rho_p d"}};
+  j["N_fly"] = s.n_fly;
   j["transport_layer_height"] = num(s.transport_height);
   j["transport_sustained"] = s.sustained;
   j["steady_state"] = {{"steady", s.steady},
@@ -387,7 +393,7 @@ std::string FormatSummary(const TransportSummary& s) {
       "Q = {:.4g} +- {:.2g} rho_p d U   (model.md 7.3: {:.3g}; ratio {:.2f})\n"
       "M = {:.4g} +- {:.2g} rho_p d     (centres above z0, static top layer included)\n"
       "M_moving = {:.4g} +- {:.2g} rho_p d (> 0.05 U; (Theta - Theta_t)/0.63 = {:.3g}; ratio "
-      "{:.2f})\n"
+      "{:.2f}); N_fly = {:.3g} grains in flight\n"
       "steady state: {} (trend over the second half: Q {:+.1f} % [{}], M {:+.1f} % [{}]; "
       "tau_f + tau_p = tau within {:.2f} % above z0 + 1 d (worst at z = {:.1f} d) [{}]; "
       "method of planes T1 max error {:.2f} % of tau)\n"
@@ -403,8 +409,8 @@ std::string FormatSummary(const TransportSummary& s) {
                   : "NOT sustained (died out or never started: Q below 5 % of the reference and "
                     "not 5 se above 0 and steady)",
       s.Q, s.Q_se, s.Q_reference, s.Q / s.Q_reference, s.M, s.M_se, s.M_moving, s.M_moving_se,
-      s.M_reference, s.M_moving / s.M_reference, s.steady ? "yes" : "NO", 100 * s.Q_trend.change,
-      s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
+      s.M_reference, s.M_moving / s.M_reference, s.n_fly, s.steady ? "yes" : "NO",
+      100 * s.Q_trend.change, s.Q_trend.no_trend ? "no trend" : "TREND", 100 * s.M_trend.change,
       s.M_trend.no_trend ? "no trend" : "TREND", 100 * s.closure.max_relative_error,
       s.closure.at_height, s.closure.closed ? "ok" : "NOT closed", 100 * s.t1_max_error,
       s.gamma_window_mass, s.gamma_window_mass_se, s.gamma_window_number, s.gamma_window_number_se,

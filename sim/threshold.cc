@@ -44,44 +44,25 @@ core::Status ThresholdOptions::Validate() const {
   if (!(dead_fraction > 0 && dead_fraction < 1)) {
     return bad(fmt::format("threshold: dead_fraction must be in (0, 1), got {}", dead_fraction));
   }
+  if (!(min_flying >= 0)) {
+    return bad(fmt::format("threshold: min_flying must be >= 0, got {}", min_flying));
+  }
   if (!(spinup_time >= 0) || !(averaging_time >= 0)) {
     return bad("threshold: spinup_time and averaging_time must be >= 0");
   }
   return core::Ok();
 }
 
-core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res) {
-  // Fit the sustained rungs above the first dead one.
-  res->fit = options.fit;
-  res->lowest_alive = 0;
-  res->highest_dead = 0;
-  std::vector<double> x, y, w;
-  for (const ThresholdRung& r : res->rungs) {
-    if (!r.alive) {
-      res->highest_dead = std::max(res->highest_dead, r.theta);
-      break;
-    }
-    res->lowest_alive = r.theta;
-    const double v = options.fit == "Q" ? r.Q : r.M_moving;
-    const double se = options.fit == "Q" ? r.Q_se : r.M_moving_se;
-    x.push_back(r.theta);
-    y.push_back(v);
-    w.push_back(se > 0 && std::isfinite(se) ? 1 / (se * se) : 1.0);
-  }
-  // The lowest fit_rungs of them (the last in ladder order).
-  if (options.fit_rungs > 0 && x.size() > static_cast<size_t>(options.fit_rungs)) {
-    const auto drop = static_cast<std::ptrdiff_t>(x.size()) - options.fit_rungs;
-    x.erase(x.begin(), x.begin() + drop);
-    y.erase(y.begin(), y.begin() + drop);
-    w.erase(w.begin(), w.begin() + drop);
-  }
-  res->fitted_rungs = static_cast<int>(x.size());
+namespace {
+
+// The weighted straight line of one load over the rungs (x, y, w), extrapolated to zero.
+LoadFit FitLine(const std::vector<double>& x, const std::vector<double>& y,
+                const std::vector<double>& w) {
+  LoadFit f;
+  f.rungs = static_cast<int>(x.size());
   if (x.size() < 2) {
-    return core::Fail(
-        core::ErrorCode::kRuntime,
-        "threshold: only {} rung(s) sustained transport (the first at Theta = {:.4g}); "
-        "start the ladder higher",
-        x.size(), res->rungs.empty() ? 0.0 : res->rungs.front().theta);
+    f.error = fmt::format("only {} rung(s) to fit", x.size());
+    return f;
   }
   double c0, c1, cov00, cov01, cov11, chisq;
   gsl_fit_wlinear(x.data(), 1, w.data(), 1, y.data(), 1, x.size(), &c0, &c1, &cov00, &cov01, &cov11,
@@ -93,20 +74,101 @@ core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res)
   cov00 *= scale;
   cov01 *= scale;
   cov11 *= scale;
-  res->intercept = c0;
-  res->slope = c1;
+  f.intercept = c0;
+  f.slope = c1;
   if (!(c1 > 0)) {
-    return core::Fail(core::ErrorCode::kRuntime,
-                      "threshold: the load does not grow with Theta over the sustained rungs "
-                      "(slope {:.3g}); lengthen the averaging or widen the ladder",
-                      c1);
+    f.error = fmt::format(
+        "the load does not grow with Theta over the sustained rungs (slope {:.3g}); lengthen the "
+        "averaging or widen the ladder",
+        c1);
+    return f;
   }
   const double x0 = -c0 / c1;
-  res->theta_t = x0;
+  f.theta_t = x0;
   // Delta method for x0 = -c0/c1.
   const double v = (cov00 + x0 * x0 * cov11 + 2 * x0 * cov01) / (c1 * c1);
-  res->theta_t_se = std::sqrt(std::max(0.0, v));
-  res->confirmed = res->highest_dead > 0 && res->highest_dead <= x0 + 2 * res->theta_t_se;
+  f.theta_t_se = std::sqrt(std::max(0.0, v));
+  f.ok = true;
+  return f;
+}
+
+}  // namespace
+
+core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res) {
+  // The sustained rungs above the first dead one, less those with too few grains in flight.
+  res->fit = options.fit;
+  res->lowest_alive = 0;
+  res->highest_dead = 0;
+  res->died_on_small_box = false;
+  res->small_box_rungs = 0;
+  res->length_x_for_min_flying = 0;
+  std::vector<size_t> used;
+  bool previous_small = false;
+  for (size_t k = 0; k < res->rungs.size(); ++k) {
+    ThresholdRung& r = res->rungs[k];
+    r.small_box = std::isfinite(r.n_fly) && r.n_fly < options.min_flying;
+    if (!r.alive) {
+      res->highest_dead = std::max(res->highest_dead, r.theta);
+      res->died_on_small_box = previous_small;
+      break;
+    }
+    res->lowest_alive = r.theta;
+    previous_small = r.small_box;
+    if (r.small_box) {
+      ++res->small_box_rungs;
+      if (r.length_x > 0) {
+        const double need = r.n_fly > 0 ? r.length_x * options.min_flying / r.n_fly : INFINITY;
+        res->length_x_for_min_flying = std::max(res->length_x_for_min_flying, need);
+      }
+      continue;
+    }
+    used.push_back(k);
+  }
+  // The lowest fit_rungs of them (the last in ladder order).
+  if (options.fit_rungs > 0 && used.size() > static_cast<size_t>(options.fit_rungs)) {
+    used.erase(used.begin(),
+               used.begin() + static_cast<std::ptrdiff_t>(used.size()) - options.fit_rungs);
+  }
+  auto fit_load = [&](bool q) {
+    std::vector<double> x, y, w;
+    for (size_t k : used) {
+      const ThresholdRung& r = res->rungs[k];
+      const double v = q ? r.Q : r.M_moving;
+      const double se = q ? r.Q_se : r.M_moving_se;
+      x.push_back(r.theta);
+      y.push_back(v);
+      w.push_back(se > 0 && std::isfinite(se) ? 1 / (se * se) : 1.0);
+    }
+    return FitLine(x, y, w);
+  };
+  res->q = fit_load(true);
+  res->m_moving = fit_load(false);
+  res->theta_t_systematic =
+      res->q.ok && res->m_moving.ok ? std::fabs(res->q.theta_t - res->m_moving.theta_t) : NAN;
+  const LoadFit& f = options.fit == "Q" ? res->q : res->m_moving;
+  res->fitted_rungs = f.rungs;
+  res->intercept = f.intercept;
+  res->slope = f.slope;
+  res->theta_t = f.theta_t;
+  res->theta_t_se = f.theta_t_se;
+  if (used.size() < 2) {
+    std::string small;
+    if (res->small_box_rungs > 0) {
+      small = fmt::format(
+          "; {} sustained rung(s) had fewer than {:g} grains in flight (N_fly) and were left out: "
+          "a box of L_x >= {:.0f} d would give {:g}; run the ladder on such a box",
+          res->small_box_rungs, options.min_flying, res->length_x_for_min_flying,
+          options.min_flying);
+    }
+    return core::Fail(core::ErrorCode::kRuntime,
+                      "threshold: only {} rung(s) with sustained transport to fit (the first at "
+                      "Theta = {:.4g}){}",
+                      used.size(), res->rungs.empty() ? 0.0 : res->rungs.front().theta,
+                      small.empty() ? std::string("; start the ladder higher") : small);
+  }
+  if (!f.ok) return core::Fail(core::ErrorCode::kRuntime, "threshold: {}", f.error);
+  res->confirmed = res->highest_dead > 0 && !res->died_on_small_box &&
+                   res->highest_dead <= f.theta_t + 2 * f.theta_t_se;
   return core::Ok();
 }
 
@@ -143,6 +205,15 @@ core::Result<ThresholdResult> FindThreshold(
     r.Q_se = s->Q_se;
     r.M_moving = s->M_moving;
     r.M_moving_se = s->M_moving_se;
+    r.n_fly = s->n_fly;
+    r.length_x = run->options().length_x;
+    if (r.n_fly < options.min_flying) {
+      spdlog::warn(
+          "threshold: rung {} (Theta = {:.4g}) has only {:.3g} grains in flight (N_fly < {:g}): "
+          "it is left out of the fit; a box of L_x >= {:.0f} d would give {:g}",
+          k + 1, thetas[k], r.n_fly, options.min_flying,
+          r.n_fly > 0 ? r.length_x * options.min_flying / r.n_fly : INFINITY, options.min_flying);
+    }
     const auto& q = run->series().Q;
     const size_t n = q.size(), from = n - std::max<size_t>(1, n / 4);
     double sum = 0;

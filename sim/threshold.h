@@ -6,6 +6,13 @@
 // linearly in Theta (weighted by 1/se^2) and extrapolated to zero: Theta_t = -a/b with its
 // delta-method standard error; the dead rung just below confirms it.
 //
+// Finite-size extinction (model.md 5.4 revision 2): a rung measures cessation only when many
+// grains fly, N_fly = M_moving L_x W / m_mean >= `min_flying` (10). Rungs below it are flagged
+// (`small_box`) and left out of the fit, with the L_x that would give min_flying; a rung that
+// dies after a small-box rung is evidence of nothing and never confirms the threshold. Both
+// loads, Q and M_moving, are extrapolated; the headline is `fit`'s, and the difference between
+// the two is reported as a systematic error.
+//
 // A rung is dead when its Q over the last quarter of the averaging window is below
 // `dead_fraction` of the first rung's Q (transport decays to zero below the threshold; a
 // sustained rung keeps a steady Q). Code units (model.md 1.4). Not thread-safe per call.
@@ -41,6 +48,7 @@ struct ThresholdOptions {
   std::string fit = "Q";
   int fit_rungs = 3;
   double dead_fraction = 0.02;
+  double min_flying = 10;  // rungs with fewer grains in flight are left out of the fit
   bool stop_at_first_dead = true;
 
   core::Status Validate() const;
@@ -50,18 +58,35 @@ struct ThresholdRung {
   double theta = 0, theta_ratio = 0;
   double Q = 0, Q_se = 0, M_moving = 0, M_moving_se = 0;
   double Q_last_quarter = 0;
+  // Grains in flight and the box length (NaN / 0: unknown, the rung is used as it is).
+  double n_fly = NAN, length_x = 0;
   bool alive = false;
+  bool small_box = false;  // set by the fit: n_fly < min_flying
   TransportSummary summary;
+};
+
+// One load's straight line through the fitted rungs, extrapolated to zero.
+struct LoadFit {
+  bool ok = false;
+  std::string error;  // why not (ok = false)
+  double theta_t = NAN, theta_t_se = NAN;
+  double slope = 0, intercept = 0;  // load = intercept + slope * Theta
+  int rungs = 0;
 };
 
 struct ThresholdResult {
   std::vector<ThresholdRung> rungs;
-  double theta_t = 0, theta_t_se = 0;  // extrapolated
+  double theta_t = 0, theta_t_se = 0;  // extrapolated, of the load `fit`
   double slope = 0, intercept = 0;     // load = intercept + slope * Theta
   int fitted_rungs = 0;
   double lowest_alive = 0, highest_dead = 0;  // the bracket from the ladder (0: none)
-  bool confirmed = false;                     // a dead rung below the extrapolated value exists
+  bool confirmed = false;  // a dead rung below the extrapolated value, after a big-enough rung
+  bool died_on_small_box = false;  // the first dead rung follows a small-box rung
   std::string fit;
+  LoadFit q, m_moving;                 // both loads' fits
+  double theta_t_systematic = NAN;     // |Theta_t(Q) - Theta_t(M_moving)|, when both fit
+  int small_box_rungs = 0;             // sustained rungs left out: n_fly < min_flying
+  double length_x_for_min_flying = 0;  // the largest L_x any of them needed, d
 };
 
 // Fits `res->rungs` (ladder order, descending Theta) as FindThreshold does and fills every other

@@ -113,5 +113,50 @@ TEST(ThresholdTest, FitUsesTheLowestSustainedRungs) {
   EXPECT_NE(v.error().message.find("fit_rungs"), std::string::npos) << v.error().message;
 }
 
+TEST(ThresholdTest, SmallBoxRungsAreLeftOutAndBothLoadsExtrapolated) {
+  // model.md 5.4 revision 2: Q = 0.9 (Theta - 0.1) and M_moving = 0.03 + 0.8 (Theta - 0.1)
+  // exactly; the lowest sustained rung has only 4 grains in flight on its 50 d box, and the rung
+  // below it dies.
+  ThresholdOptions o;
+  ThresholdResult r;
+  for (double th : {0.24, 0.19, 0.156, 0.132, 0.114, 0.096}) {
+    ThresholdRung g;
+    g.theta = th;
+    g.Q = th > 0.1 ? 0.9 * (th - 0.1) : 0;
+    g.Q_se = 1e-3;
+    g.M_moving = 0.03 + 0.8 * (th - 0.1);
+    g.M_moving_se = 1e-3;
+    g.length_x = 50;
+    g.n_fly = th == 0.114 ? 4 : 40;
+    g.alive = th > 0.1;
+    r.rungs.push_back(g);
+  }
+  ASSERT_TRUE(FitThreshold(o, &r));
+  EXPECT_TRUE(r.rungs[4].small_box);
+  EXPECT_FALSE(r.rungs[3].small_box);
+  EXPECT_EQ(r.small_box_rungs, 1);
+  EXPECT_DOUBLE_EQ(r.length_x_for_min_flying, 125);  // 50 d x 10 / 4
+  EXPECT_EQ(r.fitted_rungs, 3);                      // 0.19, 0.156, 0.132
+  EXPECT_NEAR(r.theta_t, 0.1, 1e-9);
+  ASSERT_TRUE(r.q.ok && r.m_moving.ok);
+  EXPECT_NEAR(r.m_moving.theta_t, 0.1 - 0.03 / 0.8, 1e-9);
+  EXPECT_NEAR(r.theta_t_systematic, 0.03 / 0.8, 1e-9);
+  // The dead rung follows a small-box rung: it proves nothing.
+  EXPECT_TRUE(r.died_on_small_box);
+  EXPECT_FALSE(r.confirmed);
+  EXPECT_DOUBLE_EQ(r.highest_dead, 0.096);
+  // With enough grains in flight the same rung is fitted and the death confirms.
+  r.rungs[4].n_fly = 40;
+  ASSERT_TRUE(FitThreshold(o, &r));
+  EXPECT_EQ(r.small_box_rungs, 0);
+  EXPECT_FALSE(r.died_on_small_box);
+  EXPECT_TRUE(r.confirmed);
+  // Every sustained rung on a small box: no fit, and the message names the L_x needed.
+  for (auto& g : r.rungs) g.n_fly = 2;
+  auto st = FitThreshold(o, &r);
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("L_x >= 250 d"), std::string::npos) << st.error().message;
+}
+
 }  // namespace
 }  // namespace splash::sim

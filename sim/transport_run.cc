@@ -678,6 +678,14 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   const TrendTest mm_t = TestTrend(ta, mma);
   s.M_moving = mm_t.mean;
   s.M_moving_se = mm_t.mean_se;
+  {
+    double mass = 0;
+    long n = 0;
+    for (size_t i = 0; i < sys_->particles().size(); ++i) {
+      if (!sys_->particles()[i].fixed) mass += sys_->mass(i), ++n;
+    }
+    s.n_fly = n > 0 ? s.M_moving * o_.length_x / (mass / static_cast<double>(n)) : 0;
+  }
   s.Q_trend = TestTrend(th, qh);
   {
     const double interval = static_cast<double>(series_every_) * sys_->dt();

@@ -125,8 +125,11 @@ struct TransportSummary {
   // The Q series over the averaging window: its sd and its most negative autocorrelation up to
   // a lag of 50 d/U (sim/steady_state.h MeasureFluctuation); < -0.5 is flagged as an oscillation.
   double Q_sd = 0, Q_acf_min = NAN, Q_acf_min_lag = NAN;  // lag in d/U
-  double M = 0, M_se = 0;                   // rho_p d (mass above z0 per unit bed area)
-  double M_moving = 0, M_moving_se = 0;     // moving (> 0.05 U) grains above z0: transport load
+  double M = 0, M_se = 0;                // rho_p d (mass above z0 per unit bed area)
+  double M_moving = 0, M_moving_se = 0;  // moving (> 0.05 U) grains above z0: transport load
+  // Grains in flight, N_fly = M_moving L_x W / m_mean (W = 1 d, m_mean the mobile grains' mean
+  // mass): a run with N_fly < 10 measures the fate of a handful of grains (model.md 5.4 rev. 2).
+  double n_fly = 0;
   double M_reference = 0, Q_reference = 0;  // model.md 7.3
   double transport_height = 0;              // mass-weighted mean height of grains above the bed, d
   TrendTest Q_trend, M_trend, M_moving_trend;

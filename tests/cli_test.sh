@@ -229,14 +229,20 @@ expect_text "$tmp/err" "flow.s" "dem sweep names the bad key"
 
 # dem threshold: a descending ladder on the quick bedload box ends in a dead rung, and the
 # extrapolated Theta_t lies between 0.05 and the first rung (0.24).
-expect_rc 0 "dem threshold: quick bedload ladder" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr" --spinup 20 --averaging 30 --rung-spinup 10 --ratios 2,1.5,1.2,0.9,0.6,0.3
+# The quick box (L_x = 24 d) has a few grains in flight per rung: --min-flying 0 lets it be
+# fitted (a test of the machinery, not a threshold); the default refuses it below.
+expect_rc 0 "dem threshold: quick bedload ladder" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr" --spinup 20 --averaging 30 --rung-spinup 10 --ratios 2,1.5,1.2,0.9,0.6,0.3 --min-flying 0
 expect_text "$tmp/out" "DEAD" "dem threshold reports the rung that died out"
 python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); sys.exit(0 if 0.05 < j['theta_t'] < 0.24 and j['highest_dead_theta'] > 0 else 1)" || { echo "FAIL: threshold.json: Theta_t outside (0.05, 0.24) or no dead rung"; cat "$tmp/thr/threshold.json"; fail=1; }
 [ -s "$tmp/thr/threshold.png" ] && [ -s "$tmp/thr/threshold_rungs.csv" ] || { echo "FAIL: dem threshold wrote no figure or rungs table"; fail=1; }
 # --refit: the finished ladder refitted (all rungs, M_moving) without running; the rungs table
 # is kept as the ladder wrote it; a folder without a ladder is refused naming the file.
 cp "$tmp/thr/threshold_rungs.csv" "$tmp/thr_rungs_before.csv"
-expect_rc 0 "dem threshold --refit" "$SPLASH" -q dem threshold --s 2 --output-dir "$tmp/thr" --refit --fit M_moving --fit-rungs 0
+# model.md 5.4 revision 2: rungs with N_fly < 10 are left out; none left: an error naming the L_x.
+expect_rc 1 "dem threshold --refit with too few grains in flight" "$SPLASH" -q dem threshold --s 2 --output-dir "$tmp/thr" --refit
+expect_text "$tmp/err" "grains in flight (N_fly)" "dem threshold names the grains in flight"
+expect_text "$tmp/err" "a box of L_x >=" "dem threshold names the box that would do"
+expect_rc 0 "dem threshold --refit" "$SPLASH" -q dem threshold --s 2 --output-dir "$tmp/thr" --refit --fit M_moving --fit-rungs 0 --min-flying 0
 python3 -c "import json,sys; j=json.load(open('$tmp/thr/threshold.json')); f=j['fit']; sys.exit(0 if f['refit_of_a_finished_ladder'] and f['load'] == 'M_moving' and f['lowest_rungs_option'] == 0 else 1)" || { echo "FAIL: dem threshold --refit: threshold.json does not record the refit"; fail=1; }
 cmp -s "$tmp/thr/threshold_rungs.csv" "$tmp/thr_rungs_before.csv" || { echo "FAIL: dem threshold --refit rewrote the rungs table"; fail=1; }
 mkdir -p "$tmp/thr_empty"

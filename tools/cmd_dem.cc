@@ -165,6 +165,10 @@ class DemCommand : public Command {
     thr_->add_flag("--overwrite", thr_overwrite_,
                    "run a new ladder in a folder that holds an earlier one (its files are "
                    "removed first)");
+    thr_->add_option("--min-flying", thr_o_.min_flying,
+                     "rungs with fewer grains in flight (N_fly = M_moving L_x / m_mean) are left "
+                     "out of the fit, and a rung that dies after one proves nothing")
+        ->capture_default_str();
     thr_->add_option("--dead-fraction", thr_o_.dead_fraction,
                      "a rung is dead when Q(last quarter) < this x Q of the first rung")
         ->capture_default_str();
@@ -453,12 +457,14 @@ class DemCommand : public Command {
                           fmt::format("--refit: {} not found (no finished ladder in this folder)",
                                       (dir / "threshold_rungs.csv").string())});
     }
-    fmt::print("{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>6s}\n", "Theta", "Th/Tt_ref", "Q",
-               "M_moving", "Q(last 1/4)", "alive");
+    fmt::print("{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>8s} {:>6s}\n", "Theta", "Th/Tt_ref", "Q",
+               "M_moving", "Q(last 1/4)", "N_fly", "alive");
     std::vector<sim::ThresholdRung> rungs;
     auto print_rung = [&](const sim::ThresholdRung& r) {
-      fmt::print("{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>6s}\n", r.theta,
-                 r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.alive ? "yes" : "DEAD");
+      fmt::print(
+          "{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>8.3g} {:>6s}{}\n", r.theta,
+          r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.n_fly, r.alive ? "yes" : "DEAD",
+          r.alive && r.n_fly < thr_o_.min_flying ? "  (few grains in flight: not fitted)" : "");
       std::fflush(stdout);
     };
     core::Result<sim::ThresholdResult> res;
@@ -473,6 +479,14 @@ class DemCommand : public Command {
         if (auto col = t->Require(c, csv.string()); !col) return ReportError(col.error());
       }
       const double tt = sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re);
+      // Ladders written before N_fly was recorded: from M_moving, this base's L_x and the mean
+      // mass of its uniform diameters.
+      const sim::TransportOptions base = thr_o_.base.Resolved();
+      const double d4 = std::pow(base.d_max, 4) - std::pow(base.d_min, 4);
+      const double m_mean = base.d_max > base.d_min
+                                ? M_PI / 6 * d4 / (4 * (base.d_max - base.d_min))
+                                : sim::SphereMass(base.d_min);
+      const bool has_n_fly = t->Find("N_fly") != nullptr && t->Find("length_x") != nullptr;
       for (size_t i = 0; i < t->num_rows(); ++i) {
         sim::ThresholdRung r;
         r.theta = t->Get("theta").values[i];
@@ -483,6 +497,8 @@ class DemCommand : public Command {
         r.M_moving_se = t->Get("M_moving_se").values[i];
         r.Q_last_quarter = t->Get("Q_last_quarter").values[i];
         r.alive = t->Get("alive").values[i] > 0.5;
+        r.length_x = has_n_fly ? t->Get("length_x").values[i] : base.length_x;
+        r.n_fly = has_n_fly ? t->Get("N_fly").values[i] : r.M_moving * r.length_x / m_mean;
         r0.rungs.push_back(r);
         rungs.push_back(r);
         print_rung(r);
@@ -513,6 +529,8 @@ class DemCommand : public Command {
     add("M_moving_se", "rho_p d", [](const auto& r) { return r.M_moving_se; });
     add("Q_last_quarter", "rho_p d U", [](const auto& r) { return r.Q_last_quarter; });
     add("alive", "1", [](const auto& r) { return r.alive ? 1.0 : 0.0; });
+    add("N_fly", "grains", [](const auto& r) { return r.n_fly; });
+    add("length_x", "d", [](const auto& r) { return r.length_x; });
     if (!thr_refit_) {  // a refit keeps the ladder's own table and its provenance
       if (auto st = core::WriteCsv(t, dir / "threshold_rungs.csv", prov.ToCsvComments()); !st) {
         return ReportError(st.error());
@@ -529,8 +547,29 @@ class DemCommand : public Command {
                 {"rungs", res->fitted_rungs},
                 {"lowest_rungs_option", thr_o_.fit_rungs},
                 {"refit_of_a_finished_ladder", thr_refit_}};
+    auto load_json = [](const sim::LoadFit& f) {
+      nlohmann::json l = {{"ok", f.ok}, {"rungs", f.rungs}};
+      if (f.ok) {
+        l["theta_t"] = f.theta_t;
+        l["theta_t_se"] = f.theta_t_se;
+        l["intercept"] = f.intercept;
+        l["slope"] = f.slope;
+      } else {
+        l["error"] = f.error;
+      }
+      return l;
+    };
+    j["theta_t_Q"] = load_json(res->q);
+    j["theta_t_M_moving"] = load_json(res->m_moving);
+    j["theta_t_systematic"] = std::isfinite(res->theta_t_systematic)
+                                  ? nlohmann::json(res->theta_t_systematic)
+                                  : nlohmann::json();
+    j["min_flying"] = thr_o_.min_flying;
+    j["small_box_rungs"] = res->small_box_rungs;
+    j["length_x_for_min_flying"] = res->length_x_for_min_flying;
     j["lowest_sustained_theta"] = res->lowest_alive;
     j["highest_dead_theta"] = res->highest_dead;
+    j["died_on_a_small_box"] = res->died_on_small_box;
     j["confirmed_by_a_dead_rung"] = res->confirmed;
     j["s"] = thr_o_.base.s;
     j["Re"] = thr_o_.base.Re;
@@ -580,18 +619,35 @@ class DemCommand : public Command {
     if (auto st = core::WriteFigure(dir / "threshold", fo, std::span(&p, 1)); !st) {
       return ReportError(st.error());
     }
+    const sim::LoadFit& other = res->fit == "Q" ? res->m_moving : res->q;
     fmt::print(
         "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over the lowest {} sustained "
-        "rungs); "
-        "lowest sustained rung {:.4g}, {} (paper: {:g})\nwrote {}/threshold.json, "
-        "threshold_rungs.csv, threshold.png\n",
-        res->theta_t, 2 * res->theta_t_se, res->fit, res->fitted_rungs, res->lowest_alive,
+        "rungs with N_fly >= {:g}); {}; lowest sustained rung {:.4g}, {} (paper: {:g})\n{}"
+        "wrote {}/threshold.json, threshold_rungs.csv, threshold.png\n",
+        res->theta_t, 2 * res->theta_t_se, res->fit, res->fitted_rungs, thr_o_.min_flying,
+        other.ok ? fmt::format("{} gives {:.4g} +- {:.2g}: systematic error {:.2g}",
+                               res->fit == "Q" ? "M_moving" : "Q", other.theta_t,
+                               2 * other.theta_t_se, res->theta_t_systematic)
+                 : fmt::format("{} does not extrapolate ({})", res->fit == "Q" ? "M_moving" : "Q",
+                               other.error),
+        res->lowest_alive,
         res->highest_dead > 0
-            ? fmt::format("first dead rung {:.4g}{}", res->highest_dead,
-                          res->confirmed ? " (consistent with it within 2 se)"
-                                         : " (far ABOVE the extrapolation: check)")
+            ? (res->died_on_small_box
+                   ? fmt::format("first dead rung {:.4g} died after a rung with few grains in "
+                                 "flight: evidence of nothing",
+                                 res->highest_dead)
+                   : fmt::format("first dead rung {:.4g}{}", res->highest_dead,
+                                 res->confirmed ? " (consistent with it within 2 se)"
+                                                : " (far ABOVE the extrapolation: check)"))
             : std::string("NO rung died out: not confirmed, extend the ladder down"),
-        sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re), dir.string());
+        sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re),
+        res->small_box_rungs > 0
+            ? fmt::format("{} sustained rung(s) had N_fly < {:g} and were left out: L_x >= {:.0f} "
+                          "d would give {:g}\n",
+                          res->small_box_rungs, thr_o_.min_flying, res->length_x_for_min_flying,
+                          thr_o_.min_flying)
+            : std::string(),
+        dir.string());
     return 0;
   }
 
