@@ -9,7 +9,10 @@ Two steps, so that the scorecard can be regenerated from committed files alone:
       the numbers each result needs (needs python3-h5py, python3-numpy);
   /usr/bin/python3 bench/seed_scorecard.py render numbers.json -o scorecard.md
       writes the Markdown table: result, measured value, its standard error, agree / disagree /
-      not measured, the runs it comes from and their settings.
+      not measured, the runs it comes from and their settings;
+  /usr/bin/python3 bench/seed_scorecard.py compare numbers.json LABEL_A LABEL_B
+      two runs observable by observable, the difference in combined standard errors (the bed
+      depth study).
 
 Manifest (TOML):
 
@@ -394,6 +397,40 @@ def render(numbers_path, out_path):
         f.write("\n".join(lines))
 
 
+# ---------------------------------------------------------------------------------------------
+# compare: two runs of the numbers file, observable by observable (issue 25 item 4: the bed depth)
+
+PAIRS = [
+    ("Q", "Q_se", "Q (rho_p d U)"),
+    ("M_moving", "M_moving_se", "M_moving (rho_p d)"),
+    ("p_coll_all", "p_coll_all_se", "P^coll, whole column"),
+    ("p_coll_m4", "p_coll_m4_se", "P^coll, z - z0 >= -4 d"),
+    ("gamma13_mass", "gamma13_mass_se", "gamma(13d +- 5d), mass-weighted (g~ U)"),
+    ("gamma13_number", "gamma13_number_se", "gamma(13d +- 5d), number-weighted (g~ U)"),
+    ("gamma_z_0_1", "gamma_z_0_1_se", "gamma(z), 0-1 d (g~ U)"),
+    ("gamma_z_1_2", "gamma_z_1_2_se", "gamma(z), 1-2 d (g~ U)"),
+]
+
+
+def compare(numbers_path, a, b, out_path):
+    with open(numbers_path) as f:
+        n = json.load(f)
+    runs = {r["label"]: r for r in n["runs"]}
+    ra, rb = runs[a], runs[b]
+    lines = [f"| observable | {a} | {b} | difference / combined se |", "|---|---|---|---|"]
+    for k, e, name in PAIRS:
+        va, vb, ea, eb = ra.get(k), rb.get(k), ra.get(e), rb.get(e)
+        z = None
+        if None not in (va, vb, ea, eb) and (ea**2 + eb**2) > 0:
+            z = (vb - va) / math.sqrt(ea**2 + eb**2)
+        lines.append(f"| {name} | {fmt(va, ea, 4)} | {fmt(vb, eb, 4)} | {fmt(z, None, 2)} |")
+    text = "\n".join(lines) + "\n"
+    if out_path:
+        with open(out_path, "w") as f:
+            f.write(text)
+    print(text, end="")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -403,11 +440,18 @@ def main():
     r = sub.add_parser("render")
     r.add_argument("numbers")
     r.add_argument("-o", "--output", required=True)
+    c = sub.add_parser("compare")
+    c.add_argument("numbers")
+    c.add_argument("label_a")
+    c.add_argument("label_b")
+    c.add_argument("-o", "--output")
     a = ap.parse_args()
     if a.cmd == "extract":
         extract(a.manifest, a.output)
-    else:
+    elif a.cmd == "render":
         render(a.numbers, a.output)
+    else:
+        compare(a.numbers, a.label_a, a.label_b, a.output)
 
 
 if __name__ == "__main__":
