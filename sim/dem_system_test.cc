@@ -140,15 +140,9 @@ namespace {
 // The fluid is solved quasi-steadily every 10 steps from the short-time-averaged drag
 // (an exponential average over ~50 updates, model.md 3.5), which keeps the stiff in-bed drag
 // from driving the fixed point unstable.
-TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
-  const FlowParameters flow{2.0, 10.0, 0.06};
-  DemOptions o;
-  o.length_x = 16;
-  o.g_reduced = flow.g_reduced();
-  o.contact = ContactOptions::Cited(flow.g());
-  o.rho_f = flow.rho_f();
-  o.nu = flow.nu();
-  std::mt19937 rng(5);
+// 16 glued spheres and four loose layers of 13 grains (0.8-1.2 d) over them, L_x = 16 d.
+std::vector<Particle> LooseBed(unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Particle> ps;
   for (int i = 0; i < 16; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
@@ -158,6 +152,18 @@ TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
                     0.8 + 0.4 * u(rng), false});
     }
   }
+  return ps;
+}
+
+TEST(DemSystemTest, BedUnderASubThresholdFlowStaysAtRest) {
+  const FlowParameters flow{2.0, 10.0, 0.06};
+  DemOptions o;
+  o.length_x = 16;
+  o.g_reduced = flow.g_reduced();
+  o.contact = ContactOptions::Cited(flow.g());
+  o.rho_f = flow.rho_f();
+  o.nu = flow.nu();
+  const std::vector<Particle> ps = LooseBed(5);
   auto s = DemSystem::Create(ps, o);
   ASSERT_TRUE(s) << s.error().message;
   ASSERT_TRUE(s->Run(static_cast<long>(40 / s->dt())));  // settle without flow
@@ -236,16 +242,7 @@ double PileCreep(TangentialLaw law, double* max_speed) {
   o.g_reduced = flow.g_reduced();
   o.contact = ContactOptions::Cited(flow.g());
   o.contact.tangential = law;
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<Particle> ps;
-  for (int i = 0; i < 16; ++i) ps.push_back({i + 0.5, 0.0, 0, 0, 0, 1.0, true});
-  for (int layer = 0; layer < 4; ++layer) {
-    for (int i = 0; i < 13; ++i) {
-      ps.push_back({(i + 0.5) * 16.0 / 13 + 0.1 * u(rng), 1.2 + 1.25 * layer, 0, 0, 0,
-                    0.8 + 0.4 * u(rng), false});
-    }
-  }
+  const std::vector<Particle> ps = LooseBed(11);
   auto s = DemSystem::Create(ps, o);
   EXPECT_TRUE(s) << s.error().message;
   if (!s) return NAN;
