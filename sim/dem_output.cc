@@ -87,6 +87,7 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       {"M_moving", s.M_moving},
       {"M_moving_se", s.M_moving_se},
       {"N_fly", s.n_fly},
+      {"N_fly_expected", s.n_fly_expected},
       {"Q_reference_model_md_7_3", s.Q_reference},
       {"M_reference_model_md_7_3", s.M_reference},
       {"transport_layer_height", s.transport_height},
@@ -324,6 +325,7 @@ core::Status WriteSummaryJson(const std::filesystem::path& path, const Transport
                    {"reference_model_md_7_3", s.M_reference},
                    {"unit", "rho_p d"}};
   j["N_fly"] = s.n_fly;
+  j["N_fly_expected"] = s.n_fly_expected;
   j["transport_layer_height"] = num(s.transport_height);
   j["transport_sustained"] = s.sustained;
   j["steady_state"] = {{"steady", s.steady},

@@ -678,14 +678,15 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   const TrendTest mm_t = TestTrend(ta, mma);
   s.M_moving = mm_t.mean;
   s.M_moving_se = mm_t.mean_se;
+  double m_mean = 0;  // the mobile grains' mean mass
   {
-    double mass = 0;
     long n = 0;
     for (size_t i = 0; i < sys_->particles().size(); ++i) {
-      if (!sys_->particles()[i].fixed) mass += sys_->mass(i), ++n;
+      if (!sys_->particles()[i].fixed) m_mean += sys_->mass(i), ++n;
     }
-    s.n_fly = n > 0 ? s.M_moving * o_.length_x / (mass / static_cast<double>(n)) : 0;
+    m_mean = n > 0 ? m_mean / static_cast<double>(n) : 1.0;
   }
+  s.n_fly = s.M_moving * o_.length_x / m_mean;
   s.Q_trend = TestTrend(th, qh);
   {
     const double interval = static_cast<double>(series_every_) * sys_->dt();
@@ -709,6 +710,7 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   if (s.theta_t > 0) {
     const double kappa = 0.4, mu = 0.63, cm = 1.7;
     s.M_reference = excess / mu;
+    s.n_fly_expected = std::max(0.0, s.M_reference) * o_.length_x / m_mean;
     s.Q_reference = 2 * std::sqrt(s.theta_t) / (kappa * mu) * excess * (1 + cm / mu * excess);
   }
   // Stress closure T3 at planes >= 1 d above the bed surface; T1 above the exclusion zone.
@@ -809,6 +811,13 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   s.sustained = above_reference || (s.Q > 5 * s.Q_se && not_falling);
   if (!s.sustained) {
     s.health.push_back("transport not sustained");
+    if (s.theta_t > 0 && s.theta > s.theta_t && s.n_fly_expected < kMinFlying) {
+      // model.md 5.4 revision 2: a handful of grains dies out by fluctuation.
+      s.health.push_back(fmt::format(
+          "the transport-load law expects {:.3g} grains in flight on this box (N_fly < {:g}): "
+          "here a dying run says nothing about the threshold; L_x >= {:.0f} d would hold {:g}",
+          s.n_fly_expected, kMinFlying, o_.length_x * kMinFlying / s.n_fly_expected, kMinFlying));
+    }
   } else if (!above_reference && s.Q_reference > 0) {
     s.health.push_back(fmt::format(
         "Q is only {:.1f} % of the reference flux (model.md 7.3) though transport is sustained: "

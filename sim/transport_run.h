@@ -130,6 +130,8 @@ struct TransportSummary {
   // Grains in flight, N_fly = M_moving L_x W / m_mean (W = 1 d, m_mean the mobile grains' mean
   // mass): a run with N_fly < 10 measures the fate of a handful of grains (model.md 5.4 rev. 2).
   double n_fly = 0;
+  // N_fly of the transport-load law's M, (Theta - Theta_t)/0.63 (model.md 7.3; 0 below Theta_t).
+  double n_fly_expected = 0;
   double M_reference = 0, Q_reference = 0;  // model.md 7.3
   double transport_height = 0;              // mass-weighted mean height of grains above the bed, d
   TrendTest Q_trend, M_trend, M_moving_trend;
@@ -223,6 +225,8 @@ class TransportRun {
   // The Q oscillation check of the summary: autocorrelations up to this lag (d/U), flagged
   // below this value.
   static constexpr double kOscillationLag = 50, kOscillationAcf = -0.5;
+  // Grains in flight below which a run's death is fluctuation, not cessation (model.md 5.4).
+  static constexpr double kMinFlying = 10;
   // The contact terms of a step go parallel (each thread a height range) from this many
   // contacts per thread.
   static constexpr size_t kContactsPerThread = 128;

@@ -147,6 +147,18 @@ TEST(TransportRunTest, RestartIsBitIdentical) {
   ASSERT_TRUE(whole->Advance(whole->total_steps(), nullptr));
   // Stop inside the averaging window, checkpoint, reload, finish.
   ExpectResumedRunIsTheSame(Tiny(), *whole, 1234, "splash_restart_test.bin");
+  // Grains in flight: M_moving L_x / m_mean, and the transport-load law's expectation.
+  auto s = whole->Summarise();
+  ASSERT_TRUE(s) << s.error().message;
+  double mass = 0;
+  int n = 0;
+  for (size_t i = 0; i < whole->system().particles().size(); ++i) {
+    if (!whole->system().particles()[i].fixed) mass += whole->system().mass(i), ++n;
+  }
+  const double L = whole->options().length_x;
+  EXPECT_NEAR(s->n_fly, s->M_moving * L / (mass / n), 1e-12 * (1 + s->n_fly));
+  EXPECT_NEAR(s->n_fly_expected, (s->theta - s->theta_t) / 0.63 * L / (mass / n), 1e-12);
+  EXPECT_GT(s->n_fly_expected, 0.0);
 }
 
 TEST(TransportRunTest, TheSameStateWritesTheSameCheckpointBytes) {
