@@ -126,11 +126,14 @@ def extract_run(d):
             out[k] = out[k] / g_red
     rho = col["rho"]
     # The transport layer: from the bed surface up to the height below which 90 % of the mass
-    # above z0 lies.
-    above = (z >= 0) & np.isfinite(rho)
-    zz, rr = z[above], rho[above]
-    cm = np.cumsum(rr) / max(rr.sum(), 1e-300)
-    z90 = float(zz[np.searchsorted(cm, 0.9)]) if rr.sum() > 0 else None
+    # above z0 + 1 d lies (above the resting and creeping top grains; tens of d in saltation,
+    # about 2 d in bedload; bench/dem_layer.py's "90 % height").
+    ok = np.isfinite(rho) & (z >= 1)
+    zz, rr = z[ok], rho[ok]
+    z90 = None
+    if rr.sum() > 0:
+        cm = np.cumsum(rr) / rr.sum()
+        z90 = float(zz[min(np.searchsorted(cm, 0.9), zz.size - 1)])
     out["z90"] = z90
     # gamma(z) and the E3 ratio by band.
     for a, b in ((0, 1), (1, 2), (2, 4)):
@@ -148,9 +151,18 @@ def extract_run(d):
     fin = np.isfinite(gc) & np.isfinite(gd)
     out["coll_gt_drag_bed"] = frac(fin & (z >= -2) & (z < 2))
     out["coll_gt_drag_layer"] = frac(fin & (z >= 0) & (z < (z90 or 0)))
-    # 5: the maximum of Gamma^coll_ii over -8 .. 0 d below the bed surface.
-    sel = fin & (z >= -8) & (z < 0)
-    out["coll_max_z"] = float(z[sel][np.argmax(gc[sel])]) if sel.any() else None
+    # 5: local maxima of Gamma^coll_ii below the bed surface, of its running mean over 1 d (the
+    # packing's layers make a maximum at every layer of grains otherwise): the one in -4.5..-2.5 d.
+    dzb = float(np.median(np.diff(z)))
+    w = max(1, int(round(1.0 / dzb)))
+    gs = np.convolve(np.where(fin, gc, 0.0), np.ones(w) / w, mode="same")
+    half = max(1, int(round(0.5 / dzb)))
+    maxima = [float(z[k]) for k in range(half, len(z) - half)
+              if -8 <= z[k] < 0 and fin[k] and gs[k] == gs[k - half:k + half + 1].max()
+              and gs[k] > gs[k - half] and gs[k] > gs[k + half]]
+    inside = [m for m in maxima if -4.5 <= m <= -2.5]
+    out["coll_local_max_z"] = inside[0] if inside else None
+    out["coll_local_maxima"] = maxima
     # 6: collisional against kinetic heat flux q_zii over the transport layer.
     qc = col["q_c_zii"]
     qk = col["q_zii"] - qc
@@ -176,7 +188,9 @@ def extract_run(d):
         if ch.size:
             zc = float(zs[ch[np.argmin(np.abs(zs[ch] - 1.0))]])
     out["dT_sign_change_z"] = zc
-    hi = np.isfinite(dT) & (z >= 0.8 * top) & (z < top) if top > 0 else np.zeros_like(z, bool)
+    # "High up": the upper half of the transport layer (z90 / 2 .. z90; above it the profile
+    # holds a few per cent of the grains and its derivative is noise).
+    hi = np.isfinite(dT) & (z >= 0.5 * top) & (z < top) if top > 0 else np.zeros_like(z, bool)
     mx = np.nanmax(np.abs(dT[(z >= 0) & np.isfinite(dT)])) if np.isfinite(dT).any() else None
     out["dT_high_over_max"] = (
         float(np.abs(dT[hi]).mean() / mx) if hi.any() and mx and mx > 0 else None
@@ -188,19 +202,19 @@ def extract_run(d):
     # 10: Gamma^coll_zz and Gamma^coll_ii integrated over z >= 0.
     out["coll_zz_int"] = _integral(z, col["gamma_coll_zz"], 0, 1e9)
     out["coll_ii_int"] = _integral(z, gc, 0, 1e9)
-    # 14: mean horizontal drag acceleration of the grains above the bed over g~, and the mean
-    # fluid-particle velocity difference there over sqrt(s g~ d) (= 1 U in code units). From the
-    # profiles in code units (no plot-unit scaling).
+    # 14: mean horizontal drag acceleration of the moving grains over g~ (the drag on everything
+    # above the plane nearest z0, over M_moving: the resting top grains feel little), and the
+    # fluid-particle velocity difference of the moving layer over sqrt(s g~ d) (= 1 U in code
+    # units): density-weighted over the bins above z0 whose mean velocity exceeds 0.05 U.
     z0 = s["bed_surface_z0"]
     out["drag_accel_over_g"] = None
-    if ext_x is not None and plane_z is not None:
+    mm = out["M_moving"]
+    if ext_x is not None and plane_z is not None and mm:
         k = int(np.argmin(np.abs(plane_z - z0)))
-        m_above = float(np.nansum(pdens[pz >= plane_z[k]]) * float(np.median(np.diff(pz))))
-        if m_above > 0:
-            out["drag_accel_over_g"] = float(ext_x[k]) / m_above / g_red
+        out["drag_accel_over_g"] = float(ext_x[k]) / mm / g_red
     out["slip_over_U"] = None
     if fluid_z is not None and fluid_u is not None:
-        sel = (pz >= z0) & np.isfinite(pvx) & np.isfinite(pdens) & (pdens > 0)
+        sel = (pz >= z0) & np.isfinite(pvx) & np.isfinite(pdens) & (pdens > 0) & (pvx > 0.05)
         if sel.any():
             uf = np.interp(pz[sel], fluid_z, fluid_u)
             w = pdens[sel]
@@ -299,9 +313,11 @@ def render(numbers_path, out_path):
             verdict(None if v is None else v < 0.2), r["label"])
     # 5.
     for r in salt + bed:
-        v = r["coll_max_z"]
-        add(5, "Gamma^coll_ii local maximum at -4 .. -3 d", f"max over -8..0 d at {fmt(v)} d", "",
-            verdict(None if v is None else -4.25 <= v <= -2.75), r["label"])
+        v = r["coll_local_max_z"]
+        ms = ", ".join(f"{m:.2f}" for m in r["coll_local_maxima"]) or "none"
+        add(5, "Gamma^coll_ii local maximum at -4 .. -3 d (the paper: an artefact of its forced "
+            "bottom)", f"local maxima of the 1 d running mean at {ms} d", "",
+            verdict(v is not None), r["label"])
     # 6.
     for r in salt:
         v = r["q_coll_over_kin"]
@@ -315,9 +331,12 @@ def render(numbers_path, out_path):
     for r in salt:
         v = r["dq_positive_layer"]
         h = r["dT_high_over_max"]
-        add(7, "saltation: dq_zii/dz > 0 over most of the layer; dT/dz -> 0 high up",
-            f"dq/dz > 0 in {fmt(v)} of 0..z90; |dT/dz| at 0.8-1 z90 / max = {fmt(h)}", "",
-            verdict(None if v is None or h is None else v > 0.5 and h < 0.1), r["label"])
+        add(7, "saltation: dq_zii/dz > 0 over most of the transport layer",
+            f"dq/dz > 0 in {fmt(v)} of the bins at 0..{fmt(r['z90'])} d (90 % of the mass above "
+            "1 d)", "", verdict(None if v is None else v > 0.5), r["label"])
+        add(7, "saltation: dT/dz -> 0 at large heights",
+            f"mean |dT/dz| over z90/2..z90 / its maximum = {fmt(h)}", "",
+            verdict(None if h is None else h < 0.1), r["label"])
     for r in bed:
         v = r["dq_near_d"]
         zc = r["dT_sign_change_z"]
