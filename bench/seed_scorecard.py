@@ -321,11 +321,11 @@ def render(numbers_path, out_path):
     # 6.
     for r in salt:
         v = r["q_coll_over_kin"]
-        add(6, "saltation: collisional q much smaller than kinetic", f"|q_c| / |q_k| = {fmt(v)}",
+        add(6, "saltation: collisional q much smaller than kinetic", f"abs(q_c) / abs(q_k) = {fmt(v)}",
             "", verdict(None if v is None else v < 0.5), r["label"])
     for r in bed:
         v = r["q_coll_over_kin"]
-        add(6, "bedload: collisional q much larger than kinetic", f"|q_c| / |q_k| = {fmt(v)}", "",
+        add(6, "bedload: collisional q much larger than kinetic", f"abs(q_c) / abs(q_k) = {fmt(v)}", "",
             verdict(None if v is None else v > 2), r["label"])
     # 7.
     for r in salt:
@@ -335,7 +335,7 @@ def render(numbers_path, out_path):
             f"dq/dz > 0 in {fmt(v)} of the bins at 0..{fmt(r['z90'])} d (90 % of the mass above "
             "1 d)", "", verdict(None if v is None else v > 0.5), r["label"])
         add(7, "saltation: dT/dz -> 0 at large heights",
-            f"mean |dT/dz| over z90/2..z90 / its maximum = {fmt(h)}", "",
+            f"mean abs(dT/dz) over z90/2..z90 / its maximum = {fmt(h)}", "",
             verdict(None if h is None else h < 0.1), r["label"])
     for r in bed:
         v = r["dq_near_d"]
