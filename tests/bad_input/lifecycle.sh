@@ -39,7 +39,15 @@ for delay in 0.05 0.4 0.9 1.6; do
     fi
     pid=$!; sleep 0.7; kill -9 "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
   done
-  [ -e "$d/summary.json" ] || "$S" -q dem run --resume "$d" >/dev/null 2>&1
+  # Finish it: from its checkpoint, or (a slow machine, e.g. under the sanitizers with other
+  # work running, killed every round before the first checkpoint) as a new run in the folder.
+  if [ ! -e "$d/summary.json" ]; then
+    if [ -e "$d/checkpoint.bin" ]; then
+      "$S" -q dem run --resume "$d" >/dev/null 2>&1
+    else
+      "$S" -q dem run "${q[@]}" --output-dir "$d" >/dev/null 2>&1
+    fi
+  fi
   ls "$d" | grep -q '^\.tmp-' && bad "dem killed at ${delay} s: temporaries left"
   if diff <(strip "$w/ref/summary.json") <(strip "$d/summary.json") >/dev/null 2>&1; then
     ok "dem run killed at ${delay} s and after every 0.7 s of each resume: the uninterrupted summary"
