@@ -117,8 +117,9 @@ core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res)
     if (r.small_box) {
       ++res->small_box_rungs;
       if (r.length_x > 0) {
-        const double need = r.n_fly > 0 ? r.length_x * options.min_flying / r.n_fly : INFINITY;
-        res->length_x_for_min_flying = std::max(res->length_x_for_min_flying, need);
+        res->length_x_for_min_flying =
+            std::max(res->length_x_for_min_flying,
+                     LengthXForFlying(r.length_x, r.n_fly, options.min_flying));
       }
       continue;
     }
@@ -212,7 +213,7 @@ core::Result<ThresholdResult> FindThreshold(
           "threshold: rung {} (Theta = {:.4g}) has only {:.3g} grains in flight (N_fly < {:g}): "
           "it is left out of the fit; a box of L_x >= {:.0f} d would give {:g}",
           k + 1, thetas[k], r.n_fly, options.min_flying,
-          r.n_fly > 0 ? r.length_x * options.min_flying / r.n_fly : INFINITY, options.min_flying);
+          LengthXForFlying(r.length_x, r.n_fly, options.min_flying), options.min_flying);
     }
     const auto& q = run->series().Q;
     const size_t n = q.size(), from = n - std::max<size_t>(1, n / 4);

@@ -48,7 +48,8 @@ struct ThresholdOptions {
   std::string fit = "Q";
   int fit_rungs = 3;
   double dead_fraction = 0.02;
-  double min_flying = 10;  // rungs with fewer grains in flight are left out of the fit
+  // Rungs with fewer grains in flight are left out of the fit (the run summary's own rule).
+  double min_flying = TransportRun::kMinFlying;
   bool stop_at_first_dead = true;
 
   core::Status Validate() const;

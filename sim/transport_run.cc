@@ -816,7 +816,8 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
       s.health.push_back(fmt::format(
           "the transport-load law expects {:.3g} grains in flight on this box (N_fly < {:g}): "
           "here a dying run says nothing about the threshold; L_x >= {:.0f} d would hold {:g}",
-          s.n_fly_expected, kMinFlying, o_.length_x * kMinFlying / s.n_fly_expected, kMinFlying));
+          s.n_fly_expected, kMinFlying, LengthXForFlying(o_.length_x, s.n_fly_expected, kMinFlying),
+          kMinFlying));
     }
   } else if (!above_reference && s.Q_reference > 0) {
     s.health.push_back(fmt::format(

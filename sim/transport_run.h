@@ -35,6 +35,12 @@ namespace splash::sim {
 // 0.004 at s = 2000; 0 for any other (s, Re).
 double ReferenceThetaT(double s, double Re);
 
+// The box length that would hold `target` grains in flight where a box of `length_x` holds
+// `n_fly` (N_fly scales with L_x); infinity when n_fly <= 0.
+inline double LengthXForFlying(double length_x, double n_fly, double target) {
+  return n_fly > 0 ? length_x * target / n_fly : INFINITY;
+}
+
 struct TransportOptions {
   // Flow (TOML [flow]). Theta > 0 is used as given; otherwise Theta = theta_ratio * Theta_t with
   // Theta_t = theta_t (> 0) or the paper's reference value.
