@@ -15,7 +15,13 @@ std::string FormatSeconds(double s) {
   if (t >= 3600) return fmt::format("{}:{:02}:{:02}", t / 3600, (t / 60) % 60, t % 60);
   return fmt::format("{:02}:{:02}", t / 60, t % 60);
 }
+ProgressSink& Sink() {
+  static ProgressSink sink;
+  return sink;
+}
 }  // namespace
+
+void SetProgressSink(ProgressSink sink) { Sink() = std::move(sink); }
 
 ProgressReporter::ProgressReporter(uint64_t total, Options options)
     : total_(std::max<uint64_t>(total, 1)), options_(std::move(options)) {
@@ -33,7 +39,7 @@ void ProgressReporter::Add(uint64_t n) {
   std::lock_guard<std::mutex> lock(mu_);
   if (finished_) return;
   auto now = std::chrono::steady_clock::now();
-  if (tty_) {
+  if (tty_ || Sink()) {
     if (now - last_draw_ > std::chrono::milliseconds(100) || done >= total_) {
       last_draw_ = now;
       Print(done, false);
@@ -57,6 +63,10 @@ void ProgressReporter::Finish() {
 }
 
 void ProgressReporter::Print(uint64_t done, bool final) {
+  if (const ProgressSink& sink = Sink()) {
+    sink(options_.label, std::min(done, total_), total_, final);
+    return;
+  }
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   double rate = elapsed > 0 ? done / elapsed : 0.0;
   double frac = std::min(1.0, static_cast<double>(done) / total_);

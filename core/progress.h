@@ -10,10 +10,20 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <mutex>
 #include <string>
 
 namespace splash::core {
+
+// Where progress goes instead of the stream, process-wide, while set (the Python module's
+// callback or progress bar): called with the reporter's label, the units done and the total, at
+// most ~10 times a second and once with `final` at Finish(), under the reporter's lock (from
+// whichever thread called Add()). Reporters that are not enabled call nothing. An empty sink
+// restores printing. Set it only while no reporter runs.
+using ProgressSink =
+    std::function<void(const std::string& label, uint64_t done, uint64_t total, bool final)>;
+void SetProgressSink(ProgressSink sink);
 
 class ProgressReporter {
  public:

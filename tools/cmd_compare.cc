@@ -95,14 +95,15 @@ class CompareCommand : public Command {
     if (auto st = compare::WriteComparison(out, c->title, *cmp, prov); !st) {
       return ReportError(st.error());
     }
-    fmt::print("{:<24s} {:<22s} {:>7s} {:>30s} {}\n", "series", "run / case", "Th/Tt",
+    fmt::print(Out(), "{:<24s} {:<22s} {:>7s} {:>30s} {}\n", "series", "run / case", "Th/Tt",
                "gamma/(g~ U) [95 %]", "flag");
     for (const auto& p : cmp->points) {
-      fmt::print("{:<24s} {:<22s} {:>7.3g} {:>10.4g} [{:.4g}, {:.4g}] {}\n", p.series, p.name,
-                 p.theta_ratio, p.gamma_dimensionless, p.lo_dimensionless, p.hi_dimensionless,
-                 p.flagged ? "FLAGGED: " + p.note : "");
+      fmt::print(Out(), "{:<24s} {:<22s} {:>7.3g} {:>10.4g} [{:.4g}, {:.4g}] {}\n", p.series,
+                 p.name, p.theta_ratio, p.gamma_dimensionless, p.lo_dimensionless,
+                 p.hi_dimensionless, p.flagged ? "FLAGGED: " + p.note : "");
     }
     fmt::print(
+        Out(),
         "wrote {}/report.html (open it in a browser), report.md, gamma_vs_theta.png/.svg/.pdf, "
         "compare_points.csv/.h5\n",
         out.string());

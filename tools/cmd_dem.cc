@@ -174,6 +174,9 @@ class DemCommand : public Command {
         ->capture_default_str();
   }
 
+  // `dem run`'s keys (the Python module's splash.dem.run).
+  std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
+
   int Run(const GlobalFlags& global) override {
     global_ = global;
     if (sweep_->parsed()) return Sweep();
@@ -210,6 +213,7 @@ class DemCommand : public Command {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
     o_ = o_.Resolved();
     sim::CaseOptions co;
@@ -271,15 +275,15 @@ class DemCommand : public Command {
   int Report(const core::Result<sim::CaseOutcome>& out, const fs::path& dir) {
     if (!out) return ReportError(out.error());
     if (!out->finished) {
-      fmt::print("stopped at step {} of {}; continue with: splash dem run --resume {}\n", out->step,
-                 out->total_steps, dir.string());
+      fmt::print(Out(), "stopped at step {} of {}; continue with: splash dem run --resume {}\n",
+                 out->step, out->total_steps, dir.string());
       return 0;
     }
-    fmt::print(
-        "{}wrote {}/dem.h5, summary.json, samples.h5 ({} samples 6-20 d above the bed; "
-        "intervals: splash gamma {}/samples.h5){}\n",
-        sim::FormatSummary(*out->summary), dir.string(), out->samples, dir.string(),
-        fs::exists(dir / "dem.pvd") ? ", dem.pvd" : "");
+    fmt::print(Out(),
+               "{}wrote {}/dem.h5, summary.json, samples.h5 ({} samples 6-20 d above the bed; "
+               "intervals: splash gamma {}/samples.h5){}\n",
+               sim::FormatSummary(*out->summary), dir.string(), out->samples, dir.string(),
+               fs::exists(dir / "dem.pvd") ? ", dem.pvd" : "");
     return 0;
   }
 
@@ -318,7 +322,7 @@ class DemCommand : public Command {
         const char* state = fs::exists(sim::SummaryPath(dir))      ? "finished"
                             : fs::exists(sim::CheckpointPath(dir)) ? "started"
                                                                    : "pending";
-        fmt::print("{:3d}  {:<40s} {:<9s}{}\n", c.index, dir.string(), state, keys);
+        fmt::print(Out(), "{:3d}  {:<40s} {:<9s}{}\n", c.index, dir.string(), state, keys);
       }
       return 0;
     }
@@ -407,11 +411,12 @@ class DemCommand : public Command {
           !st) {
         return ReportError(st.error());
       }
-      fmt::print("{:<34s} {:>6s} {:>5s} {:>8s} {:>9s} {:>9s} {:>7s} {:>24s} {:>6s} {:>7s}\n",
+      fmt::print(Out(), "{:<34s} {:>6s} {:>5s} {:>8s} {:>9s} {:>9s} {:>7s} {:>24s} {:>6s} {:>7s}\n",
                  "case", "s", "Th/Tt", "Q", "M", "P^coll all", "Txx/Tzz", "gamma(13d) mass [95%]",
                  "steady", "closure");
       for (const auto& r : rows) {
         fmt::print(
+            Out(),
             "{:<34s} {:>6g} {:>5.2f} {:>8.3g} {:>9.3g} {:>9.3f} {:>7.2f} {:>9.3g} [{:.3g}, {:.3g}] "
             "{:>6s} {:>7s}\n",
             r.name, r.s, r.theta_ratio, r.Q, r.M, r.p_coll_all, r.anisotropy_near_bed, r.gamma_mass,
@@ -422,11 +427,12 @@ class DemCommand : public Command {
         return ReportError(st.error());
       }
       fmt::print(
+          Out(),
           "wrote {}/sweep_summary.csv, sweep_summary.h5 and figures/ ({} finished case(s))\n",
           out.string(), rows.size());
     }
     if (!pending.empty()) {
-      fmt::print("{} case(s) not finished: {}; rerun the same command to continue\n",
+      fmt::print(Out(), "{} case(s) not finished: {}; rerun the same command to continue\n",
                  pending.size(), fmt::join(pending, ", "));
     }
     if (failed > 0) {
@@ -438,6 +444,8 @@ class DemCommand : public Command {
 
   int Threshold() {
     if (auto st = thr_binder_->ApplyConfig(thr_config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(thr_binder_.get(), global_); !st)
+      return ReportError(st.error());
     thr_o_.base = thr_base_;
     if (thr_o_.base.threads == 0) thr_o_.base.threads = 1;
     if (auto st = thr_o_.Validate(); !st) return ReportError(st.error());
@@ -457,12 +465,12 @@ class DemCommand : public Command {
                           fmt::format("--refit: {} not found (no finished ladder in this folder)",
                                       (dir / "threshold_rungs.csv").string())});
     }
-    fmt::print("{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>8s} {:>6s}\n", "Theta", "Th/Tt_ref", "Q",
-               "M_moving", "Q(last 1/4)", "N_fly", "alive");
+    fmt::print(Out(), "{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>8s} {:>6s}\n", "Theta",
+               "Th/Tt_ref", "Q", "M_moving", "Q(last 1/4)", "N_fly", "alive");
     std::vector<sim::ThresholdRung> rungs;
     auto print_rung = [&](const sim::ThresholdRung& r) {
       fmt::print(
-          "{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>8.3g} {:>6s}{}\n", r.theta,
+          Out(), "{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>8.3g} {:>6s}{}\n", r.theta,
           r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.n_fly, r.alive ? "yes" : "DEAD",
           r.alive && r.n_fly < thr_o_.min_flying ? "  (few grains in flight: not fitted)" : "");
       std::fflush(stdout);
@@ -621,6 +629,7 @@ class DemCommand : public Command {
     }
     const sim::LoadFit& other = res->fit == "Q" ? res->m_moving : res->q;
     fmt::print(
+        Out(),
         "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over the lowest {} sustained "
         "rungs with N_fly >= {:g}); {}; lowest sustained rung {:.4g}, {} (paper: {:g})\n{}"
         "wrote {}/threshold.json, threshold_rungs.csv, threshold.png\n",

@@ -99,8 +99,11 @@ class GammaCommand : public Command {
                  "bootstrap resamples for profile intervals");
   }
 
+  std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
+
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
@@ -200,7 +203,7 @@ class GammaCommand : public Command {
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds = entries.front().result.seeds;
-    fmt::print("{}", compare::FormatGammaSummary(entries));
+    fmt::print(Out(), "{}", compare::FormatGammaSummary(entries));
     if (auto st = core::PrepareOutputFolder(output_dir_, compare::GammaOutputs(), folder); !st) {
       return ReportError(st.error());
     }

@@ -32,6 +32,7 @@ class GammaCoverageCommand : public Command {
 
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     if (o_.replications < 10 || o_.resamples < 1999) {
       return ReportError(
           {core::ErrorCode::kInvalidArgument, "need --replications >= 10 and --resamples >= 1999"});
@@ -48,7 +49,7 @@ class GammaCoverageCommand : public Command {
     }
     auto rows = compare::RunCoverageStudy(o_);
     const std::string md = compare::CoverageMarkdown(rows);
-    fmt::print("{}", md);
+    fmt::print(Out(), "{}", md);
     if (output_.empty()) return 0;
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["coverage"] = o_.seed;

@@ -42,11 +42,11 @@ class InfoCommand : public Command {
     j["openmp"] = _OPENMP;
 #endif
     if (json_) {
-      fmt::print("{}\n", j.dump(2));
+      fmt::print(Out(), "{}\n", j.dump(2));
     } else {
-      fmt::print("splash {} (git {})\n", core::Version(), core::GitRevision());
+      fmt::print(Out(), "splash {} (git {})\n", core::Version(), core::GitRevision());
       for (auto& [k, v] : j["libraries"].items())
-        fmt::print("  {:8} {}\n", k, v.get<std::string>());
+        fmt::print(Out(), "  {:8} {}\n", k, v.get<std::string>());
     }
     return 0;
   }

@@ -94,8 +94,11 @@ class SynthCommand : public Command {
                  "--from-dem: periodic DEM box length L_x, d (0: max x of the samples)");
   }
 
+  std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
+
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
@@ -125,10 +128,11 @@ class SynthCommand : public Command {
           "no visible grain was 8d-18d above the bed: the truth gamma(13d +- 5d) is "
           "undefined (more frames or grains give it)");
     }
-    fmt::print(
-        "wrote {} frames, {} truth rows ({} in the sheet) to {}\n"
-        "truth gamma(13d +- 5d) = {:.6g} m^2/s^3 over {} samples\n",
-        s->frames, s->truth_rows, s->visible_rows, output_dir_, s->truth_gamma, s->gamma_samples);
+    fmt::print(Out(),
+               "wrote {} frames, {} truth rows ({} in the sheet) to {}\n"
+               "truth gamma(13d +- 5d) = {:.6g} m^2/s^3 over {} samples\n",
+               s->frames, s->truth_rows, s->visible_rows, output_dir_, s->truth_gamma,
+               s->gamma_samples);
     return 0;
   }
 
@@ -147,6 +151,7 @@ class SynthCommand : public Command {
         tracking::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet, overwrite_);
     if (!s) return ReportError(s.error());
     fmt::print(
+        Out(),
         "wrote {} frames ({:.6g} Hz, d = {:.6g} m, U = {:.6g} m/s), {} truth rows ({} in the "
         "sheet) to {}\n"
         "truth gamma(13d +- 5d) = {:.6g} m^2/s^3 over {} samples\n"

@@ -33,6 +33,7 @@ class SynthSamplesCommand : public Command {
 
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     if (output_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output is required"});
     }
@@ -51,8 +52,8 @@ class SynthSamplesCommand : public Command {
     auto st = out.extension() == ".csv" ? core::WriteSamplesCsv(out, *s, prov)
                                         : core::WriteSamplesHdf5(out, *s, prov);
     if (!st) return ReportError(st.error());
-    fmt::print("wrote {} ({} rows); true gamma = {:.6g} m^2/s^3\n", output_, s->table.num_rows(),
-               compare::SyntheticTrueGamma(o_));
+    fmt::print(Out(), "wrote {} ({} rows); true gamma = {:.6g} m^2/s^3\n", output_,
+               s->table.num_rows(), compare::SyntheticTrueGamma(o_));
     return 0;
   }
 

@@ -25,8 +25,11 @@ class TrackCommand : public Command {
     binder_ = std::make_unique<OptionBinder>(sub);
     auto& o = o_;
     sub->add_option("frames", input_,
-                    "folder of PNG/TIFF frames, 'dir/prefix*', a multipage TIFF or a video")
-        ->required();
+                    "folder of PNG/TIFF frames, 'dir/prefix*', a multipage TIFF or a video");
+    sub->add_option("--detections", detections_,
+                    "link these detections instead of detecting grains in frames: a CSV with "
+                    "columns frame, x, y (trackpy's features; optional mass, streak_length, "
+                    "streak_angle, weak) or a track.h5 (its /detections)");
     sub->add_option("--calib", calib_,
                     "calibration.toml (docs/formats/calibration.md); without it: pixel mode "
                     "(positions in px, velocities in px/frame, no heights, no samples)");
@@ -173,8 +176,11 @@ class TrackCommand : public Command {
                  "write the overlay as overlay.avi (MJPG, 25 frames/s) instead of PNG frames");
   }
 
+  std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
+
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
     std::optional<tracking::CameraCalibration> cal;
     if (!calib_.empty()) {
       auto c = tracking::ReadCalibrationFile(calib_);
@@ -189,6 +195,17 @@ class TrackCommand : public Command {
       return ReportError({core::ErrorCode::kInvalidArgument, "--truth needs --calib"});
     }
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    const bool link_only = !detections_.empty() || global.detections != nullptr;
+    if (link_only == (!input_.empty() || global.frames != nullptr)) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          link_only ? "give FRAMES or --detections, not both"
+                                    : "give FRAMES (a folder, pattern, TIFF or video) or "
+                                      "--detections"});
+    }
+    if (link_only && (suggest_ || !truth_.empty())) {
+      return ReportError({core::ErrorCode::kInvalidArgument,
+                          "--suggest and --truth need frames, not --detections"});
+    }
     // The files read after tracking are checked before it: no hour of tracking lost to a typo.
     if (!truth_.empty()) {
       auto f = core::H5File::Open(truth_);
@@ -212,13 +229,18 @@ class TrackCommand : public Command {
       return ReportError({core::ErrorCode::kInvalidArgument, "--threads must be >= 0"});
     }
     if (threads_ > 0) omp_set_num_threads(threads_);
+    const tracking::FrameInput frames =
+        global.frames != nullptr
+            ? tracking::FrameInput::InMemory(global.frames, input_.empty() ? "<array>" : input_)
+            : tracking::FrameInput(input_);
     if (suggest_) {
-      auto sg = tracking::SuggestDetector(input_, o_, cal.has_value());
+      auto sg = tracking::SuggestDetector(frames, o_, cal.has_value());
       if (!sg) return ReportError(sg.error());
       // (The polarity of the frames as the detector sees them: inverted with --dark.)
       const bool dark_look = sg->polarity < tracking::kWrongPolarity;
       const bool bright_look = sg->polarity > -tracking::kWrongPolarity;
       fmt::print(
+          Out(),
           "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
           "suggestion, {:.0f} % of the strong ones streaks ({:.0f} % elongated beyond noise): "
           "{}\n"
@@ -256,10 +278,21 @@ class TrackCommand : public Command {
       for (const std::string& d : cal->defaulted) spdlog::info("default used: {}", d);
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
-    auto s = tracking::RunTracking(input_, cal, o_, output_dir_, prov, !global.quiet);
+    core::Result<tracking::TrackSummary> s;
+    if (link_only) {
+      const std::string name = global.detections != nullptr
+                                   ? (detections_.empty() ? "<detections>" : detections_)
+                                   : detections_;
+      core::Result<core::Table> read = ReadDetections(global);
+      if (!read) return ReportError(read.error());
+      s = tracking::LinkDetections(*read, name, cal, o_, output_dir_, prov, !global.quiet);
+    } else {
+      s = tracking::RunTracking(frames, cal, o_, output_dir_, prov, !global.quiet);
+    }
     if (!s) return ReportError(s.error());
     for (const std::string& w : s->warnings) spdlog::warn("{}", w);
     fmt::print(
+        Out(),
         "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames)\n"
         "{}: background {}, motion model {}, streak fits {} ({}); spot sigma {:.2f} px{}; "
         "grain image {} ({})\n",
@@ -271,18 +304,37 @@ class TrackCommand : public Command {
         s->spot_sigma_estimated ? " (measured)" : "", s->flat_grains ? "flat" : "gaussian",
         s->grain_image_reason);
     if (!s->pixel_mode) {
-      fmt::print(
-          "{} samples ({} flagged); bed line: row {:.2f} + {:.5f} x{}; median sigma_vz = "
-          "{:.3g} m/s\n",
-          s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
-          s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz);
+      fmt::print(Out(),
+                 "{} samples ({} flagged); bed line: row {:.2f} + {:.5f} x{}; median sigma_vz = "
+                 "{:.3g} m/s\n",
+                 s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
+                 s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz);
     }
-    fmt::print("wrote {}/track.h5 and {}/summary.json\n", output_dir_, output_dir_);
+    fmt::print(Out(), "wrote {}/track.h5 and {}/summary.json\n", output_dir_, output_dir_);
     if (!reference_.empty()) {
       if (const int rc = CompareReference(); rc != 0) return rc;
     }
     if (!truth_.empty()) return Score(cal->d_m);
     return 0;
+  }
+
+  // The --detections table: the caller's (in-process), a CSV, or a track.h5's /detections.
+  core::Result<core::Table> ReadDetections(const GlobalFlags& global) const {
+    if (global.detections != nullptr) return *global.detections;
+    const std::string ext = std::filesystem::path(detections_).extension().string();
+    if (ext == ".h5" || ext == ".hdf5") {
+      auto f = core::H5File::Open(detections_);
+      if (!f) return tl::unexpected(f.error().WithContext("--detections"));
+      if (!f->root().Has("detections")) {
+        return core::Fail(core::ErrorCode::kData,
+                          "--detections {}: no /detections table (a track.h5 of `splash track`)",
+                          detections_);
+      }
+      return f->root().ReadTable("detections");
+    }
+    auto t = core::ReadCsv(detections_);
+    if (!t) return tl::unexpected(t.error().WithContext("--detections"));
+    return t;
   }
 
   // Compares the written track.h5 with trackpy's output `reference_`
@@ -299,6 +351,7 @@ class TrackCommand : public Command {
       return ReportError({c.error().code, fmt::format("{}: {}", reference_, c.error().message)});
     }
     fmt::print(
+        Out(),
         "against trackpy ({}): {:.1f} % of its features above its 20th mass percentile found "
         "within 1 px ({:.1f} % of all), {:.1f} % of splash's detections on one of its features, "
         "{:.3f} x its count per frame (worst frame {:.3f}); sub-pixel parts in [0.25, 0.75): "
@@ -331,6 +384,7 @@ class TrackCommand : public Command {
     const tracking::TrackScore sc =
         tracking::ScoreTracking(*tracks, *samples, *truth, 1.5, o_.min_track_length, 0.1, d_m);
     fmt::print(
+        Out(),
         "against {}: link purity {:.2f} % ({:.2f} % >= 2 d above the bed); completeness of the "
         "in-sheet grain-frames {:.1f} %, of those with brightness >= 0.1 {:.1f} %, of those with "
         "ideal SNR >= {:.0f} {:.1f} %; vz rms error {:.2f} % of sd(vz) ({:.2f} % at 8-18 d)\n",
@@ -343,7 +397,7 @@ class TrackCommand : public Command {
 
  private:
   std::unique_ptr<OptionBinder> binder_;
-  std::string input_, calib_, config_, output_dir_, truth_, reference_;
+  std::string input_, calib_, config_, output_dir_, truth_, reference_, detections_;
   std::optional<core::Table> reference_table_;  // --reference, read and checked before tracking
   bool suggest_ = false;
   int threads_ = 0;

@@ -5,11 +5,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include <opencv2/core.hpp>
+
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
+#include "core/table.h"
 
 namespace splash::tools {
 
@@ -17,6 +22,15 @@ struct GlobalFlags {
   bool quiet = false;
   bool verbose = false;
   std::string command_line;  // the full command line, for provenance
+  // In-process calls (tools/cli.h: the Python module) only; a command line leaves them empty.
+  // TOML text applied after --config, overriding it: the call's keyword arguments. Its unknown
+  // keys and wrong types are errors as in a file, named "keyword arguments".
+  std::string keyword_config;
+  // `splash track`: frames in memory (views of the caller's arrays, not copied; the positional
+  // FRAMES argument then only names them in messages), or detections to be linked (the columns
+  // of `--detections`).
+  const std::vector<cv::Mat>* frames = nullptr;
+  const core::Table* detections = nullptr;
 };
 
 class Command {
@@ -24,10 +38,20 @@ class Command {
   virtual ~Command() = default;
   virtual void Register(CLI::App* sub) = 0;
   virtual int Run(const GlobalFlags& global) = 0;
+  // The keys of its configuration (OptionBinder::Keys), after Register(); none by default.
+  virtual std::vector<std::string> ConfigKeys() const { return {}; }
 };
 
 // Logs `e` (as an error line on stderr) and returns its exit code.
 int ReportError(const core::Error& e);
+
+// Where the commands print their report (results, tables): stdout, or the stream an in-process
+// caller gave RunCli (tools/cli.h).
+std::FILE* Out();
+
+// Applies global.keyword_config to `binder` (after its --config file); a no-op when empty.
+class OptionBinder;
+core::Status ApplyKeywordConfig(OptionBinder* binder, const GlobalFlags& global);
 
 std::unique_ptr<Command> MakeInfoCommand();
 std::unique_ptr<Command> MakeGammaCommand();

@@ -10,6 +10,8 @@ PACKAGES=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libexpected-dev libplplot-dev plplot-driver-cairo
   libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev python3-numpy python3-pandas python3-h5py python3-pytest python3-tqdm
+  python3-matplotlib
 )
 
 missing=()

@@ -59,6 +59,13 @@ class OptionBinder {
   // Every bound key with its final value, as a TOML document (sections from dotted keys).
   std::string ResolvedToml() const;
 
+  // Every bound key, in binding order.
+  std::vector<std::string> Keys() const {
+    std::vector<std::string> keys;
+    for (const Binding& b : bindings_) keys.push_back(b.key);
+    return keys;
+  }
+
  private:
   struct Binding {
     std::string key;

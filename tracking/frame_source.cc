@@ -240,7 +240,9 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
   } else if (options_.channel >= 0 && options_.channel < std::min(raw.channels(), 3)) {
     // Channels are counted in RGB(A) order, as trackpy, PIL and users count them; OpenCV
     // decodes colour images as BGR(A).
-    cv::extractChannel(raw, grey, 2 - options_.channel);
+    cv::extractChannel(raw, grey, rgb_order_ ? options_.channel : 2 - options_.channel);
+  } else if (rgb_order_) {
+    cv::cvtColor(raw, grey, raw.channels() == 4 ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGB2GRAY);
   } else {
     cv::cvtColor(raw, grey, raw.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   }
@@ -253,10 +255,12 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
       scale = 1.0 / 65535;
       break;
     case CV_32F:
+    case CV_64F:
       scale = 1.0;
       break;
     default:
-      return core::Fail(ErrorCode::kData, "{}: unsupported pixel type (use 8 or 16 bit)", where);
+      return core::Fail(ErrorCode::kData,
+                        "{}: unsupported pixel type (use 8 or 16 bit integers or floats)", where);
   }
   if (full_scale_ == 0) full_scale_ = 1.0 / scale;
   grey.convertTo(*out, CV_32F, scale);
@@ -268,6 +272,55 @@ core::Status FrameSource::Convert(const cv::Mat& raw, const std::string& where, 
                       where, out->cols, out->rows, size_.width, size_.height);
   }
   return core::Ok();
+}
+
+namespace {
+
+// Frames already in memory (FrameInput::InMemory): read by index, converted one at a time.
+class MemorySource : public FrameSource {
+ public:
+  MemorySource(const std::vector<cv::Mat>* frames, std::string name, const FrameSourceOptions& o)
+      : frames_(frames), name_(std::move(name)) {
+    options_ = o;
+    rgb_order_ = true;
+    const int n = static_cast<int>(frames->size());
+    for (int idx = o.first; idx < n && (o.last < 0 || idx <= o.last); idx += o.stride) {
+      indices_.push_back(idx);
+    }
+  }
+  core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
+    if (pos_ >= indices_.size()) return false;
+    *frame_index = indices_[pos_++];
+    last_raw_ = &(*frames_)[*frame_index];
+    SPLASH_RETURN_IF_ERROR(
+        Convert(*last_raw_, fmt::format("{} frame {}", name_, *frame_index), frame));
+    return true;
+  }
+  int size() const override { return static_cast<int>(indices_.size()); }
+  const cv::Mat* last_raw() const override { return last_raw_; }
+
+ private:
+  const std::vector<cv::Mat>* frames_;
+  std::string name_;
+  std::vector<int> indices_;
+  size_t pos_ = 0;
+  const cv::Mat* last_raw_ = nullptr;
+};
+
+}  // namespace
+
+core::Result<std::unique_ptr<FrameSource>> FrameInput::Open(const FrameSourceOptions& o) const {
+  if (frames == nullptr) return FrameSource::Open(path, o);
+  SPLASH_RETURN_IF_ERROR(o.Validate());
+  if (frames->empty()) {
+    return core::Fail(ErrorCode::kInvalidArgument, "{}: no frames", path.string());
+  }
+  if (o.first >= static_cast<int>(frames->size())) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "{}: input.first = {} is beyond the last frame ({} frames, 0-{})",
+                      path.string(), o.first, frames->size(), frames->size() - 1);
+  }
+  return std::unique_ptr<FrameSource>(new MemorySource(frames, path.string(), o));
 }
 
 core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesystem::path& input,

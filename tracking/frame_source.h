@@ -45,6 +45,9 @@ class FrameSource {
   // frames read so far; 0 before the first frame. Frames are divided by it: multiplying a
   // measured intensity by it gives the camera's counts (trackpy's units).
   double full_scale() const { return full_scale_; }
+  // The caller's own image behind the last frame Next() returned, where the source reads from
+  // memory (FrameInput::InMemory); nullptr for files. (Lets a test see that it is not a copy.)
+  virtual const cv::Mat* last_raw() const { return nullptr; }
 
  protected:
   core::Status Convert(const cv::Mat& raw, const std::string& where, cv::Mat* out);
@@ -52,6 +55,30 @@ class FrameSource {
   int skipped_ = 0;
   double full_scale_ = 0;
   cv::Size size_{0, 0};
+  bool rgb_order_ = false;  // colour channels in RGB(A) order (arrays), not OpenCV's BGR(A)
+};
+
+// What a sequence is read from: a path (folder, file or pattern, as FrameSource::Open takes), or
+// frames already in memory (the Python module's arrays: cv::Mat headers over the caller's
+// buffers, never copied here; each frame is converted to CV_32F when read, as a decoded file
+// is; colour frames are in RGB(A) order, as numpy arrays from PIL or imageio hold them). The
+// frames must stay alive and unchanged while a source reads them. Converts implicitly from a
+// path, so that code taking a FrameInput takes a path as before.
+struct FrameInput {
+  FrameInput(std::filesystem::path p) : path(std::move(p)) {}  // NOLINT: implicit on purpose
+  FrameInput(const std::string& p) : path(p) {}                // NOLINT
+  FrameInput(const char* p) : path(p) {}                       // NOLINT
+  // `name` names the frames in messages ("<array>").
+  static FrameInput InMemory(const std::vector<cv::Mat>* frames, std::string name) {
+    FrameInput in(std::filesystem::path(std::move(name)));
+    in.frames = frames;
+    return in;
+  }
+  std::string string() const { return path.string(); }
+  core::Result<std::unique_ptr<FrameSource>> Open(const FrameSourceOptions& options) const;
+
+  std::filesystem::path path;                    // in memory: the name
+  const std::vector<cv::Mat>* frames = nullptr;  // non-null: in memory
 };
 
 // Natural ("human") ordering of file names: frame2 < frame10.

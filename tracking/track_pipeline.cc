@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
+#include <map>
 #include <optional>
 
 #include "core/atomic_file.h"
@@ -298,7 +299,7 @@ namespace {
 
 // The first `count` frames of `source` (fewer if it ends), with their indices; kData naming
 // `input` when there is none.
-core::Status ReadFirstFrames(FrameSource* source, const std::filesystem::path& input, int count,
+core::Status ReadFirstFrames(FrameSource* source, const FrameInput& input, int count,
                              std::vector<cv::Mat>* frames, std::vector<int>* indices) {
   cv::Mat frame;
   int index = 0;
@@ -474,11 +475,11 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
 
 }  // namespace
 
-core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
+core::Result<DetectorSuggestion> SuggestDetector(const FrameInput& input,
                                                  const TrackOptions& options, bool calibrated,
                                                  int frames) {
   SPLASH_RETURN_IF_ERROR(options.Validate());
-  auto source = FrameSource::Open(input, options.input);
+  auto source = input.Open(options.input);
   if (!source) return tl::unexpected(source.error());
   const BackgroundMode mode = ResolveBackground(options, calibrated, source->get()->size());
   std::vector<cv::Mat> kept;
@@ -493,7 +494,7 @@ namespace {
 // The selection of the run just made (TrackOptions::selection): the same recording with injected
 // grains, tracked with the settings it resolved (spot size, streaks, grain image, bed line, gates,
 // motion model), into output_dir/.selection-run (removed afterwards), scored into selection.h5.
-core::Status MeasureSelection(const std::filesystem::path& input, const CameraCalibration& cal,
+core::Status MeasureSelection(const FrameInput& input, const CameraCalibration& cal,
                               const TrackOptions& options, const DetectorOptions& detect,
                               const LinkerOptions& link, double full_scale,
                               const core::SamplesFile& real,
@@ -551,7 +552,122 @@ core::Status MeasureSelection(const std::filesystem::path& input, const CameraCa
 }
 }  // namespace
 
-core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
+namespace {
+
+// Detections given as a table (LinkDetections), by frame, and the frames to link.
+struct GivenDetections {
+  std::string name;                                // for messages
+  std::map<int, std::vector<Detection>> by_frame;  // frames without detections absent
+  std::vector<int> frames;                         // every frame linked, in order
+};
+
+core::Result<GivenDetections> ReadGivenDetections(const core::Table& t, const std::string& name) {
+  for (const char* c : {"frame", "x", "y"}) {
+    if (!t.Has(c)) {
+      return core::Fail(ErrorCode::kData,
+                        "{}: no '{}' column (detections need frame, x, y; optional mass, "
+                        "streak_length, streak_angle, weak)",
+                        name, c);
+    }
+  }
+  GivenDetections g;
+  g.name = name;
+  const auto& frame = t.Get("frame").values;
+  const auto& x = t.Get("x").values;
+  const auto& y = t.Get("y").values;
+  auto optional = [&](const char* c) -> const std::vector<double>* {
+    return t.Has(c) ? &t.Get(c).values : nullptr;
+  };
+  const std::vector<double>* cols[] = {
+      optional("mass"),         optional("size"),      optional("ecc"),
+      optional("signal"),       optional("raw_mass"),  optional("ep"),
+      optional("amplitude"),    optional("sigma_fit"), optional("streak_length"),
+      optional("streak_angle"), optional("fit_rms"),   optional("weak")};
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const double f = frame[i];
+    if (!(f >= 0) || f != std::floor(f) || f > 1e9) {
+      return core::Fail(
+          ErrorCode::kData,
+          "{}: row {} (counting from 1): frame must be a non-negative integer, got {}", name, i + 1,
+          f);
+    }
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
+      return core::Fail(ErrorCode::kData, "{}: row {} (counting from 1): x and y must be finite",
+                        name, i + 1);
+    }
+    Detection d;
+    d.frame = static_cast<int>(f);
+    d.x = x[i];
+    d.y = y[i];
+    double* fields[] = {&d.mass,          &d.size,         &d.ecc,       &d.signal,
+                        &d.raw_mass,      &d.ep,           &d.amplitude, &d.sigma_fit,
+                        &d.streak_length, &d.streak_angle, &d.fit_rms};
+    for (int k = 0; k < 11; ++k) {
+      if (cols[k] != nullptr) *fields[k] = (*cols[k])[i];
+    }
+    if (cols[11] != nullptr) d.weak = (*cols[11])[i] != 0;
+    g.by_frame[d.frame].push_back(d);
+  }
+  if (g.by_frame.empty()) return g;
+  // Every frame from the first to the last, stepped by the smallest difference between frames
+  // that hold detections (a run with input.stride k links every k-th frame).
+  int step = 0;
+  for (auto it = std::next(g.by_frame.begin()); it != g.by_frame.end(); ++it) {
+    const int diff = it->first - std::prev(it)->first;
+    step = step == 0 ? diff : std::min(step, diff);
+  }
+  if (step == 0) step = 1;
+  for (int f = g.by_frame.begin()->first; f <= g.by_frame.rbegin()->first; f += step) {
+    g.frames.push_back(f);
+  }
+  return g;
+}
+
+core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetections* given,
+                                       const std::optional<CameraCalibration>& calibration,
+                                       const TrackOptions& options,
+                                       const std::filesystem::path& output_dir,
+                                       const core::Provenance& provenance, bool show_progress);
+
+}  // namespace
+
+core::Result<TrackSummary> RunTracking(const FrameInput& input,
+                                       const std::optional<CameraCalibration>& calibration,
+                                       const TrackOptions& options,
+                                       const std::filesystem::path& output_dir,
+                                       const core::Provenance& provenance, bool show_progress) {
+  return TrackInputs(&input, nullptr, calibration, options, output_dir, provenance, show_progress);
+}
+
+core::Result<TrackSummary> LinkDetections(const core::Table& detections, const std::string& name,
+                                          const std::optional<CameraCalibration>& calibration,
+                                          const TrackOptions& options,
+                                          const std::filesystem::path& output_dir,
+                                          const core::Provenance& provenance, bool show_progress) {
+  SPLASH_RETURN_IF_ERROR(options.Validate());
+  auto given = ReadGivenDetections(detections, name);
+  if (!given) return tl::unexpected(given.error());
+  if (options.overlay_frames > 0) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "overlay_frames (--overlay) needs frames: linking given detections draws "
+                      "nothing");
+  }
+  if (options.selection.per_frame > 0) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "selection.per_frame (--selection) needs frames to inject grains into");
+  }
+  if (calibration && calibration->bed_row_px < 0) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "linking given detections with a calibration needs its bed line "
+                      "(bed_row_px): it cannot be estimated without images");
+  }
+  return TrackInputs(nullptr, &*given, calibration, options, output_dir, provenance, show_progress);
+}
+
+namespace {
+
+// RunTracking (`input`: frames) or LinkDetections (`given`: detections), one of them non-null.
+core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetections* given,
                                        const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
@@ -569,9 +685,15 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                       "selection.per_frame (--selection) needs a calibration (--calib): the "
                       "selection is measured for heights and velocities");
   }
-  auto source = FrameSource::Open(input, options.input);
-  if (!source) return tl::unexpected(source.error());
-  const BackgroundMode bg_mode = ResolveBackground(options, calibrated, source->get()->size());
+  // Frames (RunTracking), or none: given detections (LinkDetections) need no image stage.
+  std::unique_ptr<FrameSource> source;
+  if (input != nullptr) {
+    auto opened = input->Open(options.input);
+    if (!opened) return tl::unexpected(opened.error());
+    source = std::move(*opened);
+  }
+  const BackgroundMode bg_mode =
+      source ? ResolveBackground(options, calibrated, source->size()) : BackgroundMode::kNone;
   std::error_code ec;
   // Never two runs' files in one folder: an earlier run's are refused, or removed with overwrite.
   core::OutputFolderOptions folder;
@@ -580,7 +702,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   TrackSummary summary;
   summary.length_histogram.assign(7, 0);
   summary.pixel_mode = !calibrated;
-  summary.background = BackgroundModeName(bg_mode);
+  summary.background = source ? BackgroundModeName(bg_mode) : "none (detections given)";
   if (calibrated) summary.calibration_defaults = calibration->defaulted;
   DetectorOptions detect = options.detect;
   detect.streaks = options.streaks != "off";
@@ -590,9 +712,14 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   // Frames read ahead for the measurement below; the main loop takes them before reading on.
   std::vector<cv::Mat> first_frames;
   std::vector<int> first_indices;
-  const bool measure = detect.spot_sigma_px == 0 || detect.streak_ecc < 0 ||
-                       options.streaks == "auto" || options.grain_image == "auto" ||
-                       !options.input.dark_particles;
+  const bool measure =
+      source && (detect.spot_sigma_px == 0 || detect.streak_ecc < 0 || options.streaks == "auto" ||
+                 options.grain_image == "auto" || !options.input.dark_particles);
+  if (!source) {
+    detect.streaks = false;
+    summary.streaks_reason = "detections given";
+    summary.grain_image_reason = "detections given";
+  }
   if (measure) {  // from the first frames
     const int ahead = bg_mode == BackgroundMode::kMedian ? options.background_window : 0;
     if (show_progress) {
@@ -600,12 +727,12 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
                    ahead + kSuggestFrames);
     }
     Stopwatch sw;
-    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source->get(), input, ahead + kSuggestFrames,
+    SPLASH_RETURN_IF_ERROR(ReadFirstFrames(source.get(), *input, ahead + kSuggestFrames,
                                            &first_frames, &first_indices));
     summary.seconds_read += sw.Lap();
     const DetectorSuggestion suggestion = SuggestFromFrames(
         first_frames, options, bg_mode, calibrated,
-        /*measure_size=*/detect.spot_sigma_px == 0, source->get()->full_scale(), kSuggestFrames);
+        /*measure_size=*/detect.spot_sigma_px == 0, source->full_scale(), kSuggestFrames);
     summary.seconds_measure = sw.Lap();
     if (detect.spot_sigma_px == 0) {
       detect.spot_sigma_px = std::clamp(suggestion.spot_sigma_px, 0.3, 20.0);
@@ -892,18 +1019,27 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   const bool masked = !options.roi.empty() || options.bed_mask_px >= 0;
   auto process = [&](int index, const cv::Mat& frame) -> core::Status {
     if (!min_mass_scaled) {
-      full_scale = source->get()->full_scale() > 0 ? source->get()->full_scale() : 1.0;
+      // Given detections carry their masses in counts already.
+      full_scale = source && source->full_scale() > 0 ? source->full_scale() : 1.0;
       detect.min_mass = options.detect.min_mass / full_scale;
       min_mass_scaled = true;
     }
     Stopwatch sw;
-    const cv::Mat& bg = background.For(frame);
-    summary.seconds_background += sw.Lap();
-    FrameNoise noise;
-    std::vector<Detection> dets = DetectGrains(frame, bg, index, detect, &noise);
+    std::vector<Detection> dets;
+    if (source) {
+      const cv::Mat& bg = background.For(frame);
+      summary.seconds_background += sw.Lap();
+      FrameNoise noise;
+      dets = DetectGrains(frame, bg, index, detect, &noise);
+      noise_levels.push_back(noise.sigma);
+    } else if (const auto it = given->by_frame.find(index); it != given->by_frame.end()) {
+      dets = it->second;
+    }
     if (masked) {
-      const double rx1 = roi_x1 >= 0 ? roi_x1 : frame.cols - 1;
-      const double ry1 = roi_y1 >= 0 ? roi_y1 : frame.rows - 1;
+      // (Given detections have no frame: an open edge reaches infinity.)
+      const double open_edge = std::numeric_limits<double>::infinity();
+      const double rx1 = roi_x1 >= 0 ? roi_x1 : (frame.empty() ? open_edge : frame.cols - 1);
+      const double ry1 = roi_y1 >= 0 ? roi_y1 : (frame.empty() ? open_edge : frame.rows - 1);
       const auto outside = [&](const Detection& d) {
         if (d.x < roi_x0 - 0.5 || d.x > rx1 + 0.5 || d.y < roi_y0 - 0.5 || d.y > ry1 + 0.5) {
           return true;
@@ -916,7 +1052,6 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
       summary.masked_detections += static_cast<long>(before - dets.size());
     }
     summary.seconds_detect += sw.Lap();
-    noise_levels.push_back(noise.sigma);
     summary.detections += static_cast<long>(dets.size());
     ++summary.frames;
     core::Table dt = DetectionsTable(dets, full_scale);
@@ -963,7 +1098,8 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   core::ProgressReporter::Options po;
   po.label = "track frames";
   po.enabled = show_progress;
-  core::ProgressReporter progress(source->get()->size() > 0 ? source->get()->size() : 1, po);
+  const int total_frames = source ? source->size() : static_cast<int>(given->frames.size());
+  core::ProgressReporter progress(total_frames > 0 ? total_frames : 1, po);
   const size_t lookahead = background.Lookahead(options.background_window);
   // The bed line only where heights are asked for (a calibration), estimated from the temporal
   // median of the first background_window frames whatever the background mode (released once
@@ -973,14 +1109,20 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   cv::Mat frame;
   int index = 0;
   size_t next_first = 0;
-  while (true) {
+  if (!source) {  // given detections: every frame, no image
+    for (const int f : given->frames) {
+      SPLASH_RETURN_IF_ERROR(process(f, frame));
+      progress.Add();
+    }
+  }
+  while (source) {
     if (next_first < first_frames.size()) {
       frame = first_frames[next_first];
       index = first_indices[next_first];
       first_frames[next_first++].release();
     } else {
       Stopwatch read_sw;
-      auto more = source->get()->Next(&frame, &index);
+      auto more = source->Next(&frame, &index);
       summary.seconds_read += read_sw.Lap();
       if (!more) return tl::unexpected(more.error());
       if (!*more) break;
@@ -989,7 +1131,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     if (frame.cols != cal.width_px && cal.width_px > 0) {
       return core::Fail(ErrorCode::kData,
                         "{} frame {}: width {} px differs from calibration.width_px = {}",
-                        input.string(), index, frame.cols, cal.width_px);
+                        input->string(), index, frame.cols, cal.width_px);
     }
     background.Add(frame);
     if (!bed_done) bed_median.Add(frame);
@@ -1022,7 +1164,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   progress.Finish();
   linker.Finish();
   SPLASH_RETURN_IF_ERROR(flush_tracks(linker.TakeFinished()));
-  summary.skipped_frames = source->get()->skipped();
+  summary.skipped_frames = source ? source->skipped() : 0;
   summary.link = linker.stats();
   summary.bed_row_px = cal.bed_row_px;
   summary.bed_tilt = cal.bed_tilt;
@@ -1078,7 +1220,7 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
     SPLASH_RETURN_IF_ERROR(video_out->Commit());
   }
   if (calibrated && options.selection.per_frame > 0) {
-    SPLASH_RETURN_IF_ERROR(MeasureSelection(input, cal, options, detect, lo, full_scale,
+    SPLASH_RETURN_IF_ERROR(MeasureSelection(*input, cal, options, detect, lo, full_scale,
                                             box_samples, output_dir, provenance, show_progress,
                                             &summary));
   }
@@ -1089,4 +1231,5 @@ core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
   return summary;
 }
 
+}  // namespace
 }  // namespace splash::tracking

@@ -21,6 +21,7 @@
 
 #include "core/error.h"
 #include "core/provenance.h"
+#include "core/table.h"
 #include "tracking/background.h"
 #include "tracking/calibration_file.h"
 #include "tracking/detector.h"
@@ -212,7 +213,7 @@ constexpr long kFlatMinimum = 10;
 // many of any brightness, are seen (dense recordings).
 constexpr long kSuggestEnoughStrong = 500;
 // `calibrated`: as RunTracking would be (it decides the "auto" background).
-core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& input,
+core::Result<DetectorSuggestion> SuggestDetector(const FrameInput& input,
                                                  const TrackOptions& options, bool calibrated,
                                                  int frames = kSuggestFrames);
 
@@ -220,12 +221,31 @@ core::Result<DetectorSuggestion> SuggestDetector(const std::filesystem::path& in
 // after the inversion of dark_particles) gets a warning naming --dark.
 constexpr double kWrongPolarity = -0.5;
 
-// `calibration` empty: pixel mode.
-core::Result<TrackSummary> RunTracking(const std::filesystem::path& input,
+// `calibration` empty: pixel mode. `input`: a path or frames in memory (tracking/frame_source.h).
+core::Result<TrackSummary> RunTracking(const FrameInput& input,
                                        const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance,
                                        bool show_progress = false);
+
+// `splash track --detections`: links detections given as a table instead of detecting them in
+// frames (trackpy's features, or the /detections of an earlier track.h5, to link them again with
+// other options), and writes what RunTracking writes: the same tables, with the detections as
+// given. Columns: frame, x, y (px; required), mass, size, ecc, signal, raw_mass, ep (trackpy's),
+// amplitude, sigma_fit, streak_length, streak_angle, fit_rms, weak (splash's; optional, 0 where
+// absent); masses in counts. Frames linked: every index from the table's first frame to its
+// last, stepped by the smallest difference between frames that hold detections (frames without
+// detections count as missed). No image stage: no background, no measurement of the first
+// frames, no overlays, no selection measurement (kInvalidArgument if asked for); with a
+// calibration its bed line must be given (bed_row_px). `name` names the table in messages.
+// In pixel mode the tracks equal RunTracking's on the frames the detections came from
+// (python/tests/test_track.py checks it).
+core::Result<TrackSummary> LinkDetections(const core::Table& detections, const std::string& name,
+                                          const std::optional<CameraCalibration>& calibration,
+                                          const TrackOptions& options,
+                                          const std::filesystem::path& output_dir,
+                                          const core::Provenance& provenance,
+                                          bool show_progress = false);
 
 }  // namespace splash::tracking
