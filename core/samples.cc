@@ -41,19 +41,25 @@ const std::vector<std::string>& RequiredSampleColumns() {
   return cols;
 }
 
+std::string SampleColumnUnit(const std::string& name, const Calibration& cal) {
+  if (name == "particle" || name == "flags" || name == "z_over_d") return "1";
+  if (name == "frame") return "frame";
+  if (name == "t") return cal.time_unit();
+  if (name == "x" || name == "z") return cal.length_unit();
+  if (name == "mass") return cal.mass_unit();
+  if (name == "vx" || name == "vz" || name == "sigma_vx" || name == "sigma_vz") {
+    return cal.velocity_unit();
+  }
+  if (name == "flux") return "counts";
+  return "";
+}
+
 Status ValidateSamples(const Table& table, const Calibration& cal, const std::string& source) {
   SPLASH_RETURN_IF_ERROR(
       cal.Validate().map_error([&](const Error& e) { return e.WithContext(source); }));
   SPLASH_RETURN_IF_ERROR(
       table.Validate().map_error([&](const Error& e) { return e.WithContext(source); }));
-  auto expected_unit = [&](const std::string& name) -> std::string {
-    if (name == "particle") return "1";
-    if (name == "frame") return "frame";
-    if (name == "t") return cal.time_unit();
-    if (name == "x" || name == "z") return cal.length_unit();
-    if (name == "mass") return cal.mass_unit();
-    return cal.velocity_unit();  // vx, vz, sigma_vx, sigma_vz
-  };
+  auto expected_unit = [&](const std::string& name) { return SampleColumnUnit(name, cal); };
   std::vector<std::string> check = RequiredSampleColumns();
   for (const char* opt : {"sigma_vx", "sigma_vz", "mass"}) {
     if (table.Has(opt)) check.push_back(opt);

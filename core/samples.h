@@ -63,6 +63,11 @@ Result<const Column*> RequireFlux(const Table& table, const std::string& needed_
 // Names of the required columns, in file order.
 const std::vector<std::string>& RequiredSampleColumns();
 
+// The unit a samples column must carry in `cal`'s unit system ("1" for particle, flags and
+// z_over_d, "frame", the time, length, mass and velocity units, "counts" for flux); "" for a
+// column the format does not know.
+std::string SampleColumnUnit(const std::string& name, const Calibration& cal);
+
 // Checks required columns, their units against the calibration, and column lengths.
 // Errors name `source` and the column.
 Status ValidateSamples(const Table& table, const Calibration& cal, const std::string& source);

@@ -288,8 +288,10 @@ py::object ReadStringAttributePy(const std::string& path, const std::string& gro
 }
 
 // Writes a samples table (docs/formats/samples.md) for `splash gamma`: columns as TableOf takes
-// them, the calibration's fields by name (unit_system, d, rho_p, rho_f, g, frame_rate).
-void WriteSamplesPy(const std::string& path, const py::dict& columns, const py::dict& calibration) {
+// them, the calibration's fields by name (unit_system, d, rho_p, rho_f, g, frame_rate), units by
+// column (missing ones: the calibration's unit system's, core::SampleColumnUnit).
+void WriteSamplesPy(const std::string& path, const py::dict& columns, const py::dict& calibration,
+                    const py::dict& units) {
   core::SamplesFile s;
   s.table = TableOf(columns, path);
   for (const auto& [key, value] : calibration) {
@@ -310,6 +312,12 @@ void WriteSamplesPy(const std::string& path, const py::dict& columns, const py::
       throw py::value_error("calibration: unknown field '" + k +
                             "' (unit_system, d, rho_p, rho_f, g, frame_rate)");
     }
+  }
+  // Units: the DataFrame's own (attrs["units"]), else those of the calibration's unit system.
+  for (const core::Column& c : s.table.columns()) {
+    core::Column* col = s.table.Find(c.name);
+    col->unit = units.contains(c.name) ? py::str(units[py::str(c.name)]).cast<std::string>()
+                                       : core::SampleColumnUnit(c.name, s.calibration);
   }
   if (auto st = core::ValidateSamples(s.table, s.calibration, path); !st) Raise(st.error());
   if (auto st = core::WriteSamplesHdf5(path, s, core::Provenance::Current("splash (python)", ""));
@@ -397,7 +405,7 @@ PYBIND11_MODULE(_splash, m) {
   m.def("read_string_attribute", &ReadStringAttributePy, py::arg("path"), py::arg("group"),
         py::arg("name"));
   m.def("write_samples", &WriteSamplesPy, py::arg("path"), py::arg("columns"),
-        py::arg("calibration"));
+        py::arg("calibration"), py::arg("units"));
   m.def("read_samples_calibration", &ReadSamplesCalibrationPy, py::arg("path"));
   m.def("read_image", &ReadImagePy, py::arg("path"));
   m.def("_first_frame_pointer", &FirstFramePointer, py::arg("frames"));

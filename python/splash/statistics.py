@@ -110,7 +110,8 @@ def _samples_path(s: Any, calibration: dict | None, scratch: str, i: int) -> str
             cal = dict(_core._splash.read_samples_calibration(os.fspath(cal)))
         label = s.attrs.get("label", f"samples{i + 1}" if i else "samples")
         path = os.path.join(scratch, f"{label}.h5")
-        _core._splash.write_samples(path, _core.numeric_columns(s, "splash.gamma"), dict(cal))
+        _core._splash.write_samples(path, _core.numeric_columns(s, "splash.gamma"), dict(cal),
+                                    dict(s.attrs.get("units", {})))
         return path
     raise TypeError(f"splash.gamma: samples must be a path, a DataFrame or a TrackResult, "
                     f"got {type(s).__name__}")
