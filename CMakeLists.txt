@@ -14,6 +14,10 @@ option(SPLASH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer
 option(SPLASH_BUILD_TESTS "Build unit and integration tests" ON)
 option(SPLASH_BUILD_BENCHMARKS "Build Google Benchmark programs" OFF)
 option(SPLASH_PYTHON "Build the Python module (python/) where pybind11 and Python are found" ON)
+# Not under the sanitizers: an ASan extension cannot be loaded by an uninstrumented interpreter.
+if(SPLASH_SANITIZE)
+  set(SPLASH_PYTHON OFF)
+endif()
 # The libraries also go into the Python extension, a shared object.
 if(SPLASH_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)

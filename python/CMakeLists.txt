@@ -38,12 +38,12 @@ install(TARGETS _splash LIBRARY DESTINATION lib/python3/dist-packages/splash)
 install(FILES ${SPLASH_PY_SOURCES} DESTINATION lib/python3/dist-packages/splash)
 
 if(SPLASH_BUILD_TESTS)
-  # The pytest suite (python/tests), in the default run: label `python`.
+  # The pytest suite (python/tests), in the default run (labels integration and python).
   add_test(NAME python_module
            COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
                    SPLASH_BIN=$<TARGET_FILE:splash> SPLASH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
                    ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  set_tests_properties(python_module PROPERTIES LABELS python TIMEOUT 900
+  set_tests_properties(python_module PROPERTIES LABELS "integration;python" TIMEOUT 900
                        WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} ENVIRONMENT ${SPLASH_TEST_ENV})
 endif()

@@ -17,11 +17,11 @@ from ._core import (ConfigError, DataError, SplashError, SplashWarning, config_k
 from ._splash import __version__, git_revision
 from .statistics import GammaResult, GammaRun, gamma, read_gamma
 from .synthetic import SynthResult, read_synth, synth
-from .tracking import TrackResult, batch, link, locate, read_track, track
+from .tracking import TrackResult, batch, imread, link, locate, read_track, track
 
 __all__ = [
     "ConfigError", "DataError", "SplashError", "SplashWarning", "GammaResult", "GammaRun",
     "SynthResult", "TrackResult", "__version__", "batch", "config_keys", "dem", "gamma",
-    "git_revision", "link", "locate", "read_gamma", "read_synth", "read_table", "read_track",
+    "git_revision", "imread", "link", "locate", "read_gamma", "read_synth", "read_table", "read_track",
     "synth", "track",
 ]

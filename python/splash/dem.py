@@ -131,11 +131,14 @@ def run(config: str | os.PathLike | None = None, output_dir: str | os.PathLike |
 
 
 def resume(output_dir: str | os.PathLike, *, max_steps: int | None = None,
-           progress: Any = None) -> DemCase:
-    """`splash dem run --resume`: continues a checkpointed case with its own options."""
+           threads: int | None = None, progress: Any = None) -> DemCase:
+    """`splash dem run --resume`: continues a checkpointed case with its own options (only
+    ``max_steps`` and ``threads`` may change; the results do not depend on the thread count)."""
     args = ["dem", "run", "--resume", os.fspath(output_dir)]
     if max_steps is not None:
         args += ["--max-steps", str(int(max_steps))]
+    if threads is not None:
+        args += ["--threads", str(int(threads))]
     report = _core.run(args, progress=progress)
     case = read_case(output_dir)
     case.report = report

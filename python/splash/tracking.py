@@ -46,6 +46,12 @@ class TrackResult:
         return _with_particles(self.detections, self.tracks)
 
 
+def imread(path: str | os.PathLike) -> np.ndarray:
+    """One image file as `splash track` reads it: (H, W) grey or (H, W, C) RGB(A), uint8 or
+    uint16 as stored (OpenCV's decoder; PNG, TIFF, BMP, JPEG, PGM)."""
+    return _core._splash.read_image(os.fspath(path))
+
+
 def read_track(path: str | os.PathLike) -> TrackResult:
     """Reads the track.h5 of an earlier `splash track` run (the file, or its folder)."""
     p = os.fspath(path)

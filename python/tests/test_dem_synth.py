@@ -18,8 +18,11 @@ def _without_timings(summary):
 
 
 def test_dem_run_equals_the_command(tmp_path):
-    cli("dem", "run", "--config", QUICK, "--output-dir", tmp_path / "cli", "--averaging", 40)
-    case = splash.dem.run(QUICK, tmp_path / "py", averaging_time=40.0)
+    # One thread: the tests run with OMP_WAIT_POLICY=PASSIVE, under which two threads on this
+    # small box are slower; the results do not depend on the thread count.
+    cli("dem", "run", "--config", QUICK, "--output-dir", tmp_path / "cli", "--averaging", 40,
+        "--threads", 1)
+    case = splash.dem.run(QUICK, tmp_path / "py", averaging_time=40.0, threads=1)
     ref = json.loads((tmp_path / "cli" / "summary.json").read_text())
     assert _without_timings(case.summary) == _without_timings(ref)
     assert case.config["time"]["averaging_time"] == 40.0
@@ -40,9 +43,9 @@ def test_dem_run_equals_the_command(tmp_path):
 
 
 def test_dem_resume_and_errors(tmp_path):
-    case = splash.dem.run(QUICK, tmp_path / "a", max_steps=2000)
+    case = splash.dem.run(QUICK, tmp_path / "a", max_steps=2000, threads=1)
     assert case.summary is None  # stopped at a checkpoint
-    done = splash.dem.resume(tmp_path / "a")
+    done = splash.dem.resume(tmp_path / "a", threads=1)
     assert done.summary is not None
     p = cli("dem", "run", "--config", QUICK, "--output-dir", tmp_path / "b", "--theta-ratio", -1,
             check=False)
