@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <tuple>
+#include <vector>
 
 namespace splash::core {
 namespace {
@@ -72,6 +74,49 @@ TEST(ProgressTest, NonTtyAlsoPrintsWhenTimePassesWithoutProgress) {
   std::fclose(f);
   EXPECT_NE(out.find("slow: 1% (1/100)"), std::string::npos) << out;
   EXPECT_NE(out.find("slow: 3% (3/100)"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace splash::core
+
+namespace splash::core {
+namespace {
+
+// A sink set process-wide receives the progress instead of the stream, and the final call with
+// everything done; a disabled reporter calls nothing; an empty sink restores printing.
+TEST(ProgressSinkTest, ReceivesTheProgressInsteadOfTheStream) {
+  std::vector<std::tuple<std::string, uint64_t, uint64_t, bool>> calls;
+  SetProgressSink([&](const std::string& label, uint64_t done, uint64_t total, bool final) {
+    calls.emplace_back(label, done, total, final);
+  });
+  std::FILE* f = std::tmpfile();
+  {
+    ProgressReporter::Options o;
+    o.label = "work";
+    o.stream = f;
+    ProgressReporter p(10, o);
+    for (int i = 0; i < 10; ++i) p.Add();
+  }
+  {
+    ProgressReporter::Options o;
+    o.enabled = false;
+    ProgressReporter quiet(5, o);
+    quiet.Add(5);
+  }
+  SetProgressSink(nullptr);
+  ASSERT_FALSE(calls.empty());
+  EXPECT_EQ(calls.back(), std::make_tuple(std::string("work"), uint64_t{10}, uint64_t{10}, true));
+  for (const auto& c : calls) EXPECT_EQ(std::get<0>(c), "work");  // nothing from `quiet`
+  EXPECT_EQ(std::ftell(f), 0);                                    // nothing printed
+  {
+    ProgressReporter::Options o;
+    o.stream = f;
+    o.force_tty = 0;
+    ProgressReporter p(2, o);
+    p.Add(2);
+  }
+  EXPECT_GT(std::ftell(f), 0);  // printing again
+  std::fclose(f);
 }
 
 }  // namespace

@@ -62,3 +62,21 @@ TEST(OptionBinderTest, UnsignedFlagsRefuseANegativeValue) {
 
 }  // namespace
 }  // namespace splash::tools
+
+namespace splash::tools {
+namespace {
+
+TEST(OptionBinderTest, KeysInBindingOrder) {
+  CLI::App app;
+  OptionBinder b(&app);
+  double x = 0;
+  int n = 0;
+  std::string s;
+  b.Add("b.x", "--x", &x, "");
+  b.Add("a.n", "", &n, "");
+  b.Add("s", "", &s, "");
+  EXPECT_EQ(b.Keys(), (std::vector<std::string>{"b.x", "a.n", "s"}));
+}
+
+}  // namespace
+}  // namespace splash::tools

@@ -5,9 +5,12 @@
 #include <cstdio>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -540,6 +543,141 @@ TEST(FrameSourceTest, ChannelsAreCountedRgb) {
     EXPECT_FLOAT_EQ(f.at<float>(0, 0), (10 + 10 * ch) / 255.0f) << "channel " << ch;
     EXPECT_EQ((*src)->full_scale(), 255.0);
   }
+}
+
+// Frames in memory (FrameInput::InMemory, the Python module's arrays) are read in place, with
+// colour in RGB order, stride and range as from files; tracking them gives the tables a folder
+// of the same frames gives.
+TEST(FrameSourceTest, InMemoryFramesAreReadInPlaceAndTrackedAsFiles) {
+  cv::Mat rgb(4, 5, CV_8UC3, cv::Scalar(10, 20, 30));  // in RGB order: R = 10, G = 20, B = 30
+  std::vector<cv::Mat> one = {rgb};
+  for (int ch : {0, 1, 2}) {
+    FrameSourceOptions o;
+    o.channel = ch;
+    auto src = FrameInput::InMemory(&one, "<array>").Open(o);
+    ASSERT_TRUE(src) << src.error().message;
+    cv::Mat f;
+    int idx = 0;
+    ASSERT_TRUE(*(*src)->Next(&f, &idx));
+    EXPECT_FLOAT_EQ(f.at<float>(0, 0), (10 + 10 * ch) / 255.0f) << "channel " << ch;
+    EXPECT_EQ((*src)->last_raw()->data, rgb.data);  // the caller's buffer, not a copy
+  }
+  std::vector<cv::Mat> none;
+  auto empty = FrameInput::InMemory(&none, "<array>").Open({});
+  ASSERT_FALSE(empty);
+  EXPECT_NE(empty.error().message.find("<array>: no frames"), std::string::npos);
+  FrameSourceOptions beyond;
+  beyond.first = 3;
+  auto past = FrameInput::InMemory(&one, "<array>").Open(beyond);
+  ASSERT_FALSE(past);
+  EXPECT_NE(past.error().message.find("input.first = 3"), std::string::npos);
+
+  const auto dir = TempDir("in_memory");
+  WriteTracerFrames(dir / "frames", 6, 40, 9);
+  std::vector<cv::Mat> frames;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "frames")) {
+    files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
+    return NaturalLess(a.filename().string(), b.filename().string());
+  });
+  for (const auto& p : files) {
+    cv::Mat bgr = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
+    if (bgr.channels() == 3) cv::cvtColor(bgr, bgr, cv::COLOR_BGR2RGB);
+    frames.push_back(bgr);
+  }
+  TrackOptions to;
+  to.input.dark_particles = true;
+  to.input.channel = 1;
+  to.input.stride = 2;
+  const auto p = core::Provenance::Current("test", "");
+  auto from_files = RunTracking(dir / "frames", std::nullopt, to, dir / "files", p);
+  ASSERT_TRUE(from_files) << from_files.error().message;
+  auto from_memory =
+      RunTracking(FrameInput::InMemory(&frames, "<array>"), std::nullopt, to, dir / "mem", p);
+  ASSERT_TRUE(from_memory) << from_memory.error().message;
+  EXPECT_EQ(from_memory->frames, 3);
+  for (const char* table : {"detections", "tracks"}) {
+    auto a = core::H5File::Open(dir / "files" / "track.h5")->root().ReadTable(table);
+    auto b = core::H5File::Open(dir / "mem" / "track.h5")->root().ReadTable(table);
+    ASSERT_TRUE(a && b);
+    ASSERT_EQ(a->num_columns(), b->num_columns());
+    EXPECT_GT(a->num_rows(), 0u);
+    for (size_t c = 0; c < a->num_columns(); ++c) {
+      EXPECT_EQ(a->columns()[c].values, b->columns()[c].values) << table << " " << c;
+    }
+  }
+}
+
+// Linking the detections of a run again (LinkDetections, `splash track --detections`) gives its
+// tracks table; bad tables and impossible requests are refused naming the column, row or key.
+TEST(TrackPipelineTest, LinkingGivenDetectionsReproducesTheTracks) {
+  const auto dir = TempDir("link_given");
+  WriteTracerFrames(dir / "frames", 8, 40, 10);
+  TrackOptions to;
+  to.input.dark_particles = true;
+  to.input.channel = 1;
+  to.motion = "nearest";
+  to.link.search_radius_px = 4;
+  const auto p = core::Provenance::Current("test", "");
+  auto run = RunTracking(dir / "frames", std::nullopt, to, dir / "run", p);
+  ASSERT_TRUE(run) << run.error().message;
+  auto f = core::H5File::Open(dir / "run" / "track.h5");
+  auto dets = f->root().ReadTable("detections");
+  auto tracks = f->root().ReadTable("tracks");
+  ASSERT_TRUE(dets && tracks);
+  auto linked = LinkDetections(*dets, "dets", std::nullopt, to, dir / "linked", p);
+  ASSERT_TRUE(linked) << linked.error().message;
+  EXPECT_EQ(linked->tracks, run->tracks);
+  EXPECT_EQ(linked->detections, run->detections);
+  auto again = core::H5File::Open(dir / "linked" / "track.h5")->root().ReadTable("tracks");
+  ASSERT_TRUE(again);
+  for (size_t c = 0; c < tracks->num_columns(); ++c) {
+    const auto& a = tracks->columns()[c].values;
+    const auto& b = again->columns()[c].values;
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_TRUE(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i]))) << c << " " << i;
+    }
+  }
+  // Only frame, x, y are needed; a frame without detections in the middle counts as missed.
+  core::Table minimal;
+  minimal.AddColumn("frame", "frame", {0, 1, 3}, true);
+  minimal.AddColumn("x", "px", {10, 11, 13});
+  minimal.AddColumn("y", "px", {20, 20, 20});
+  TrackOptions gap = to;
+  gap.link.max_gap = 0;
+  auto split = LinkDetections(minimal, "minimal", std::nullopt, gap, dir / "gap0", p);
+  ASSERT_TRUE(split) << split.error().message;
+  EXPECT_EQ(split->frames, 4);
+  EXPECT_EQ(split->tracks, 2);  // frame 2 missed, no gap bridged
+  gap.link.max_gap = 1;
+  auto bridged = LinkDetections(minimal, "minimal", std::nullopt, gap, dir / "gap1", p);
+  ASSERT_TRUE(bridged) << bridged.error().message;
+  EXPECT_EQ(bridged->tracks, 1);
+
+  core::Table no_x;
+  no_x.AddColumn("frame", "frame", {0}, true);
+  no_x.AddColumn("y", "px", {1});
+  auto e = LinkDetections(no_x, "t.csv", std::nullopt, to, dir / "e1", p);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("t.csv: no 'x' column"), std::string::npos);
+  TrackOptions overlay = to;
+  overlay.overlay_frames = 2;
+  e = LinkDetections(minimal, "m", std::nullopt, overlay, dir / "e2", p);
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error().code, core::ErrorCode::kInvalidArgument);
+  CameraCalibration cal;
+  cal.pixel_size_m = 1e-6;
+  cal.frame_rate_hz = 24;
+  cal.d_m = 2e-6;
+  cal.rho_p = 1050;
+  cal.rho_f = 1000;
+  cal.bed_row_px = -1;
+  e = LinkDetections(minimal, "m", cal, to, dir / "e3", p);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("bed_row_px"), std::string::npos);
 }
 
 // A calibration file that leaves out a key the physics needs is refused naming the key; the
