@@ -19,3 +19,4 @@ if(SPLASH_BUILD_TESTS)
   gtest_discover_tests(tools_test PROPERTIES LABELS unit ENVIRONMENT ${SPLASH_TEST_ENV}
                        DISCOVERY_TIMEOUT 60)
 endif()
+install(TARGETS splash RUNTIME DESTINATION bin)

@@ -57,8 +57,14 @@ def read_track(path: str | os.PathLike) -> TrackResult:
     p = os.fspath(path)
     h5 = os.path.join(p, "track.h5") if os.path.isdir(p) else p
     folder = os.path.dirname(h5)
-    summary_json = _core._splash.read_string_attribute(h5, "", "summary_json")
-    summary = _core.json.loads(summary_json) if summary_json else {}
+    # summary.json, written last, is complete (with the run's total time); track.h5 holds a copy
+    # made before the file was closed.
+    summary_file = os.path.join(folder, "summary.json")
+    if os.path.exists(summary_file):
+        summary = _core.read_json(summary_file)
+    else:
+        summary_json = _core._splash.read_string_attribute(h5, "", "summary_json")
+        summary = _core.json.loads(summary_json) if summary_json else {}
     units = _core._splash.read_string_attribute(h5, "", "units")
     samples = None
     calibration = None
