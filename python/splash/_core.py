@@ -125,10 +125,18 @@ def to_toml(values: Mapping[str, Any]) -> str:
 
 # --- progress ----------------------------------------------------------------------------------
 
+def in_notebook() -> bool:
+    """True inside a Jupyter (IPython kernel) session."""
+    return "ipykernel" in sys.modules
+
+
 def _progress_callback(progress: Any) -> Callable | None:
-    """None/False: none. True: a tqdm bar (python3-tqdm) or, without tqdm, a line on stderr now
-    and then. A callable: called as progress(label, done, total, final)."""
-    if progress is None or progress is False:
+    """None: a bar in a notebook, nothing elsewhere. False: nothing. True: a tqdm bar
+    (python3-tqdm; tqdm.auto draws a notebook widget where it can) or, without tqdm, a line on
+    stderr at the end. A callable: called as progress(label, done, total, final)."""
+    if progress is None:
+        progress = in_notebook()
+    if progress is False:
         return None
     if callable(progress):
         return progress

@@ -236,3 +236,10 @@ def test_warnings_are_python_warnings(bulk_water_frames):
     # Bright particles tracked as dark: the command's polarity warning.
     with pytest.warns(splash.SplashWarning, match="drop --dark|use --dark"):
         splash.locate(255 - bulk_water_frames[0], channel=1, dark_particles=True)
+
+
+def test_progress_bar(fine_recording, capsys):
+    # progress=True: a tqdm bar (python3-tqdm) on stderr, ending at the frame count.
+    splash.track(fine_recording / "frames", progress=True)
+    err = capsys.readouterr().err
+    assert "track frames" in err and "60/60" in err
