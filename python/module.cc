@@ -201,27 +201,36 @@ py::dict RunCliPy(
   return result;
 }
 
-[[noreturn]] void Raise(const core::Error& e) {
-  switch (e.code) {
-    case core::ErrorCode::kIo:
-      throw py::value_error(e.message);  // mapped to splash.SplashIOError by the package
-    default:
-      throw py::value_error(e.message);
+// A reader's error as a Python ValueError with the message the commands would print.
+[[noreturn]] void Raise(const core::Error& e) { throw py::value_error(e.message); }
+
+// A group of a file splash wrote ("" for the root, "a/b" nested), held open with its file;
+// errors (a missing file or group) are raised.
+class OpenedGroup {
+ public:
+  OpenedGroup(const std::string& path, const std::string& group) {
+    auto f = core::H5File::Open(path);
+    if (!f) Raise(f.error());
+    file_.emplace(std::move(*f));
+    if (!group.empty()) {
+      auto g = file_->root().OpenGroup(group);
+      if (!g) Raise(g.error());
+      sub_.emplace(std::move(*g));
+    }
   }
-}
+  const core::H5Group& get() { return sub_ ? *sub_ : file_->root(); }
+
+ private:
+  std::optional<core::H5File> file_;
+  std::optional<core::H5Group> sub_;  // closed before the file
+};
 
 // A table the commands wrote (core::H5Group::ReadTable), as (column names in order, name ->
 // array (int64 for integer columns, float64 else), name -> unit). `group` may be a path "a/b".
 py::tuple ReadTablePy(const std::string& path, const std::string& group) {
-  auto f = core::H5File::Open(path);
-  if (!f) Raise(f.error());
-  core::Result<core::Table> t = [&]() -> core::Result<core::Table> {
-    const size_t slash = group.rfind('/');
-    if (slash == std::string::npos) return f->root().ReadTable(group);
-    auto g = f->root().OpenGroup(group.substr(0, slash));
-    if (!g) return tl::unexpected(g.error());
-    return g->ReadTable(group.substr(slash + 1));
-  }();
+  const size_t slash = group.rfind('/');
+  OpenedGroup parent(path, slash == std::string::npos ? "" : group.substr(0, slash));
+  auto t = parent.get().ReadTable(slash == std::string::npos ? group : group.substr(slash + 1));
   if (!t) Raise(t.error());
   py::list names;
   py::dict arrays, units;
@@ -242,25 +251,17 @@ py::tuple ReadTablePy(const std::string& path, const std::string& group) {
   return py::make_tuple(names, arrays, units);
 }
 
-// Every 1-D numeric dataset of a group (name -> (array, unit)) and its string and number
-// attributes (name -> value); datasets of other shapes are left out.
+// The 1-D numeric datasets of a group (name -> (float64 array, unit); datasets of other shapes
+// and subgroups are left out) and the names of all its children.
 py::tuple ReadGroupPy(const std::string& path, const std::string& group) {
-  auto f = core::H5File::Open(path);
-  if (!f) Raise(f.error());
-  std::optional<core::H5Group> sub;
-  if (!group.empty()) {
-    auto opened = f->root().OpenGroup(group);
-    if (!opened) Raise(opened.error());
-    sub.emplace(std::move(*opened));
-  }
-  const core::H5Group* g = sub ? &*sub : &f->root();
-  auto children = g->Children();
+  OpenedGroup g(path, group);
+  auto children = g.get().Children();
   if (!children) Raise(children.error());
   py::dict columns;
   for (const std::string& name : *children) {
     std::string unit;
     bool integer = false;
-    auto v = g->ReadColumn(name, &unit, &integer);
+    auto v = g.get().ReadColumn(name, &unit, &integer);
     if (!v) continue;  // a subgroup, or not 1-D
     py::array_t<double> a(static_cast<py::ssize_t>(v->size()));
     std::copy(v->begin(), v->end(), a.mutable_data());
@@ -272,17 +273,9 @@ py::tuple ReadGroupPy(const std::string& path, const std::string& group) {
 // The string attribute `name` of `group` ("" for the root), or None when absent.
 py::object ReadStringAttributePy(const std::string& path, const std::string& group,
                                  const std::string& name) {
-  auto f = core::H5File::Open(path);
-  if (!f) Raise(f.error());
-  std::optional<core::H5Group> sub;
-  if (!group.empty()) {
-    auto opened = f->root().OpenGroup(group);
-    if (!opened) Raise(opened.error());
-    sub.emplace(std::move(*opened));
-  }
-  const core::H5Group* g = sub ? &*sub : &f->root();
-  if (!g->HasAttribute(name)) return py::none();
-  auto s = g->GetStringAttribute(name);
+  OpenedGroup g(path, group);
+  if (!g.get().HasAttribute(name)) return py::none();
+  auto s = g.get().GetStringAttribute(name);
   if (!s) return py::none();
   return py::str(*s);
 }

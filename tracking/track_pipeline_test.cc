@@ -476,6 +476,17 @@ TEST(TrackPipelineTest, PixelModeTracksRoundTracersWithoutACalibration) {
   EXPECT_EQ(whole, n);
 }
 
+// Tracers under a microscope (1 um/px, 24 frames/s, 2 um grains in water); no bed line.
+CameraCalibration TracerCalibration() {
+  CameraCalibration cal;
+  cal.pixel_size_m = 1e-6;
+  cal.frame_rate_hz = 24;
+  cal.d_m = 2e-6;
+  cal.rho_p = 1050;
+  cal.rho_f = 1000;
+  return cal;
+}
+
 // One frame of tracers: "auto" takes the band-pass (pixel mode, and a calibrated recording too
 // short for a temporal median) and finds them all; the temporal median of one frame leaves
 // nothing.
@@ -490,12 +501,7 @@ TEST(TrackPipelineTest, OneFrameIsTrackedWithTheBandpass) {
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->background, "bandpass");
   EXPECT_EQ(s->detections, 40);
-  CameraCalibration cal;  // tracers under a microscope, the bed line below the frame
-  cal.pixel_size_m = 1e-6;
-  cal.frame_rate_hz = 24;
-  cal.d_m = 2e-6;
-  cal.rho_p = 1050;
-  cal.rho_f = 1000;
+  CameraCalibration cal = TracerCalibration();
   cal.bed_row_px = 199;
   s = RunTracking(dir / "frames", cal, to, dir / "out_cal", core::Provenance::Current("test", ""));
   ASSERT_TRUE(s) << s.error().message;
@@ -668,12 +674,7 @@ TEST(TrackPipelineTest, LinkingGivenDetectionsReproducesTheTracks) {
   e = LinkDetections(minimal, "m", std::nullopt, overlay, dir / "e2", p);
   ASSERT_FALSE(e);
   EXPECT_EQ(e.error().code, core::ErrorCode::kInvalidArgument);
-  CameraCalibration cal;
-  cal.pixel_size_m = 1e-6;
-  cal.frame_rate_hz = 24;
-  cal.d_m = 2e-6;
-  cal.rho_p = 1050;
-  cal.rho_f = 1000;
+  CameraCalibration cal = TracerCalibration();
   cal.bed_row_px = -1;
   e = LinkDetections(minimal, "m", cal, to, dir / "e3", p);
   ASSERT_FALSE(e);
