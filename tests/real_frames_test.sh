@@ -43,3 +43,33 @@ if s["streaks"]["on"]:
     print("FAIL: streak fits on for round tracers"); bad += 1
 sys.exit(1 if bad else 0)
 PY
+first=$?
+
+# trackpy's own candidates (detect.candidates = "trackpy"): the same features as trackpy,
+# refined by splash's fits.
+if ! "$SPLASH" track "$REAL/frames" --config "$ROOT/data_samples/track_bulk_water_trackpy.toml" \
+    -o "$tmp/tp" --reference "$REAL/trackpy_trajectories.csv" >"$tmp/log_tp" 2>&1; then
+  echo "FAIL: splash track --candidates trackpy on bulk_water"; cat "$tmp/log_tp"; exit 1
+fi
+cat "$tmp/log_tp"
+python3 - "$tmp/tp/trackpy_comparison.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+checks = [
+    ("recall of trackpy's features above its 20th mass percentile", c["recall_above_p20_mass"], 0.96, 1),
+    ("precision against trackpy's features", c["precision"], 0.90, 1),
+    ("detections per frame / trackpy's", c["count_ratio_mean"], 0.95, 1.05),
+    ("worst frame's detections / trackpy's", c["count_ratio_worst"], 0.93, 1.07),
+    ("sub-pixel parts in [0.25, 0.75) (no pixel locking)", c["subpixel_middle_fraction"], 0.47, 0.53),
+    ("splash links inside trackpy's trajectories", c["links_in_trackpy"], 0.98, 1),
+    ("trackpy trajectories whole in one track", c["trajectories_whole"], 0.6, 1),
+]
+bad = 0
+for what, v, lo, hi in checks:
+    ok = lo <= v <= hi
+    bad += not ok
+    print(("ok" if ok else "FAIL") + f": candidates = trackpy: {what}: {v:.4f} (want [{lo}, {hi}])")
+sys.exit(1 if bad else 0)
+PY
+second=$?
+[ "$first" -eq 0 ] && [ "$second" -eq 0 ]

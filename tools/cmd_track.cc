@@ -116,6 +116,16 @@ class TrackCommand : public Command {
     binder_->Add("detect.split_evidence", "", &o.detect.split_evidence,
                  "keep two streaks when they lower the residual by more than this x the noise "
                  "variance (0: never split streaks)");
+    binder_->Add("detect.candidates", "--candidates", &o.detect.candidates,
+                 "where candidates come from: maxima (of the smoothed image above the "
+                 "threshold), trackpy (exactly trackpy's locate features, refined by splash's "
+                 "fits)");
+    binder_->Add("detect.trackpy_diameter", "--trackpy-diameter", &o.detect.trackpy_diameter,
+                 "candidates = trackpy: trackpy's diameter, odd px (0: the fit window)");
+    binder_->Add("detect.trackpy_minmass", "--trackpy-minmass", &o.detect.trackpy_minmass,
+                 "candidates = trackpy: trackpy's minmass, counts");
+    binder_->Add("detect.trackpy_percentile", "", &o.detect.trackpy_percentile,
+                 "candidates = trackpy: trackpy's percentile");
     binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass,
                  "minimum mass, in the camera's counts (trackpy's minmass)");
     binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");

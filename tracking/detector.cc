@@ -11,6 +11,7 @@
 
 #include "tracking/small_lm.h"
 #include "tracking/spot_models.h"
+#include "tracking/trackpy_locate.h"
 
 namespace splash::tracking {
 namespace {
@@ -287,6 +288,21 @@ core::Status DetectorOptions::Validate() const {
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
+  if (candidates != "maxima" && candidates != "trackpy") {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.candidates must be \"maxima\" or \"trackpy\", got \"{}\"",
+                      candidates);
+  }
+  if (trackpy_diameter < 0 || (trackpy_diameter > 0 && trackpy_diameter % 2 == 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.trackpy_diameter must be odd (trackpy's rule), or 0 for the fit "
+                      "window, got {}",
+                      trackpy_diameter);
+  }
+  if (!(trackpy_percentile >= 0 && trackpy_percentile <= 100)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.trackpy_percentile must lie in [0, 100], got {}", trackpy_percentile);
+  }
   return core::Ok();
 }
 
@@ -325,73 +341,89 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   // last rows and columns take the bounds-checked test.
   const int margin = o.edge_margin_px >= 0 ? o.edge_margin_px : radius;
   const int keep = std::min(margin, radius);  // refined centres must stay this far inside
-  auto border_max = [&](int r, int c) {
-    const float v = smooth.at<float>(r, c);
-    if (v < thr) return false;
-    for (int dr = -1; dr <= 1; ++dr) {
-      for (int dc = -1; dc <= 1; ++dc) {
-        const int rr = r + dr, cc = c + dc;
-        if ((dr == 0 && dc == 0) || rr < 0 || cc < 0 || rr >= smooth.rows || cc >= smooth.cols) {
-          continue;
-        }
-        const float u = smooth.at<float>(rr, cc);
-        if (u > v || (dr == 0 && dc == -1 && u >= v)) return false;  // plateau: first only
-      }
-    }
-    return true;
-  };
-  for (int r = margin; r < smooth.rows - margin; ++r) {
-    if (r == 0 || r == smooth.rows - 1) {
-      for (int c = margin; c < smooth.cols - margin; ++c) {
-        if (border_max(r, c)) candidates.emplace_back(r, c);
-      }
-      continue;
-    }
-    const float* up = smooth.ptr<float>(r - 1);
-    const float* s = smooth.ptr<float>(r);
-    const float* dn = smooth.ptr<float>(r + 1);
-    if (margin == 0 && border_max(r, 0)) candidates.emplace_back(r, 0);
-    for (int c = std::max(margin, 1); c < smooth.cols - std::max(margin, 1); ++c) {
-      const float v = s[c];
-      if (v < thr) continue;
-      if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
-          v < dn[c] || v < dn[c + 1]) {
-        continue;
-      }
-      // Plateaus: keep the first maximum only.
-      if (s[c - 1] >= v) continue;
+  if (o.candidates == "trackpy") {
+    // trackpy's features (tracking/trackpy_locate.h) at their nearest pixels, in raster order.
+    TrackpyLocateOptions t;
+    t.diameter = o.trackpy_diameter > 0 ? o.trackpy_diameter : 2 * radius + 1;
+    t.minmass = o.trackpy_minmass;
+    t.separation = o.separation_px;
+    t.percentile = o.trackpy_percentile;
+    t.full_scale = o.full_scale;
+    for (const TrackpyFeature& f : TrackpyLocate(frame, t)) {
+      const int r = std::clamp(static_cast<int>(std::lround(f.y)), 0, frame.rows - 1);
+      const int c = std::clamp(static_cast<int>(std::lround(f.x)), 0, frame.cols - 1);
       candidates.emplace_back(r, c);
     }
-    if (margin == 0 && smooth.cols > 1 && border_max(r, smooth.cols - 1)) {
-      candidates.emplace_back(r, smooth.cols - 1);
-    }
-  }
-
-  // trackpy's `separation`: of candidates closer than separation_px, only the brightest (in the
-  // smoothed image; ties: the first in raster order) is kept.
-  if (o.separation_px > 0) {
-    const double sep2 = o.separation_px * o.separation_px;
-    const int reach = static_cast<int>(std::ceil(o.separation_px));
-    std::vector<char> drop(candidates.size(), 0);
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      const auto [ri, ci] = candidates[i];
-      const float vi = smooth.at<float>(ri, ci);
-      for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
-        const auto [rj, cj] = candidates[j];
-        const double d2 = static_cast<double>(rj - ri) * (rj - ri) + (cj - ci) * (cj - ci);
-        if (d2 >= sep2) continue;
-        if (smooth.at<float>(rj, cj) > vi) {
-          drop[i] = 1;
-        } else {
-          drop[j] = 1;
+    std::sort(candidates.begin(), candidates.end());
+  } else {
+    auto border_max = [&](int r, int c) {
+      const float v = smooth.at<float>(r, c);
+      if (v < thr) return false;
+      for (int dr = -1; dr <= 1; ++dr) {
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if ((dr == 0 && dc == 0) || rr < 0 || cc < 0 || rr >= smooth.rows || cc >= smooth.cols) {
+            continue;
+          }
+          const float u = smooth.at<float>(rr, cc);
+          if (u > v || (dr == 0 && dc == -1 && u >= v)) return false;  // plateau: first only
         }
       }
+      return true;
+    };
+    for (int r = margin; r < smooth.rows - margin; ++r) {
+      if (r == 0 || r == smooth.rows - 1) {
+        for (int c = margin; c < smooth.cols - margin; ++c) {
+          if (border_max(r, c)) candidates.emplace_back(r, c);
+        }
+        continue;
+      }
+      const float* up = smooth.ptr<float>(r - 1);
+      const float* s = smooth.ptr<float>(r);
+      const float* dn = smooth.ptr<float>(r + 1);
+      if (margin == 0 && border_max(r, 0)) candidates.emplace_back(r, 0);
+      for (int c = std::max(margin, 1); c < smooth.cols - std::max(margin, 1); ++c) {
+        const float v = s[c];
+        if (v < thr) continue;
+        if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
+            v < dn[c] || v < dn[c + 1]) {
+          continue;
+        }
+        // Plateaus: keep the first maximum only.
+        if (s[c - 1] >= v) continue;
+        candidates.emplace_back(r, c);
+      }
+      if (margin == 0 && smooth.cols > 1 && border_max(r, smooth.cols - 1)) {
+        candidates.emplace_back(r, smooth.cols - 1);
+      }
     }
-    size_t n = 0;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      if (!drop[i]) candidates[n++] = candidates[i];
+
+    // trackpy's `separation`: of candidates closer than separation_px, only the brightest (in the
+    // smoothed image; ties: the first in raster order) is kept.
+    if (o.separation_px > 0) {
+      const double sep2 = o.separation_px * o.separation_px;
+      const int reach = static_cast<int>(std::ceil(o.separation_px));
+      std::vector<char> drop(candidates.size(), 0);
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        const auto [ri, ci] = candidates[i];
+        const float vi = smooth.at<float>(ri, ci);
+        for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
+          const auto [rj, cj] = candidates[j];
+          const double d2 = static_cast<double>(rj - ri) * (rj - ri) + (cj - ci) * (cj - ci);
+          if (d2 >= sep2) continue;
+          if (smooth.at<float>(rj, cj) > vi) {
+            drop[i] = 1;
+          } else {
+            drop[j] = 1;
+          }
+        }
+      }
+      size_t n = 0;
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        if (!drop[i]) candidates[n++] = candidates[i];
+      }
+      candidates.resize(n);
     }
-    candidates.resize(n);
   }
   // Weak candidates (below the main threshold; DetectorOptions::weak_threshold_sigma). A strong
   // candidate is measured as if they were not there: it takes no weak neighbour as separate

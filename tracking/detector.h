@@ -17,6 +17,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <string>
 #include <vector>
 
 #include "core/error.h"
@@ -83,6 +84,16 @@ struct DetectorOptions {
   // single discs' streaks are (`splash track` decides from the first frames,
   // TrackOptions::flat_grains).
   bool flat_grains = false;
+  // Where candidates come from: "maxima" (maxima of the smoothed image above threshold_sigma,
+  // with separation_px), or "trackpy": exactly the features trackpy's locate finds
+  // (tracking/trackpy_locate.h, with trackpy_diameter, trackpy_minmass, trackpy_percentile and
+  // separation_px as its separation, 0: diameter + 1), each then refined by this detector's own
+  // fits; threshold_sigma and weak_threshold_sigma do not apply.
+  std::string candidates = "maxima";
+  int trackpy_diameter = 0;        // odd, px; 0: 2 radius_px + 1 (the fit window)
+  double trackpy_minmass = 0;      // trackpy's minmass, in the camera's counts
+  double trackpy_percentile = 64;  // trackpy's percentile
+  double full_scale = 1;           // the frames' full scale in counts (set by splash track)
   double min_mass = 0;       // filters: mass in full-scale units (splash track converts counts)
   double max_size_px = 6.0;  // of Detection::size (the per-axis width, not the table's Rg)
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)

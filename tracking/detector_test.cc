@@ -1,5 +1,6 @@
 #include "tracking/detector.h"
 #include "tracking/background.h"
+#include "tracking/trackpy_locate.h"
 
 #include <gtest/gtest.h>
 
@@ -863,6 +864,66 @@ TEST(DetectorTest, TouchingDiscsStreaksAreSplit) {
     EXPECT_GE(two.several, 0.95 * two.cases) << snr;
     EXPECT_GE(two.all_found, 0.75 * two.cases) << snr;
   }
+}
+
+}  // namespace
+}  // namespace splash::tracking
+
+namespace splash::tracking {
+namespace {
+
+// detect.candidates = "trackpy": the detections are trackpy's features (its minmass applied, in
+// counts), refined by the detector's own fit: Gaussian spots at sub-pixel positions are found
+// there, a dim one below the minmass is not, and the threshold in MADs plays no part.
+TEST(DetectorTest, TrackpyCandidatesAreRefinedByTheFit) {
+  cv::Mat f(80, 100, CV_32F, cv::Scalar(20 / 255.0));
+  struct Spot {
+    double x, y, peak;
+  };
+  const std::vector<Spot> spots = {{20.3, 25.6, 150}, {60.75, 30.2, 120}, {45.5, 60.1, 40}};
+  for (const Spot& s : spots) {
+    for (int r = 0; r < f.rows; ++r) {
+      for (int c = 0; c < f.cols; ++c) {
+        const double d2 = (c - s.x) * (c - s.x) + (r - s.y) * (r - s.y);
+        f.at<float>(r, c) += static_cast<float>(s.peak / 255.0 * std::exp(-d2 / (2 * 1.5 * 1.5)));
+      }
+    }
+  }
+  // As 8-bit frames are read: whole counts.
+  for (int r = 0; r < f.rows; ++r) {
+    for (int c = 0; c < f.cols; ++c) f.at<float>(r, c) = std::round(f.at<float>(r, c) * 255) / 255;
+  }
+  cv::Mat bg;
+  BandpassBackground(f, 11, &bg);
+  DetectorOptions o;
+  o.spot_sigma_px = 1.5;
+  o.streaks = false;
+  o.candidates = "trackpy";
+  o.trackpy_diameter = 11;
+  o.full_scale = 255;
+  o.threshold_sigma = 1e6;  // no part in it
+  ASSERT_TRUE(o.Validate());
+  TrackpyLocateOptions t;
+  t.diameter = 11;
+  const auto features = TrackpyLocate(f, t);
+  ASSERT_EQ(features.size(), 3u);
+  std::vector<double> masses;
+  for (const auto& tf : features) masses.push_back(tf.mass);
+  std::sort(masses.begin(), masses.end());
+  EXPECT_EQ(DetectGrains(f, bg, 0, o).size(), 3u);
+  o.trackpy_minmass = 0.5 * (masses[0] + masses[1]);  // counts: the dim spot's mass is below it
+  const auto dets = DetectGrains(f, bg, 0, o);
+  ASSERT_EQ(dets.size(), 2u);
+  for (const Detection& d : dets) {
+    const Spot& s = d.x < 40 ? spots[0] : spots[1];
+    EXPECT_NEAR(d.x, s.x, 0.05);
+    EXPECT_NEAR(d.y, s.y, 0.05);
+  }
+  o.candidates = "peaks";
+  EXPECT_FALSE(o.Validate());
+  o.candidates = "trackpy";
+  o.trackpy_diameter = 10;
+  EXPECT_FALSE(o.Validate());
 }
 
 }  // namespace

@@ -397,6 +397,7 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   DetectorOptions loose = options.StartDetector();
   loose.threshold_sigma = 4;
   loose.min_mass = options.detect.min_mass / std::max(full_scale, 1e-300);  // given in counts
+  loose.full_scale = full_scale;
   // The measurement needs widths and elongations of single images, not two grains' streaks
   // (whose pair fits, tried on every poorly fitting round image, made it 6x slower on round
   // tracers, and which cut flat-topped images of one grain in two before it is known whether
@@ -1022,6 +1023,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
       // Given detections carry their masses in counts already.
       full_scale = source && source->full_scale() > 0 ? source->full_scale() : 1.0;
       detect.min_mass = options.detect.min_mass / full_scale;
+      detect.full_scale = full_scale;
       min_mass_scaled = true;
     }
     Stopwatch sw;
