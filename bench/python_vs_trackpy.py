@@ -55,7 +55,11 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", default="")
+    ap.add_argument("--config", default=str(CONFIG),
+                    help="splash's settings for bulk_water (default data_samples/track_bulk_water.toml)")
+    ap.add_argument("--no-overhead", action="store_true", help="skip the command-overhead part")
     args = ap.parse_args()
+    config = Path(args.config)
 
     files = sorted((BW / "frames").glob("*.png"))
     rgba = np.stack([splash.imread(f) for f in files])
@@ -69,7 +73,7 @@ def main():
         tp = None
         tp_version = None
 
-    res = {"frames": n, "repeats": args.repeats, "trackpy": tp_version,
+    res = {"frames": n, "repeats": args.repeats, "trackpy": tp_version, "config": str(config),
            "splash": splash.__version__, "git": splash.git_revision,
            "threads": os.environ.get("OMP_NUM_THREADS", "all")}
     t_tp_locate, t_tp_link, t_sp_batch, t_sp_link, t_sp_track = [], [], [], [], []
@@ -77,7 +81,7 @@ def main():
     # One warm-up of each, untimed.
     if tp is not None:
         tp.link(tp.batch(green[:2], 11, minmass=20, invert=True), 5, memory=3)
-    splash.track(rgba[:2], config=CONFIG, threads=1)
+    splash.track(rgba[:2], config=config, threads=1)
     for _ in range(args.repeats):
         if tp is not None:
             dt, feats = timed(lambda: [tp.locate(g, 11, minmass=20, invert=True) for g in green])
@@ -89,12 +93,12 @@ def main():
             t_tp_link.append(dt)
             counts["trackpy_features"] = len(f_all)
             counts["trackpy_trajectories"] = int(traj["particle"].nunique())
-        dt, det = timed(lambda: splash.batch(rgba, config=CONFIG, threads=1))
+        dt, det = timed(lambda: splash.batch(rgba, config=config, threads=1))
         t_sp_batch.append(dt)
         dt, linked = timed(lambda: splash.link(det, motion="nearest", search_radius_px=5.0,
                                                max_gap=3, threads=1))
         t_sp_link.append(dt)
-        dt, tr = timed(lambda: splash.track(rgba, config=CONFIG, threads=1))
+        dt, tr = timed(lambda: splash.track(rgba, config=config, threads=1))
         t_sp_track.append(dt)
         counts["splash_detections"] = len(det)
         counts["splash_trajectories"] = int(linked["particle"].nunique())
@@ -119,6 +123,11 @@ def main():
             "link_vs_link": s["trackpy_link"] / s["splash_link"],
         }
 
+    if args.no_overhead:
+        print(json.dumps(res, indent=2))
+        if args.json:
+            Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+        return 0
     # The Python layer against the command, same path, same options, one thread.
     scratch = Path(tempfile.mkdtemp(prefix="splash-bench-"))
     try:

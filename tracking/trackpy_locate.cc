@@ -43,11 +43,11 @@ cv::Mat Lowpass(const cv::Mat& img, double sigma) {
   for (int r = 0; r < rows; ++r) {
     std::copy(tmp.ptr<double>(r), tmp.ptr<double>(r) + cols, line.begin() + lw);
     double* o = out.ptr<double>(r);
-    for (int c = 0; c < cols; ++c) {
-      const double* p = &line[c + lw];
-      double v = p[0] * k[lw];
-      for (int t = -lw; t < 0; ++t) v += (p[t] + p[-t]) * k[t + lw];
-      o[c] = v;
+    const double* p = &line[lw];
+    for (int c = 0; c < cols; ++c) o[c] = p[c] * k[lw];
+    for (int t = -lw; t < 0; ++t) {
+      const double w = k[t + lw];
+      for (int c = 0; c < cols; ++c) o[c] += (p[c + t] + p[c - t]) * w;
     }
   }
   return out;
@@ -125,7 +125,9 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
   frame.convertTo(raw, CV_64F, integer ? o.full_scale : 1.0);
   if (integer) {
     for (int r = 0; r < raw.rows; ++r) {
-      for (int c = 0; c < raw.cols; ++c) raw.at<double>(r, c) = std::round(raw.at<double>(r, c));
+      double* p = raw.ptr<double>(r);  // counts >= 0: rounding by truncation of x + 0.5
+      for (int c = 0; c < raw.cols; ++c)
+        p[c] = static_cast<double>(static_cast<int64_t>(p[c] + 0.5));
     }
   }
   const int diameter = o.diameter;
