@@ -62,7 +62,7 @@ def test_keywords_equal_the_config_file(bw_cli, bulk_water_frames):
     r = splash.track(bulk_water_frames, channel=1, dark_particles=True, motion="nearest",
                      background={"mode": "bandpass"}, detect__separation_px=12.0,
                      edge_margin_px=5, search_radius_px=5.0, max_gap=3, spot_sigma_px=1.2,
-                     threshold_sigma=2.5)
+                     threshold_sigma=2.5, streaks="off", grain_image="gaussian")
     ref = splash.read_track(bw_cli)
     assert_frames_equal(r.detections, ref.detections)
     assert_frames_equal(r.tracks, ref.tracks)
