@@ -7,6 +7,7 @@
 // tables and columns of the files the commands wrote. Every call holds one process-wide lock
 // (the commands are not thread-safe) and releases the GIL while the command runs; progress and
 // log lines come back through the callback and the returned lists.
+#include <omp.h>
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -401,6 +402,9 @@ PYBIND11_MODULE(_splash, m) {
         py::arg("calibration"), py::arg("units"));
   m.def("read_samples_calibration", &ReadSamplesCalibrationPy, py::arg("path"));
   m.def("read_image", &ReadImagePy, py::arg("path"));
+  m.def(
+      "_omp_max_threads", [] { return omp_get_max_threads(); },
+      "For the tests: the OpenMP thread count a call would start from.");
   m.def("_first_frame_pointer", &FirstFramePointer, py::arg("frames"));
   m.attr("__version__") = splash::core::Version();
   m.attr("git_revision") = splash::core::GitRevision();

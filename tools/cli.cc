@@ -1,6 +1,7 @@
 // RunCli (tools/cli.h): the subcommand table, parsing and dispatch of the splash command.
 #include "tools/cli.h"
 
+#include <omp.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -82,12 +83,17 @@ int RunCli(CliCall call) {
   for (std::string& a : call.args) argv_ptrs.push_back(a.data());
   const int argc = static_cast<int>(argv_ptrs.size());
   char** argv = argv_ptrs.data();
-  // The report stream for this call, restored however it ends.
-  struct OutScope {
+  // The report stream and the OpenMP thread count (--threads sets it) for this call, restored
+  // however it ends: an in-process caller's next call starts from its own settings.
+  struct Scope {
     std::FILE* saved;
-    explicit OutScope(std::FILE* f) : saved(g_out) { g_out = f; }
-    ~OutScope() { g_out = saved; }
-  } out_scope(call.out);
+    int threads;
+    explicit Scope(std::FILE* f) : saved(g_out), threads(omp_get_max_threads()) { g_out = f; }
+    ~Scope() {
+      g_out = saved;
+      omp_set_num_threads(threads);
+    }
+  } scope(call.out);
   CLI::App app{
       "splash: grain tracking (PTV) and DEM of wind-blown sand, with gamma(13d +- 5d) and its "
       "95 % intervals"};

@@ -243,3 +243,10 @@ def test_progress_bar(fine_recording, capsys):
     splash.track(fine_recording / "frames", progress=True)
     err = capsys.readouterr().err
     assert "track frames" in err and "60/60" in err
+
+
+def test_threads_do_not_stick(fine_recording):
+    # threads=1 for one call leaves the process's OpenMP thread count as it was.
+    before = splash._splash._omp_max_threads()
+    splash.track(fine_recording / "frames", threads=1)
+    assert splash._splash._omp_max_threads() == before
