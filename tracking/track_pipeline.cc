@@ -716,10 +716,10 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
   // The first frames are measured only for what is left to them: the spot size, the streak
   // decision and threshold (only where streaks may be fitted), the grain image, and the polarity
   // check that names a forgotten --dark.
-  const bool measure = source && (detect.spot_sigma_px == 0 ||
-                                  (detect.streak_ecc < 0 && detect.streaks) ||
-                                  options.streaks == "auto" || options.grain_image == "auto" ||
-                                  !options.input.dark_particles);
+  const bool measure =
+      source &&
+      (detect.spot_sigma_px == 0 || (detect.streak_ecc < 0 && detect.streaks) ||
+       options.streaks == "auto" || options.grain_image == "auto" || !options.input.dark_particles);
   if (!measure && detect.streak_ecc < 0) detect.streak_ecc = TrackOptions::kRoundEcc;  // unused
   if (!source) {
     detect.streaks = false;
