@@ -145,4 +145,57 @@ def resume(output_dir: str | os.PathLike, *, max_steps: int | None = None,
     return case
 
 
-__all__ = ["DemCase", "read_case", "run", "resume"]
+@dataclass
+class SweepResult:
+    """A `splash dem sweep` folder: ``cases`` (sweep_summary.csv: one row per finished case, with
+    its name and folder, Q, M, P^coll, gamma with 95 % intervals, steadiness and closure flags),
+    ``path`` (the sweep folder) and ``report``. ``case(name)`` reads one case folder
+    (:func:`read_case`)."""
+
+    cases: pd.DataFrame
+    path: str
+    report: str = field(default="", repr=False)
+
+    def case(self, name: str) -> DemCase:
+        return read_case(os.path.join(self.path, name))
+
+
+def read_sweep(path: str | os.PathLike) -> SweepResult:
+    """Reads a `splash dem sweep` folder's sweep_summary.csv (values as written: the shortest
+    representation that round-trips)."""
+    folder = os.fspath(path)
+    csv = os.path.join(folder, "sweep_summary.csv")
+    if not os.path.exists(csv):
+        raise _core.DataError(f"{folder}: no sweep_summary.csv (not a finished `splash dem "
+                              f"sweep` folder)", 1)
+    return SweepResult(cases=pd.read_csv(csv, comment="#"), path=folder)
+
+
+def sweep(sweep_file: str | os.PathLike, output_dir: str | os.PathLike | None = None, *,
+          jobs: int | None = None, max_steps: int | None = None, resamples: int | None = None,
+          progress: Any = None) -> SweepResult:
+    """`splash dem sweep`: every case of a sweep file (format: sim/sweep.h; examples in
+    data_samples/dem/sweep_*.toml), ``jobs`` at once (one thread each), finished cases skipped and
+    started ones resumed, then :func:`read_sweep`. output_dir: None for the file's output_dir
+    (relative to the working directory), else sweep_<file stem>."""
+    args = ["dem", "sweep", os.fspath(sweep_file)]
+    if output_dir is not None:
+        args += ["--output-dir", os.fspath(output_dir)]
+    if jobs is not None:
+        args += ["--jobs", str(int(jobs))]
+    if max_steps is not None:
+        args += ["--max-steps", str(int(max_steps))]
+    if resamples is not None:
+        args += ["--resamples", str(int(resamples))]
+    report = _core.run(args, progress=progress)
+    folder = os.fspath(output_dir) if output_dir is not None else None
+    if folder is None:
+        import re
+        m = re.search(r"wrote (.*)/sweep_summary\.csv", report)
+        folder = m.group(1) if m else ""
+    result = read_sweep(folder)
+    result.report = report
+    return result
+
+
+__all__ = ["DemCase", "SweepResult", "read_case", "read_sweep", "resume", "run", "sweep"]

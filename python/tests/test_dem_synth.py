@@ -83,3 +83,36 @@ def test_synth_errors(tmp_path):
     with pytest.raises(splash.ConfigError) as e:
         splash.synth(grains_in_flight=0)
     assert str(e.value) == error_line(p.stderr)
+
+
+SWEEP = """
+[set]
+"flow.s" = 2.0
+"domain.length_x" = 24.0
+"domain.bed_depth" = 5.0
+"domain.fluid_height" = 60.0
+"output.profile_height" = 30.0
+"time.spinup_time" = 20.0
+"time.averaging_time" = 20.0
+"threads" = 1
+[[case]]
+name = "b2"
+"flow.theta_ratio" = 2
+[[case]]
+name = "b3"
+"flow.theta_ratio" = 3
+"""
+
+
+def test_dem_sweep_equals_the_command(tmp_path):
+    sw = tmp_path / "sw.toml"
+    sw.write_text(SWEEP)
+    cli("dem", "sweep", sw, "--output-dir", tmp_path / "cli", "--resamples", 1999, "--jobs", 1)
+    r = splash.dem.sweep(sw, tmp_path / "py", resamples=1999, jobs=1)
+    ref = splash.dem.read_sweep(tmp_path / "cli")
+    assert list(r.cases["name"]) == ["b2", "b3"]
+    cols = [c for c in ref.cases.columns if "second" not in c]
+    assert_frames_equal(r.cases[cols], ref.cases[cols])
+    assert r.case("b3").summary["theta_over_theta_t"] == 3.0
+    with pytest.raises(splash.DataError, match="no sweep_summary.csv"):
+        splash.dem.read_sweep(tmp_path)
