@@ -239,6 +239,103 @@ struct Workspace {
   std::vector<std::vector<int>> separate;
 };
 
+// Candidates from the maxima of the smoothed image: pixels at least `thr` that are a maximum of
+// their 3 x 3 neighbourhood (a grey dilation tested only where the threshold is passed), at least
+// `margin` from the frame edge (the first and last rows and columns take the bounds-checked
+// test), in raster order; with trackpy's `separation` (> 0), of candidates closer than it only
+// the brightest in the smoothed image (ties: the first in raster order) is kept.
+void MaximaCandidates(const cv::Mat& smooth, float thr, int margin, double separation_px,
+                      std::vector<std::pair<int, int>>* out) {
+  std::vector<std::pair<int, int>>& candidates = *out;
+  auto border_max = [&](int r, int c) {
+    const float v = smooth.at<float>(r, c);
+    if (v < thr) return false;
+    for (int dr = -1; dr <= 1; ++dr) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        const int rr = r + dr, cc = c + dc;
+        if ((dr == 0 && dc == 0) || rr < 0 || cc < 0 || rr >= smooth.rows || cc >= smooth.cols) {
+          continue;
+        }
+        const float u = smooth.at<float>(rr, cc);
+        if (u > v || (dr == 0 && dc == -1 && u >= v)) return false;  // plateau: first only
+      }
+    }
+    return true;
+  };
+  for (int r = margin; r < smooth.rows - margin; ++r) {
+    if (r == 0 || r == smooth.rows - 1) {
+      for (int c = margin; c < smooth.cols - margin; ++c) {
+        if (border_max(r, c)) candidates.emplace_back(r, c);
+      }
+      continue;
+    }
+    const float* up = smooth.ptr<float>(r - 1);
+    const float* s = smooth.ptr<float>(r);
+    const float* dn = smooth.ptr<float>(r + 1);
+    if (margin == 0 && border_max(r, 0)) candidates.emplace_back(r, 0);
+    for (int c = std::max(margin, 1); c < smooth.cols - std::max(margin, 1); ++c) {
+      const float v = s[c];
+      if (v < thr) continue;
+      if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
+          v < dn[c] || v < dn[c + 1]) {
+        continue;
+      }
+      // Plateaus: keep the first maximum only.
+      if (s[c - 1] >= v) continue;
+      candidates.emplace_back(r, c);
+    }
+    if (margin == 0 && smooth.cols > 1 && border_max(r, smooth.cols - 1)) {
+      candidates.emplace_back(r, smooth.cols - 1);
+    }
+  }
+
+  // trackpy's `separation`: of candidates closer than separation_px, only the brightest (in the
+  // smoothed image; ties: the first in raster order) is kept.
+  if (separation_px > 0) {
+    const double sep2 = separation_px * separation_px;
+    const int reach = static_cast<int>(std::ceil(separation_px));
+    std::vector<char> drop(candidates.size(), 0);
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      const auto [ri, ci] = candidates[i];
+      const float vi = smooth.at<float>(ri, ci);
+      for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
+        const auto [rj, cj] = candidates[j];
+        const double d2 = static_cast<double>(rj - ri) * (rj - ri) + (cj - ci) * (cj - ci);
+        if (d2 >= sep2) continue;
+        if (smooth.at<float>(rj, cj) > vi) {
+          drop[i] = 1;
+        } else {
+          drop[j] = 1;
+        }
+      }
+    }
+    size_t n = 0;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (!drop[i]) candidates[n++] = candidates[i];
+    }
+    candidates.resize(n);
+  }
+}
+
+// Candidates at trackpy's features (tracking/trackpy_locate.h, its diameter by default the fit
+// window of half-size `radius`), at their nearest pixels, in raster order.
+void TrackpyCandidates(const cv::Mat& frame, const DetectorOptions& o, int radius,
+                       std::vector<std::pair<int, int>>* out) {
+  std::vector<std::pair<int, int>>& candidates = *out;
+  TrackpyLocateOptions t;
+  t.diameter = o.trackpy_diameter > 0 ? o.trackpy_diameter : 2 * radius + 1;
+  t.minmass = o.trackpy_minmass;
+  t.separation = o.separation_px;
+  t.percentile = o.trackpy_percentile;
+  t.full_scale = o.full_scale;
+  for (const TrackpyFeature& f : TrackpyLocate(frame, t)) {
+    const int r = std::clamp(static_cast<int>(std::lround(f.y)), 0, frame.rows - 1);
+    const int c = std::clamp(static_cast<int>(std::lround(f.x)), 0, frame.cols - 1);
+    candidates.emplace_back(r, c);
+  }
+  std::sort(candidates.begin(), candidates.end());
+}
+
 }  // namespace
 
 core::Status DetectorOptions::Validate() const {
@@ -328,102 +425,21 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   const double threshold = med + o.threshold_sigma * sigma_n;
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
-  // Candidates: pixels above the threshold that are a maximum of their 3 x 3 neighbourhood (a
-  // grey dilation tested only where the threshold is passed), in raster order, then refined
-  // independently (in parallel: the result does not depend on the thread count).
+  // Candidates (MaximaCandidates, or trackpy's: DetectorOptions::candidates), in raster order,
+  // then refined independently (in parallel: the result does not depend on the thread count).
   std::vector<std::pair<int, int>>& candidates = ws.candidates;
   candidates.clear();
   // Candidates from the weak threshold where there is one (their detections flagged below).
   const float thr = static_cast<float>(
       o.weak_threshold_sigma > 0 ? med + o.weak_threshold_sigma * sigma_n : threshold);
   // Candidates at least edge_margin from the frame edge (default: the fit radius, so that every
-  // window is whole; with a smaller margin the windows are clipped to the image); the first and
-  // last rows and columns take the bounds-checked test.
+  // window is whole; with a smaller margin the windows are clipped to the image).
   const int margin = o.edge_margin_px >= 0 ? o.edge_margin_px : radius;
   const int keep = std::min(margin, radius);  // refined centres must stay this far inside
   if (o.candidates == "trackpy") {
-    // trackpy's features (tracking/trackpy_locate.h) at their nearest pixels, in raster order.
-    TrackpyLocateOptions t;
-    t.diameter = o.trackpy_diameter > 0 ? o.trackpy_diameter : 2 * radius + 1;
-    t.minmass = o.trackpy_minmass;
-    t.separation = o.separation_px;
-    t.percentile = o.trackpy_percentile;
-    t.full_scale = o.full_scale;
-    for (const TrackpyFeature& f : TrackpyLocate(frame, t)) {
-      const int r = std::clamp(static_cast<int>(std::lround(f.y)), 0, frame.rows - 1);
-      const int c = std::clamp(static_cast<int>(std::lround(f.x)), 0, frame.cols - 1);
-      candidates.emplace_back(r, c);
-    }
-    std::sort(candidates.begin(), candidates.end());
+    TrackpyCandidates(frame, o, radius, &candidates);
   } else {
-    auto border_max = [&](int r, int c) {
-      const float v = smooth.at<float>(r, c);
-      if (v < thr) return false;
-      for (int dr = -1; dr <= 1; ++dr) {
-        for (int dc = -1; dc <= 1; ++dc) {
-          const int rr = r + dr, cc = c + dc;
-          if ((dr == 0 && dc == 0) || rr < 0 || cc < 0 || rr >= smooth.rows || cc >= smooth.cols) {
-            continue;
-          }
-          const float u = smooth.at<float>(rr, cc);
-          if (u > v || (dr == 0 && dc == -1 && u >= v)) return false;  // plateau: first only
-        }
-      }
-      return true;
-    };
-    for (int r = margin; r < smooth.rows - margin; ++r) {
-      if (r == 0 || r == smooth.rows - 1) {
-        for (int c = margin; c < smooth.cols - margin; ++c) {
-          if (border_max(r, c)) candidates.emplace_back(r, c);
-        }
-        continue;
-      }
-      const float* up = smooth.ptr<float>(r - 1);
-      const float* s = smooth.ptr<float>(r);
-      const float* dn = smooth.ptr<float>(r + 1);
-      if (margin == 0 && border_max(r, 0)) candidates.emplace_back(r, 0);
-      for (int c = std::max(margin, 1); c < smooth.cols - std::max(margin, 1); ++c) {
-        const float v = s[c];
-        if (v < thr) continue;
-        if (v < s[c + 1] || v < up[c - 1] || v < up[c] || v < up[c + 1] || v < dn[c - 1] ||
-            v < dn[c] || v < dn[c + 1]) {
-          continue;
-        }
-        // Plateaus: keep the first maximum only.
-        if (s[c - 1] >= v) continue;
-        candidates.emplace_back(r, c);
-      }
-      if (margin == 0 && smooth.cols > 1 && border_max(r, smooth.cols - 1)) {
-        candidates.emplace_back(r, smooth.cols - 1);
-      }
-    }
-
-    // trackpy's `separation`: of candidates closer than separation_px, only the brightest (in the
-    // smoothed image; ties: the first in raster order) is kept.
-    if (o.separation_px > 0) {
-      const double sep2 = o.separation_px * o.separation_px;
-      const int reach = static_cast<int>(std::ceil(o.separation_px));
-      std::vector<char> drop(candidates.size(), 0);
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        const auto [ri, ci] = candidates[i];
-        const float vi = smooth.at<float>(ri, ci);
-        for (size_t j = i + 1; j < candidates.size() && candidates[j].first - ri <= reach; ++j) {
-          const auto [rj, cj] = candidates[j];
-          const double d2 = static_cast<double>(rj - ri) * (rj - ri) + (cj - ci) * (cj - ci);
-          if (d2 >= sep2) continue;
-          if (smooth.at<float>(rj, cj) > vi) {
-            drop[i] = 1;
-          } else {
-            drop[j] = 1;
-          }
-        }
-      }
-      size_t n = 0;
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        if (!drop[i]) candidates[n++] = candidates[i];
-      }
-      candidates.resize(n);
-    }
+    MaximaCandidates(smooth, thr, margin, o.separation_px, &candidates);
   }
   // Weak candidates (below the main threshold; DetectorOptions::weak_threshold_sigma). A strong
   // candidate is measured as if they were not there: it takes no weak neighbour as separate
