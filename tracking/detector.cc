@@ -936,4 +936,69 @@ core::Table DetectionsTable(const std::vector<Detection>& d, double full_scale) 
   return t;
 }
 
+core::Result<std::vector<Detection>> DetectionsFromTable(const core::Table& t,
+                                                         const std::string& name) {
+  for (const char* c : {"frame", "x", "y"}) {
+    if (!t.Has(c)) {
+      return core::Fail(core::ErrorCode::kData,
+                        "{}: no '{}' column (detections need frame, x, y; optional mass, "
+                        "streak_length, streak_angle, weak)",
+                        name, c);
+    }
+  }
+  auto column = [&](const char* c) -> const std::vector<double>* {
+    return t.Has(c) ? &t.Get(c).values : nullptr;
+  };
+  // The columns DetectionsTable writes as they are (in counts where it scales by full scale).
+  struct Field {
+    const char* name;
+    double Detection::*member;
+  };
+  static const Field kFields[] = {
+      {"x", &Detection::x},
+      {"y", &Detection::y},
+      {"mass", &Detection::mass},
+      {"ecc", &Detection::ecc},
+      {"signal", &Detection::signal},
+      {"raw_mass", &Detection::raw_mass},
+      {"ep", &Detection::ep},
+      {"amplitude", &Detection::amplitude},
+      {"sigma_fit", &Detection::sigma_fit},
+      {"streak_length", &Detection::streak_length},
+      {"streak_angle", &Detection::streak_angle},
+      {"fit_rms", &Detection::fit_rms},
+  };
+  std::vector<const std::vector<double>*> cols;
+  for (const Field& f : kFields) cols.push_back(column(f.name));
+  const std::vector<double>& frame = t.Get("frame").values;
+  const std::vector<double>* size = column("size");
+  const std::vector<double>* weak = column("weak");
+  std::vector<Detection> out(frame.size());
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const double f = frame[i];
+    if (!(f >= 0) || f != std::floor(f) || f > 1e9) {
+      return core::Fail(
+          core::ErrorCode::kData,
+          "{}: row {} (counting from 1): frame must be a non-negative integer, got {}", name, i + 1,
+          f);
+    }
+    Detection& d = out[i];
+    d.frame = static_cast<int>(f);
+    for (size_t k = 0; k < cols.size(); ++k) {
+      if (cols[k] != nullptr) d.*kFields[k].member = (*cols[k])[i];
+    }
+    if (!std::isfinite(d.x) || !std::isfinite(d.y)) {
+      return core::Fail(core::ErrorCode::kData,
+                        "{}: row {} (counting from 1): x and y must be finite", name, i + 1);
+    }
+    // The table's size is the radius of gyration (RadiusOfGyration); the width it implies.
+    if (size != nullptr) {
+      const double rg = (*size)[i];
+      d.size = std::sqrt(std::max(0.0, 0.5 * (rg * rg - d.streak_length * d.streak_length / 12)));
+    }
+    if (weak != nullptr) d.weak = (*weak)[i] != 0;
+  }
+  return out;
+}
+
 }  // namespace splash::tracking

@@ -149,4 +149,12 @@ double RadiusOfGyration(const Detection& d);
 // streak_length, streak_angle, fit_rms (counts), weak.
 core::Table DetectionsTable(const std::vector<Detection>& d, double full_scale = 1);
 
+// The inverse: detections from such a table (or trackpy's features), masses in counts as given
+// (full scale 1). Required: frame, x, y; the other columns default to 0 where absent; `size` (the
+// radius of gyration) gives back the width it implies, so that DetectionsTable writes the same
+// size again (exactly where sigma_fit is given, to rounding where not). kData naming `name` and
+// the row for a missing column, a frame that is no non-negative integer, or a non-finite position.
+core::Result<std::vector<Detection>> DetectionsFromTable(const core::Table& t,
+                                                         const std::string& name);
+
 }  // namespace splash::tracking

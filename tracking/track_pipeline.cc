@@ -557,58 +557,15 @@ namespace {
 
 // Detections given as a table (LinkDetections), by frame, and the frames to link.
 struct GivenDetections {
-  std::string name;                                // for messages
   std::map<int, std::vector<Detection>> by_frame;  // frames without detections absent
   std::vector<int> frames;                         // every frame linked, in order
 };
 
 core::Result<GivenDetections> ReadGivenDetections(const core::Table& t, const std::string& name) {
-  for (const char* c : {"frame", "x", "y"}) {
-    if (!t.Has(c)) {
-      return core::Fail(ErrorCode::kData,
-                        "{}: no '{}' column (detections need frame, x, y; optional mass, "
-                        "streak_length, streak_angle, weak)",
-                        name, c);
-    }
-  }
+  auto dets = DetectionsFromTable(t, name);
+  if (!dets) return tl::unexpected(dets.error());
   GivenDetections g;
-  g.name = name;
-  const auto& frame = t.Get("frame").values;
-  const auto& x = t.Get("x").values;
-  const auto& y = t.Get("y").values;
-  auto optional = [&](const char* c) -> const std::vector<double>* {
-    return t.Has(c) ? &t.Get(c).values : nullptr;
-  };
-  const std::vector<double>* cols[] = {
-      optional("mass"),         optional("size"),      optional("ecc"),
-      optional("signal"),       optional("raw_mass"),  optional("ep"),
-      optional("amplitude"),    optional("sigma_fit"), optional("streak_length"),
-      optional("streak_angle"), optional("fit_rms"),   optional("weak")};
-  for (size_t i = 0; i < frame.size(); ++i) {
-    const double f = frame[i];
-    if (!(f >= 0) || f != std::floor(f) || f > 1e9) {
-      return core::Fail(
-          ErrorCode::kData,
-          "{}: row {} (counting from 1): frame must be a non-negative integer, got {}", name, i + 1,
-          f);
-    }
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
-      return core::Fail(ErrorCode::kData, "{}: row {} (counting from 1): x and y must be finite",
-                        name, i + 1);
-    }
-    Detection d;
-    d.frame = static_cast<int>(f);
-    d.x = x[i];
-    d.y = y[i];
-    double* fields[] = {&d.mass,          &d.size,         &d.ecc,       &d.signal,
-                        &d.raw_mass,      &d.ep,           &d.amplitude, &d.sigma_fit,
-                        &d.streak_length, &d.streak_angle, &d.fit_rms};
-    for (int k = 0; k < 11; ++k) {
-      if (cols[k] != nullptr) *fields[k] = (*cols[k])[i];
-    }
-    if (cols[11] != nullptr) d.weak = (*cols[11])[i] != 0;
-    g.by_frame[d.frame].push_back(d);
-  }
+  for (Detection& d : *dets) g.by_frame[d.frame].push_back(std::move(d));
   if (g.by_frame.empty()) return g;
   // Every frame from the first to the last, stepped by the smallest difference between frames
   // that hold detections (a run with input.stride k links every k-th frame).

@@ -663,6 +663,17 @@ TEST(TrackPipelineTest, LinkingGivenDetectionsReproducesTheTracks) {
   ASSERT_TRUE(bridged) << bridged.error().message;
   EXPECT_EQ(bridged->tracks, 1);
 
+  // trackpy's features carry size (a radius of gyration) without sigma_fit: it is written back
+  // as given (to rounding), not as if it were a width.
+  core::Table tp = minimal;
+  tp.AddColumn("size", "px", {2.1, 2.5, 3.0});
+  auto sized = LinkDetections(tp, "tp", std::nullopt, gap, dir / "sized", p);
+  ASSERT_TRUE(sized) << sized.error().message;
+  auto sizes = core::H5File::Open(dir / "sized" / "track.h5")->root().ReadTable("detections");
+  ASSERT_TRUE(sizes);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(sizes->Get("size").values[i], tp.Get("size").values[i], 1e-12) << i;
+  }
   core::Table no_x;
   no_x.AddColumn("frame", "frame", {0}, true);
   no_x.AddColumn("y", "px", {1});
