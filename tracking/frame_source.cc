@@ -21,18 +21,29 @@ bool IsImageFile(const std::filesystem::path& p) {
          e == ".pgm";
 }
 
+// The indices of a sequence of n frames that input.first, last and stride select.
+std::vector<int> SelectedIndices(int n, const FrameSourceOptions& o) {
+  std::vector<int> out;
+  for (int idx = o.first; idx < n && (o.last < 0 || idx <= o.last); idx += o.stride) {
+    out.push_back(idx);
+  }
+  return out;
+}
+
+// kInvalidArgument, naming `where`, when input.first lies beyond a sequence of n frames.
+core::Status CheckFirstWithin(int n, const std::string& where, const FrameSourceOptions& o) {
+  if (o.first < n) return core::Ok();
+  return core::Fail(ErrorCode::kInvalidArgument,
+                    "{}: input.first = {} is beyond the last frame ({} frames, 0-{})", where,
+                    o.first, n, n - 1);
+}
+
 class FileListSource : public FrameSource {
  public:
   FileListSource(std::vector<std::filesystem::path> files, const FrameSourceOptions& o) {
     options_ = o;
-    for (size_t i = 0; i < files.size(); ++i) {
-      const int idx = static_cast<int>(i);
-      if (idx < o.first || (o.last >= 0 && idx > o.last) || (idx - o.first) % o.stride != 0) {
-        continue;
-      }
-      files_.push_back(files[i]);
-      indices_.push_back(idx);
-    }
+    indices_ = SelectedIndices(static_cast<int>(files.size()), o);
+    for (const int idx : indices_) files_.push_back(files[idx]);
   }
   core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
     while (pos_ < files_.size()) {
@@ -97,11 +108,7 @@ class VideoSource : public FrameSource {
                         path_.string(), index_ - 1, static_cast<long>(declared_),
                         std::max(0, index_ - 1));
     }
-    if (index_ <= options_.first) {
-      return core::Fail(ErrorCode::kInvalidArgument,
-                        "{}: input.first = {} is beyond the last frame ({} frames, 0-{})",
-                        path_.string(), options_.first, index_, index_ - 1);
-    }
+    SPLASH_RETURN_IF_ERROR(CheckFirstWithin(index_, path_.string(), options_));
     return false;
   }
   int size() const override { return -1; }
@@ -283,10 +290,7 @@ class MemorySource : public FrameSource {
       : frames_(frames), name_(std::move(name)) {
     options_ = o;
     rgb_order_ = true;
-    const int n = static_cast<int>(frames->size());
-    for (int idx = o.first; idx < n && (o.last < 0 || idx <= o.last); idx += o.stride) {
-      indices_.push_back(idx);
-    }
+    indices_ = SelectedIndices(static_cast<int>(frames->size()), o);
   }
   core::Result<bool> Next(cv::Mat* frame, int* frame_index) override {
     if (pos_ >= indices_.size()) return false;
@@ -315,11 +319,7 @@ core::Result<std::unique_ptr<FrameSource>> FrameInput::Open(const FrameSourceOpt
   if (frames->empty()) {
     return core::Fail(ErrorCode::kInvalidArgument, "{}: no frames", path.string());
   }
-  if (o.first >= static_cast<int>(frames->size())) {
-    return core::Fail(ErrorCode::kInvalidArgument,
-                      "{}: input.first = {} is beyond the last frame ({} frames, 0-{})",
-                      path.string(), o.first, frames->size(), frames->size() - 1);
-  }
+  SPLASH_RETURN_IF_ERROR(CheckFirstWithin(static_cast<int>(frames->size()), path.string(), o));
   return std::unique_ptr<FrameSource>(new MemorySource(frames, path.string(), o));
 }
 
@@ -350,11 +350,7 @@ core::Result<std::unique_ptr<FrameSource>> FrameSource::Open(const std::filesyst
     std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
       return NaturalLess(a.filename().string(), b.filename().string());
     });
-    if (o.first >= static_cast<int>(files.size())) {
-      return core::Fail(ErrorCode::kInvalidArgument,
-                        "{}: input.first = {} is beyond the last frame ({} frames, 0-{})", s,
-                        o.first, files.size(), files.size() - 1);
-    }
+    SPLASH_RETURN_IF_ERROR(CheckFirstWithin(static_cast<int>(files.size()), s, o));
     return std::unique_ptr<FrameSource>(new FileListSource(std::move(files), o));
   }
   if (!std::filesystem::is_regular_file(input, ec)) {
