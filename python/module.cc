@@ -103,8 +103,8 @@ std::vector<cv::Mat> MatViews(const std::vector<py::array>& frames) {
   return mats;
 }
 
-// A table from columns (name -> 1-D array, copied as float64); integer dtypes, and the names in
-// `integer_names`, become integer columns.
+// A table from columns (name -> 1-D array, copied as float64); integer and boolean dtypes become
+// integer columns.
 core::Table TableOf(const py::dict& columns, const std::string& where) {
   core::Table t;
   py::ssize_t rows = -1;
@@ -140,7 +140,12 @@ py::dict RunCliPy(
   std::optional<core::Table> dets;
   if (detections) dets = TableOf(*detections, "detections");
 
-  std::lock_guard<std::mutex> lock(CallLock());
+  // Waited for without the GIL: the call holding the lock needs it for its progress callback.
+  std::unique_lock<std::mutex> lock(CallLock(), std::defer_lock);
+  {
+    py::gil_scoped_release release;
+    lock.lock();
+  }
   auto sink = std::make_shared<CaptureSink>();
   auto logger = std::make_shared<spdlog::logger>("splash-python", sink);
   logger->set_level(spdlog::level::info);

@@ -250,3 +250,23 @@ def test_threads_do_not_stick(fine_recording):
     before = splash._splash._omp_max_threads()
     splash.track(fine_recording / "frames", threads=1)
     assert splash._splash._omp_max_threads() == before
+
+
+def test_calls_from_two_threads_with_progress(fine_recording):
+    # A second call waits for the first without holding the GIL, which the first one's progress
+    # callback needs: both finish, with the tables of a call made alone.
+    results = {}
+
+    def work(name):
+        results[name] = splash.track(fine_recording / "frames",
+                                     progress=lambda *a: None).detections
+
+    threads = [threading.Thread(target=work, args=(n,), daemon=True) for n in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    assert not any(t.is_alive() for t in threads)
+    alone = splash.track(fine_recording / "frames").detections
+    assert_frames_equal(results["a"], alone)
+    assert_frames_equal(results["b"], alone)
