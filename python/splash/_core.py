@@ -12,7 +12,6 @@ import json
 import logging
 import math
 import os
-import shutil
 import sys
 import tempfile
 import warnings
@@ -189,22 +188,20 @@ def run(args: list[str], *, keywords: str = "", frames: list | None = None,
 
 
 class OutputFolder:
-    """The output folder of one call: the caller's (kept), or a temporary one removed on exit."""
+    """The output folder of one call: the caller's (kept), or ``out`` inside a temporary folder
+    (a folder the command creates itself, as it would a new one), removed on exit."""
 
     def __init__(self, path: str | os.PathLike | None, prefix: str):
         self.keep = path is not None
-        self.path = os.fspath(path) if path is not None else tempfile.mkdtemp(prefix=prefix)
-        if not self.keep:
-            # The command refuses a folder that exists and is not empty only; an empty one is
-            # fine, but give it a fresh name below so its own checks see a new folder.
-            self.path = os.path.join(self.path, "out")
+        self._tmp = None if self.keep else tempfile.TemporaryDirectory(prefix=prefix)
+        self.path = os.fspath(path) if self.keep else os.path.join(self._tmp.name, "out")
 
     def __enter__(self) -> "OutputFolder":
         return self
 
     def __exit__(self, *exc) -> None:
-        if not self.keep:
-            shutil.rmtree(os.path.dirname(self.path), ignore_errors=True)
+        if self._tmp is not None:
+            self._tmp.cleanup()
 
 
 # --- files -> pandas ---------------------------------------------------------------------------
