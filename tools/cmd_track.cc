@@ -324,7 +324,7 @@ class TrackCommand : public Command {
     if (!reference_.empty()) {
       if (const int rc = CompareReference(); rc != 0) return rc;
     }
-    if (!truth_.empty()) return Score(cal->d_m);
+    if (!truth_.empty()) return Score(*cal);
     return 0;
   }
 
@@ -380,7 +380,8 @@ class TrackCommand : public Command {
   }
 
   // Scores the written track.h5 against `truth_` (tracking/track_evaluation.h).
-  int Score(double d_m) const {
+  int Score(const tracking::CameraCalibration& cal) const {
+    const double d_m = cal.d_m;
     auto truth_file = core::H5File::Open(truth_);
     if (!truth_file) return ReportError(truth_file.error());
     auto truth = truth_file->root().ReadTable("truth");
@@ -402,6 +403,38 @@ class TrackCommand : public Command {
         100 * sc.detectable_completeness(), tracking::TrackScore::kVisibleSnr,
         100 * sc.visible_completeness(), 100 * sc.vz_rms_error / std::max(sc.vz_sd, 1e-300),
         100 * sc.vz_rms_error_window / std::max(sc.vz_sd_window, 1e-300));
+    // Where the window's grain-frames are lost (detection or linking), by direction and streak
+    // length, and what that selection alone does to gamma.
+    auto detections = out->root().ReadTable("detections");
+    if (!detections) return ReportError(detections.error());
+    tracking::SelectionScoreOptions so;
+    so.d_m = d_m;
+    so.exposure_s = cal.exposure_s;
+    so.pixel_size_m = cal.pixel_size_m;
+    so.min_length = o_.min_track_length;
+    auto sel = tracking::ScoreSelection(*detections, *tracks, *samples, *truth, so);
+    if (!sel) return ReportError(sel.error());
+    auto pct = [](double v) { return std::isfinite(v) ? fmt::format("{:.1f}", 100 * v) : "-"; };
+    std::string streak, streak_json;
+    for (const tracking::SelectionClass& c : sel->by_streak) {
+      if (c.n == 0) continue;
+      streak += fmt::format(" {} {}/{} ({});", c.name, pct(c.detected_share()),
+                            pct(c.sampled_share()), c.n);
+    }
+    const tracking::SelectionClass &up = sel->by_direction[0], &dn = sel->by_direction[1];
+    fmt::print(Out(),
+               "window 8-18 d, ideal SNR >= {:.0f} ({} grain-frames): detected {} % (rising {}, "
+               "falling {}), sampled {} % (rising {}, falling {}); detected/sampled % by streak "
+               "length:{} gamma of the selected true vz / all: detected {:.4f}, sampled {:.4f}\n",
+               so.min_snr, sel->all.n, pct(sel->all.detected_share()), pct(up.detected_share()),
+               pct(dn.detected_share()), pct(sel->all.sampled_share()), pct(up.sampled_share()),
+               pct(dn.sampled_share()), streak, sel->gamma_ratio_detected,
+               sel->gamma_ratio_sampled);
+    if (auto st = core::WriteTextAtomically(std::filesystem::path(output_dir_) / "truth_score.json",
+                                            tracking::ScoresJson(sc, *sel) + "\n");
+        !st) {
+      return ReportError(st.error());
+    }
     return 0;
   }
 

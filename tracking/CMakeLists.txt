@@ -8,6 +8,6 @@ target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE 
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_test.cc linker_test.cc
   selection_test.cc spot_models_test.cc synth_test.cc trackpy_comparison_test.cc trackpy_locate_test.cc
-  track_pipeline_test.cc
+  track_evaluation_test.cc track_pipeline_test.cc
   LIBS GSL::gsl Eigen3::Eigen)
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)

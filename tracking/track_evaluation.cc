@@ -5,18 +5,103 @@
 #include <map>
 #include <unordered_map>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 namespace splash::tracking {
 
-TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
-                         const core::Table& truth, double match_px, int min_length,
-                         double min_brightness, double d_m) {
-  TrackScore s;
-  // Truth rows per frame.
+namespace {
+
+// Track points matched to true grains: every grain within match_px (`matches`, one detection of
+// two merged grains matches both) and the nearest (`match`, -1: none), for tracks of >=
+// min_length points only (the shorter ones give no samples; their rows stay unmatched).
+struct PointMatches {
+  std::vector<long> match;
+  std::vector<std::vector<long>> matches;
+  std::unordered_map<long, int> length;  // points per track
+  double se = 0;                         // sum of the matched points' squared distances, px^2
+  long scored = 0, matched = 0;
+};
+
+PointMatches MatchPoints(const core::Table& tracks, const core::Table& truth, double match_px,
+                         int min_length) {
+  PointMatches pm;
   std::unordered_map<long, std::vector<size_t>> by_frame;
   const auto& tf = truth.Get("frame").values;
   for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
   const auto& txp = truth.Get("x_px").values;
   const auto& typ = truth.Get("y_px").values;
+  const auto& pid = tracks.Get("particle").values;
+  const auto& pf = tracks.Get("frame").values;
+  const auto& px = tracks.Get("x").values;
+  const auto& py = tracks.Get("y").values;
+  pm.match.assign(pid.size(), -1);
+  pm.matches.resize(pid.size());
+  for (double id : pid) ++pm.length[static_cast<long>(id)];
+  for (size_t k = 0; k < pid.size(); ++k) {
+    if (pm.length[static_cast<long>(pid[k])] < min_length) continue;
+    ++pm.scored;
+    double best = match_px * match_px;
+    for (size_t i : by_frame[static_cast<long>(pf[k])]) {
+      const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
+      if (d2 < match_px * match_px) pm.matches[k].push_back(static_cast<long>(i));
+      if (d2 < best) {
+        best = d2;
+        pm.match[k] = static_cast<long>(i);
+      }
+    }
+    if (pm.match[k] >= 0) {
+      ++pm.matched;
+      pm.se += best;
+    }
+  }
+  return pm;
+}
+
+// The truth row of the grain each track point follows (-1: none): a track follows the grain
+// matched by most of its points (ties: the lowest grain id).
+std::vector<long> FollowedRows(const core::Table& tracks, const core::Table& truth,
+                               const PointMatches& pm, int min_length) {
+  const auto& pid = tracks.Get("particle").values;
+  const auto& tid = truth.Get("particle").values;
+  std::map<long, std::vector<size_t>> per_track;
+  for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
+  std::vector<long> followed(pid.size(), -1);
+  for (const auto& [id, rows] : per_track) {
+    if (static_cast<int>(rows.size()) < min_length) continue;
+    std::map<double, int> votes;
+    for (size_t k : rows) {
+      std::vector<double> seen;
+      for (long i : pm.matches[k]) {
+        if (std::find(seen.begin(), seen.end(), tid[i]) != seen.end()) continue;
+        seen.push_back(tid[i]);
+        ++votes[tid[i]];
+      }
+    }
+    double major = -1;
+    int best = 0;
+    for (const auto& [g, n] : votes) {
+      if (n > best) {
+        best = n;
+        major = g;
+      }
+    }
+    for (size_t k : rows) {
+      for (long i : pm.matches[k]) {
+        if (tid[i] == major) followed[k] = i;
+      }
+    }
+  }
+  return followed;
+}
+
+}  // namespace
+
+TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, double match_px, int min_length,
+                         double min_brightness, double d_m) {
+  TrackScore s;
+  const auto& tf = truth.Get("frame").values;
   const auto& tid = truth.Get("particle").values;
   const auto& tin = truth.Get("in_sheet").values;
   const auto& tbr = truth.Get("brightness").values;
@@ -25,34 +110,12 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
   const auto& pf = tracks.Get("frame").values;
-  const auto& px = tracks.Get("x").values;
-  const auto& py = tracks.Get("y").values;
-  // Each track point matches every true grain image within match_px (two crossing grains whose
-  // images merge are both matched by the one detection); `match` is the nearest of them.
-  std::vector<long> match(pid.size(), -1);  // truth row
-  std::vector<std::vector<long>> matches(pid.size());
-  double se = 0;
-  // Only tracks of >= min_length points are scored (the shorter ones give no samples).
-  std::unordered_map<long, int> length;
-  for (double id : pid) ++length[static_cast<long>(id)];
-  auto scored = [&](size_t k) { return length[static_cast<long>(pid[k])] >= min_length; };
-  for (size_t k = 0; k < pid.size(); ++k) {
-    if (!scored(k)) continue;
-    ++s.track_points;
-    double best = match_px * match_px;
-    for (size_t i : by_frame[static_cast<long>(pf[k])]) {
-      const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
-      if (d2 < match_px * match_px) matches[k].push_back(static_cast<long>(i));
-      if (d2 < best) {
-        best = d2;
-        match[k] = static_cast<long>(i);
-      }
-    }
-    if (match[k] >= 0) {
-      ++s.matched_points;
-      se += best;
-    }
-  }
+  const PointMatches pm = MatchPoints(tracks, truth, match_px, min_length);
+  const std::vector<long>& match = pm.match;
+  const std::vector<std::vector<long>>& matches = pm.matches;
+  s.track_points = pm.scored;
+  s.matched_points = pm.matched;
+  const double se = pm.se;
   s.position_rms_px = s.matched_points > 0 ? std::sqrt(se / s.matched_points) : NAN;
   auto has_grain = [&](size_t k, double grain) {
     for (long i : matches[k]) {
@@ -64,7 +127,8 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   std::map<long, std::vector<size_t>> per_track;
   for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
   std::vector<char> found(tf.size(), 0);
-  std::vector<long> followed(pid.size(), -1);  // truth row of the track's grain at this point
+  // The truth row of the track's grain at each point.
+  const std::vector<long> followed = FollowedRows(tracks, truth, pm, min_length);
   for (const auto& [id, rows] : per_track) {
     // Tracks too short to give samples (written to /tracks, scored neither for purity nor for
     // completeness).
@@ -81,30 +145,6 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
         if (pure) ++s.pure_links_above_bed;
       }
     }
-    // The grain the track follows: matched by most of its points.
-    std::map<double, int> votes;
-    for (size_t k : rows) {
-      std::vector<double> seen;
-      for (long i : matches[k]) {
-        if (std::find(seen.begin(), seen.end(), tid[i]) != seen.end()) continue;
-        seen.push_back(tid[i]);
-        ++votes[tid[i]];
-      }
-    }
-    double major = -1;
-    int best = 0;
-    for (const auto& [g, n] : votes) {
-      if (n > best) {
-        best = n;
-        major = g;
-      }
-    }
-    for (size_t k : rows) {
-      for (long i : matches[k]) {
-        if (tid[i] == major) followed[k] = i;
-      }
-    }
-    if (static_cast<int>(rows.size()) < min_length) continue;
     for (size_t k : rows) {
       if (followed[k] >= 0) found[followed[k]] = 1;
     }
@@ -167,6 +207,143 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
     s.vz_sd_window = std::sqrt(std::max(0.0, wm2 / wn - wm * wm));
   }
   return s;
+}
+
+core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
+                                            const core::Table& tracks, const core::Table& samples,
+                                            const core::Table& truth,
+                                            const SelectionScoreOptions& o) {
+  if (!(o.d_m > 0) || !(o.pixel_size_m > 0) || !(o.exposure_s >= 0) || !(o.match_px > 0)) {
+    return core::MakeError(core::ErrorCode::kInvalidArgument,
+                           "selection score: d_m and pixel_size_m must be > 0, exposure_s >= 0, "
+                           "match_px > 0");
+  }
+  for (const char* c : {"frame", "x_px", "y_px", "particle", "in_sheet", "snr", "vx", "vz", "z"}) {
+    if (!truth.Has(c)) {
+      return core::Fail(core::ErrorCode::kData, "selection score: the truth has no column '{}'", c);
+    }
+  }
+  for (const char* c : {"frame", "x", "y"}) {
+    if (!detections.Has(c)) {
+      return core::Fail(core::ErrorCode::kData,
+                        "selection score: the detections have no column '{}'", c);
+    }
+  }
+  SelectionScore sc;
+  sc.all.name = "all";
+  sc.by_direction = {{"rising"}, {"falling"}};
+  for (size_t b = 0; b <= o.streak_edges_px.size(); ++b) {
+    const double lo = b == 0 ? 0 : o.streak_edges_px[b - 1];
+    sc.by_streak.push_back({b < o.streak_edges_px.size()
+                                ? fmt::format("{:g}-{:g} px", lo, o.streak_edges_px[b])
+                                : fmt::format(">= {:g} px", lo)});
+  }
+  // Detections per frame.
+  const auto& df = detections.Get("frame").values;
+  const auto& dx = detections.Get("x").values;
+  const auto& dy = detections.Get("y").values;
+  std::unordered_map<long, std::vector<size_t>> det_by_frame;
+  long last_frame = -1;
+  for (size_t j = 0; j < df.size(); ++j) {
+    det_by_frame[static_cast<long>(df[j])].push_back(j);
+    last_frame = std::max(last_frame, static_cast<long>(df[j]));
+  }
+  // The truth row each sampled track point follows.
+  const PointMatches pm = MatchPoints(tracks, truth, o.match_px, o.min_length);
+  const std::vector<long> followed = FollowedRows(tracks, truth, pm, o.min_length);
+  std::map<std::pair<long, long>, size_t> track_row;
+  const auto& pid = tracks.Get("particle").values;
+  const auto& pf = tracks.Get("frame").values;
+  for (size_t k = 0; k < pid.size(); ++k) {
+    track_row[{static_cast<long>(pid[k]), static_cast<long>(pf[k])}] = k;
+  }
+  std::vector<char> sampled(truth.num_rows(), 0);
+  const auto& sid = samples.Get("particle").values;
+  const auto& sf = samples.Get("frame").values;
+  for (size_t j = 0; j < sid.size(); ++j) {
+    auto it = track_row.find({static_cast<long>(sid[j]), static_cast<long>(sf[j])});
+    if (it != track_row.end() && followed[it->second] >= 0) sampled[followed[it->second]] = 1;
+  }
+  const auto& tf = truth.Get("frame").values;
+  const auto& txp = truth.Get("x_px").values;
+  const auto& typ = truth.Get("y_px").values;
+  const auto& tin = truth.Get("in_sheet").values;
+  const auto& tsnr = truth.Get("snr").values;
+  const auto& tvx = truth.Get("vx").values;
+  const auto& tvz = truth.Get("vz").values;
+  const auto& tz = truth.Get("z").values;
+  double v2[3] = {0, 0, 0}, v3[3] = {0, 0, 0};  // all, detected, sampled
+  for (size_t i = 0; i < tf.size(); ++i) {
+    const double zd = tz[i] / o.d_m;
+    if (tin[i] == 0 || !(tsnr[i] >= o.min_snr) || !(zd > 8 && zd < 18) ||
+        static_cast<long>(tf[i]) > last_frame) {
+      continue;
+    }
+    const double len = std::hypot(tvx[i], tvz[i]) * o.exposure_s / o.pixel_size_m;
+    const double reach = o.match_px + 0.25 * len;
+    bool det = false;
+    if (auto it = det_by_frame.find(static_cast<long>(tf[i])); it != det_by_frame.end()) {
+      for (size_t j : it->second) {
+        det = det || std::pow(dx[j] - txp[i], 2) + std::pow(dy[j] - typ[i], 2) < reach * reach;
+      }
+    }
+    const bool smp = sampled[i] != 0;
+    size_t bin = 0;
+    while (bin < o.streak_edges_px.size() && len >= o.streak_edges_px[bin]) ++bin;
+    for (SelectionClass* c : {&sc.all, &sc.by_direction[tvz[i] > 0 ? 0 : 1], &sc.by_streak[bin]}) {
+      ++c->n;
+      c->detected += det;
+      c->sampled += smp;
+    }
+    const double w2 = tvz[i] * tvz[i], w3 = w2 * tvz[i];
+    v2[0] += w2;
+    v3[0] += w3;
+    if (det) {
+      v2[1] += w2;
+      v3[1] += w3;
+    }
+    if (smp) {
+      v2[2] += w2;
+      v3[2] += w3;
+    }
+  }
+  if (v2[0] > 0 && v3[0] != 0) {
+    const double g0 = v3[0] / v2[0];
+    if (v2[1] > 0) sc.gamma_ratio_detected = v3[1] / v2[1] / g0;
+    if (v2[2] > 0) sc.gamma_ratio_sampled = v3[2] / v2[2] / g0;
+  }
+  return sc;
+}
+
+std::string ScoresJson(const TrackScore& t, const SelectionScore& s) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  nlohmann::json j;
+  j["link_purity"] = num(t.purity());
+  j["link_purity_above_bed"] = num(t.purity_above_bed());
+  j["links"] = t.links;
+  j["completeness_in_sheet"] = num(t.completeness());
+  j["completeness_bright"] = num(t.detectable_completeness());
+  j["completeness_snr_ge_5"] = num(t.visible_completeness());
+  j["position_rms_px"] = num(t.position_rms_px);
+  j["vz_rms_error_over_sd"] = num(t.vz_sd > 0 ? t.vz_rms_error / t.vz_sd : NAN);
+  j["vz_rms_error_over_sd_window"] =
+      num(t.vz_sd_window > 0 ? t.vz_rms_error_window / t.vz_sd_window : NAN);
+  auto cls = [&](const SelectionClass& c) {
+    return nlohmann::json{{"class", c.name},
+                          {"n", c.n},
+                          {"detected", c.detected},
+                          {"sampled", c.sampled},
+                          {"detected_share", num(c.detected_share())},
+                          {"sampled_share", num(c.sampled_share())}};
+  };
+  nlohmann::json w;
+  w["all"] = cls(s.all);
+  for (const SelectionClass& c : s.by_direction) w["by_direction"].push_back(cls(c));
+  for (const SelectionClass& c : s.by_streak) w["by_streak_length"].push_back(cls(c));
+  w["gamma_ratio_detected"] = num(s.gamma_ratio_detected);
+  w["gamma_ratio_sampled"] = num(s.gamma_ratio_sampled);
+  j["window_selection"] = w;
+  return j.dump(2);
 }
 
 }  // namespace splash::tracking

@@ -3,6 +3,11 @@
 // completeness and velocity errors. For the accuracy tests and `bench/` reports. Pure function.
 #pragma once
 
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
 #include "core/table.h"
 
 namespace splash::tracking {
@@ -56,5 +61,49 @@ struct TrackScore {
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px = 1.5, int min_length = 5,
                          double min_brightness = 0.1, double d_m = 0);
+
+// Which of the true grain-frames that decide gamma(13d +- 5d) the run kept, and at which stage
+// (issue 23's selection targets): the in-sheet grain-frames 8 < z/d < 18 with ideal SNR >=
+// min_snr (truth column `snr`), by direction (rising vz > 0, falling vz < 0) and by the streak
+// length their motion blur draws (|v| exposure / pixel size, px). A grain-frame is `detected`
+// when a detection of its frame lies within match_px + streak length / 4 of its image centre
+// (a streak's fitted centre may sit off the exposure's middle), and `sampled` when a point of a
+// track that follows it (ScoreTracking's rule) is a row of /samples, the rows gamma uses.
+// `gamma_ratio_*`: the true gamma over the detected / sampled grain-frames divided by the true
+// gamma over all of them (g~ cancels), so 1 - ratio is the selection's own bias of gamma, before
+// any velocity error.
+struct SelectionClass {
+  std::string name;
+  long n = 0, detected = 0, sampled = 0;
+  double detected_share() const { return n > 0 ? static_cast<double>(detected) / n : NAN; }
+  double sampled_share() const { return n > 0 ? static_cast<double>(sampled) / n : NAN; }
+};
+struct SelectionScore {
+  SelectionClass all;
+  std::vector<SelectionClass> by_direction;  // "rising", "falling"
+  std::vector<SelectionClass> by_streak;     // streak length bins, "0-2 px" ... ">= 30 px"
+  double gamma_ratio_detected = NAN, gamma_ratio_sampled = NAN;
+};
+struct SelectionScoreOptions {
+  double d_m = 0;           // grain diameter (z/d of the window); > 0
+  double exposure_s = 0;    // >= 0 (0: every streak length is 0)
+  double pixel_size_m = 0;  // > 0
+  double min_snr = TrackScore::kVisibleSnr;
+  double match_px = 1.5;
+  int min_length = 5;
+  // Upper edges of the streak-length bins, px (the last bin is open).
+  std::vector<double> streak_edges_px = {2, 5, 10, 20, 30};
+};
+// `detections`: track.h5's /detections (frame, x, y); `tracks`, `samples`, `truth` as for
+// ScoreTracking (the truth also needs snr, vx, vz, z). Frames beyond the last detection's frame
+// are left out (a run of the first frames only). kInvalidArgument for options out of range.
+core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
+                                            const core::Table& tracks, const core::Table& samples,
+                                            const core::Table& truth,
+                                            const SelectionScoreOptions& o);
+
+// Both scores as one JSON object (`splash track --truth` writes it to truth_score.json): the
+// TrackScore counts and shares, and the selection's classes with n, detected, sampled.
+std::string ScoresJson(const TrackScore& t, const SelectionScore& s);
 
 }  // namespace splash::tracking
