@@ -116,6 +116,11 @@ class TrackCommand : public Command {
     binder_->Add("detect.split_evidence", "", &o.detect.split_evidence,
                  "keep two streaks when they lower the residual by more than this x the noise "
                  "variance (0: never split streaks)");
+    binder_->Add("detect.oriented_max_length_px", "--oriented", &o.detect.oriented_max_length_px,
+                 "also find streaks up to this long, px, by their integrated signal (oriented "
+                 "filters; 0: off)");
+    binder_->Add("detect.oriented_angles", "", &o.detect.oriented_angles,
+                 "orientations of the oriented filters over 180 degrees");
     binder_->Add("detect.candidates", "--candidates", &o.detect.candidates,
                  "where candidates come from: maxima (of the smoothed image above the "
                  "threshold), trackpy (exactly trackpy's locate features, refined by splash's "

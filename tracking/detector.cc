@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 
+#include "tracking/oriented_filter.h"
 #include "tracking/small_lm.h"
 #include "tracking/spot_models.h"
 #include "tracking/trackpy_locate.h"
@@ -237,6 +238,7 @@ struct Workspace {
   std::vector<std::pair<int, int>> candidates;
   std::vector<char> is_weak;
   std::vector<std::vector<int>> separate;
+  std::vector<double> hint_len, hint_angle;  // per candidate: an oriented filter's streak (0: none)
 };
 
 // Candidates from the maxima of the smoothed image: pixels at least `thr` that are a maximum of
@@ -385,6 +387,12 @@ core::Status DetectorOptions::Validate() const {
   if (centroid_iterations < 1) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.centroid_iterations must be >= 1");
   }
+  if (!(oriented_max_length_px >= 0) || oriented_angles < 1 || oriented_angles > 180) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.oriented_max_length_px must be >= 0 (0: off) and "
+                      "detect.oriented_angles in [1, 180], got {} and {}",
+                      oriented_max_length_px, oriented_angles);
+  }
   if (candidates != "maxima" && candidates != "trackpy") {
     return core::Fail(ErrorCode::kInvalidArgument,
                       "detect.candidates must be \"maxima\" or \"trackpy\", got \"{}\"",
@@ -440,6 +448,52 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     TrackpyCandidates(frame, o, radius, &candidates);
   } else {
     MaximaCandidates(smooth, thr, margin, o.separation_px, &candidates);
+  }
+  // Streaks too faint for the spot threshold whose integrated signal passes it
+  // (tracking/oriented_filter.h): each becomes a candidate with its filter's length and angle as
+  // the streak's start, unless a spot candidate already lies on its segment (that one measures
+  // the streak). Then all candidates in raster order again.
+  std::vector<double>& hint_len = ws.hint_len;
+  std::vector<double>& hint_angle = ws.hint_angle;
+  hint_len.assign(candidates.size(), 0);
+  hint_angle.assign(candidates.size(), 0);
+  if (o.streaks && o.oriented_max_length_px > 0 && o.candidates == "maxima") {
+    const OrientedBank bank{OrientedLengths(o.spot_sigma_px, o.oriented_max_length_px),
+                            o.oriented_angles};
+    const double thr_sigma =
+        o.weak_threshold_sigma > 0 ? o.weak_threshold_sigma : o.threshold_sigma;
+    const size_t n_spot = candidates.size();
+    for (const OrientedCandidate& oc : OrientedCandidates(smooth, bank, thr_sigma, margin)) {
+      const double th = oc.angle_deg * M_PI / 180, ct = std::cos(th), st = std::sin(th);
+      const double h = 0.5 * oc.length_px;
+      bool covered = false;
+      for (size_t k = 0; k < n_spot && !covered; ++k) {
+        const double dx = candidates[k].second - oc.col, dy = candidates[k].first - oc.row;
+        if (std::fabs(dy) > h + radius || std::fabs(dx) > h + radius) continue;
+        const double along = std::clamp(dx * ct + dy * st, -h, h);
+        covered = std::hypot(dx - along * ct, dy - along * st) < radius;
+      }
+      if (covered) continue;
+      candidates.emplace_back(oc.row, oc.col);
+      hint_len.push_back(oc.length_px);
+      hint_angle.push_back(oc.angle_deg);
+    }
+    if (candidates.size() > n_spot) {
+      std::vector<size_t> order(candidates.size());
+      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::sort(order.begin(), order.end(),
+                [&](size_t a, size_t b) { return candidates[a] < candidates[b]; });
+      std::vector<std::pair<int, int>> c2(order.size());
+      std::vector<double> l2(order.size()), a2(order.size());
+      for (size_t k = 0; k < order.size(); ++k) {
+        c2[k] = candidates[order[k]];
+        l2[k] = hint_len[order[k]];
+        a2[k] = hint_angle[order[k]];
+      }
+      candidates.swap(c2);
+      hint_len.swap(l2);
+      hint_angle.swap(a2);
+    }
   }
   // Weak candidates (below the main threshold; DetectorOptions::weak_threshold_sigma). A strong
   // candidate is measured as if they were not there: it takes no weak neighbour as separate
@@ -573,7 +627,15 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
     const bool elongated =
         o.streaks && det.ecc > o.streak_ecc &&
         (o.streak_noise_sigmas == 0 || det.ecc > o.streak_noise_sigmas * ecc_noise);
-    if (elongated || force_streak) {
+    if (hint_len[k_cand] > 0 && !force_streak) {
+      // An oriented filter's streak: too faint for the moments above 5 noise sigmas, so the
+      // filter's centre, length and angle start the streak fit.
+      x = c;
+      y = r;
+      det.streak_length = hint_len[k_cand];
+      det.streak_angle = hint_angle[k_cand] >= 90 ? hint_angle[k_cand] - 180 : hint_angle[k_cand];
+      det.size = o.spot_sigma_px;
+    } else if (elongated || force_streak) {
       // Perhaps a streak (one longer than the window looks round in it): grow the window to
       // cover it and recompute centroid and moments from the smoothed image, using only pixels
       // above 5 noise sigmas. The smoothing widens the image by the same sigma in every

@@ -84,6 +84,14 @@ struct DetectorOptions {
   // single discs' streaks are (`splash track` decides from the first frames,
   // TrackOptions::flat_grains).
   bool flat_grains = false;
+  // Streaks found by their integrated signal (tracking/oriented_filter.h): with
+  // oriented_max_length_px > 0 (and streaks, and candidates "maxima"), the spot-smoothed image is
+  // also filtered along segments of lengths 4 spot sigmas, 8, ... up to this length at
+  // oriented_angles orientations, and maxima of the best noise-normalised response above the
+  // threshold (the weak one where set) that no spot candidate lies on become candidates whose
+  // streak fit starts from that filter's length and angle. 0: off (the default; issue 23).
+  double oriented_max_length_px = 0;
+  int oriented_angles = 12;
   // Where candidates come from: "maxima" (maxima of the smoothed image above threshold_sigma,
   // with separation_px), or "trackpy": exactly the features trackpy's locate finds
   // (tracking/trackpy_locate.h, with trackpy_diameter, trackpy_minmass, trackpy_percentile and
