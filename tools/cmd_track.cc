@@ -167,6 +167,9 @@ class TrackCommand : public Command {
     binder_->Add("link.gap_radius_growth_px", "", &o.link.gap_radius_growth_px,
                  "gate growth per missing frame, px");
     binder_->Add("link.prior_dx_px", "", &o.link.prior_dx_px, "initial flow prior, px/frame");
+    binder_->Add("velocity.short_track_points", "", &o.velocity.short_track_points,
+                 "tracks shorter than this are fitted whole, linear in time with gravity as "
+                 "their known acceleration (0: off)");
     binder_->Add("velocity.window", "--velocity-window", &o.velocity.window,
                  "points per quadratic fit");
     binder_->Add("velocity.end_window", "--velocity-end-window", &o.velocity.end_window,
@@ -182,6 +185,18 @@ class TrackCommand : public Command {
                  "first and last points of each track left out of /samples (0: none)");
     binder_->Add("max_residual_px", "--max-residual", &o.max_residual_px,
                  "flag samples whose fit residual exceeds this, px");
+    binder_->Add("max_residual_rel", "", &o.max_residual_rel,
+                 "... plus this fraction of the track's median streak length");
+    binder_->Add("min_streak_track_length", "", &o.min_streak_track_length,
+                 "tracks this long (and shorter than min_track_length) give samples where their "
+                 "streaks confirm their motion (0: off)");
+    binder_->Add("streak_confirm_px", "", &o.streak_confirm_px,
+                 "streak-confirmed short tracks: length tolerance, px");
+    binder_->Add(
+        "streak_confirm_rel", "", &o.streak_confirm_rel,
+        "streak-confirmed short tracks: length tolerance, fraction of the expected length");
+    binder_->Add("streak_confirm_deg", "", &o.streak_confirm_deg,
+                 "streak-confirmed short tracks: axis tolerance, degrees");
     binder_->Add("write_csv", "--csv", &o.write_csv, "also write CSV copies of the tables");
     binder_->Add("overwrite", "--overwrite", &o.overwrite,
                  "the output folder may hold an earlier run: remove its files first");

@@ -161,6 +161,66 @@ TEST(VelocityFitTest, UncertaintyFollowsTheResiduals) {
   EXPECT_NEAR((mean_sigma / n) / std::sqrt(err2 / n), 1.0, 0.1);
 }
 
+// Short tracks fitted whole with a known acceleration: a ballistic 3-point track (with a gap)
+// gives its velocity exactly at every point, the known acceleration, and no residual; a 4-point
+// one with noise gives the same velocity sd at its end points as in its middle, as the reported
+// sigma says.
+TEST(VelocityFitTest, ShortTracksUseTheKnownAcceleration) {
+  VelocityFitOptions o;
+  o.short_track_points = 5;
+  o.known_ay_px = 0.3;
+  Track t;
+  for (int f : {4, 5, 7}) {
+    const double tau = f - 4;
+    t.points.push_back({f, f, 10.0 + 40.0 * tau, 200.0 - 20.0 * tau + 0.15 * tau * tau});
+  }
+  auto fit = FitTrack(t, o);
+  ASSERT_EQ(fit.size(), 3u);
+  for (const FittedPoint& p : fit) {
+    const double tau = p.frame - 4;
+    EXPECT_NEAR(p.vx, 40.0, 1e-9);
+    EXPECT_NEAR(p.vy, -20.0 + 0.3 * tau, 1e-9);
+    EXPECT_EQ(p.ax, 0);
+    EXPECT_EQ(p.ay, 0.3);
+    EXPECT_NEAR(p.residual_rms, 0, 1e-9);
+  }
+  EXPECT_TRUE(fit.front().at_end);
+  EXPECT_FALSE(fit[1].at_end);
+  EXPECT_TRUE(fit.back().at_end);
+  // Two points: velocity from their difference (with the known acceleration).
+  auto two = FitTrack(Track{0, {{0, 0, 1, 1}, {1, 1, 3, 1.15}}}, o);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_NEAR(two[0].vx, 2, 1e-12);
+  EXPECT_NEAR(two[0].vy, 0, 1e-12);
+  // Five points: the quadratic windows as before.
+  o.short_track_points = 5;
+  Track five;
+  for (int f = 0; f < 5; ++f) five.points.push_back({f, f, 1.0 * f, 0.5 * f * f});
+  for (const FittedPoint& p : FitTrack(five, o)) EXPECT_NEAR(p.ay, 1.0, 1e-9);
+  // Noise: end points scatter as much as the middle ones, and the sigma follows.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.3);
+  double e_end = 0, e_mid = 0, sig = 0;
+  const int trials = 3000;
+  for (int trial = 0; trial < trials; ++trial) {
+    Track n4;
+    for (int f = 0; f < 4; ++f) {
+      n4.points.push_back({f, f, 5.0 * f + noise(rng), 0.15 * f * f + noise(rng)});
+    }
+    auto nf = FitTrack(n4, o);
+    e_end += std::pow(nf[0].vx - 5, 2);
+    e_mid += std::pow(nf[1].vx - 5, 2);
+    sig += nf[0].sigma_vx;
+  }
+  // The linear fit's slope sd: 0.3 / sqrt(sum (tau - mean)^2) = 0.3 / sqrt(5).
+  EXPECT_NEAR(std::sqrt(e_end / trials), 0.3 / std::sqrt(5.0), 0.01);
+  EXPECT_NEAR(std::sqrt(e_mid / trials), std::sqrt(e_end / trials), 1e-9);
+  EXPECT_NEAR((sig / trials) / (0.3 / std::sqrt(5.0)), 1.0, 0.1);
+  VelocityFitOptions bad;
+  bad.short_track_points = -1;
+  EXPECT_FALSE(bad.Validate().has_value());
+}
+
 // At a track end the velocity is the fitted quadratic's slope off the window's centre; the
 // longer end window (15 points) brings its scatter down to the analytic ratio of the two
 // windows, sqrt(0.0511 / 0.4643) = 0.33 at the end point, and the reported sigma follows it.

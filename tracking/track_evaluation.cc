@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -13,19 +14,29 @@ namespace splash::tracking {
 namespace {
 
 // Track points matched to true grains: every grain within match_px (`matches`, one detection of
-// two merged grains matches both) and the nearest (`match`, -1: none), for tracks of >=
-// min_length points only (the shorter ones give no samples; their rows stay unmatched).
+// two merged grains matches both) and the nearest (`match`, -1: none), for the scored tracks
+// only: those of >= min_length points and those with rows in /samples (short tracks whose
+// streaks confirm their motion, TrackOptions::min_streak_track_length); the others give no
+// samples and their rows stay unmatched.
 struct PointMatches {
   std::vector<long> match;
   std::vector<std::vector<long>> matches;
   std::unordered_map<long, int> length;  // points per track
-  double se = 0;                         // sum of the matched points' squared distances, px^2
+  std::unordered_set<long> with_samples;
+  int min_length = 0;
+  bool Scored(long id) const {
+    auto it = length.find(id);
+    return (it != length.end() && it->second >= min_length) || with_samples.count(id) > 0;
+  }
+  double se = 0;  // sum of the matched points' squared distances, px^2
   long scored = 0, matched = 0;
 };
 
-PointMatches MatchPoints(const core::Table& tracks, const core::Table& truth, double match_px,
-                         int min_length) {
+PointMatches MatchPoints(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, double match_px, int min_length) {
   PointMatches pm;
+  pm.min_length = min_length;
+  for (double id : samples.Get("particle").values) pm.with_samples.insert(static_cast<long>(id));
   std::unordered_map<long, std::vector<size_t>> by_frame;
   const auto& tf = truth.Get("frame").values;
   for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
@@ -39,7 +50,7 @@ PointMatches MatchPoints(const core::Table& tracks, const core::Table& truth, do
   pm.matches.resize(pid.size());
   for (double id : pid) ++pm.length[static_cast<long>(id)];
   for (size_t k = 0; k < pid.size(); ++k) {
-    if (pm.length[static_cast<long>(pid[k])] < min_length) continue;
+    if (!pm.Scored(static_cast<long>(pid[k]))) continue;
     ++pm.scored;
     double best = match_px * match_px;
     for (size_t i : by_frame[static_cast<long>(pf[k])]) {
@@ -61,14 +72,14 @@ PointMatches MatchPoints(const core::Table& tracks, const core::Table& truth, do
 // The truth row of the grain each track point follows (-1: none): a track follows the grain
 // matched by most of its points (ties: the lowest grain id).
 std::vector<long> FollowedRows(const core::Table& tracks, const core::Table& truth,
-                               const PointMatches& pm, int min_length) {
+                               const PointMatches& pm) {
   const auto& pid = tracks.Get("particle").values;
   const auto& tid = truth.Get("particle").values;
   std::map<long, std::vector<size_t>> per_track;
   for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
   std::vector<long> followed(pid.size(), -1);
   for (const auto& [id, rows] : per_track) {
-    if (static_cast<int>(rows.size()) < min_length) continue;
+    if (!pm.Scored(id)) continue;
     std::map<double, int> votes;
     for (size_t k : rows) {
       std::vector<double> seen;
@@ -110,7 +121,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
   const auto& pf = tracks.Get("frame").values;
-  const PointMatches pm = MatchPoints(tracks, truth, match_px, min_length);
+  const PointMatches pm = MatchPoints(tracks, samples, truth, match_px, min_length);
   const std::vector<long>& match = pm.match;
   const std::vector<std::vector<long>>& matches = pm.matches;
   s.track_points = pm.scored;
@@ -128,11 +139,11 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   for (size_t k = 0; k < pid.size(); ++k) per_track[static_cast<long>(pid[k])].push_back(k);
   std::vector<char> found(tf.size(), 0);
   // The truth row of the track's grain at each point.
-  const std::vector<long> followed = FollowedRows(tracks, truth, pm, min_length);
+  const std::vector<long> followed = FollowedRows(tracks, truth, pm);
   for (const auto& [id, rows] : per_track) {
     // Tracks too short to give samples (written to /tracks, scored neither for purity nor for
     // completeness).
-    if (static_cast<int>(rows.size()) < min_length) continue;
+    if (!pm.Scored(id)) continue;
     for (size_t a = 1; a < rows.size(); ++a) {
       ++s.links;
       // Pure: the two points share a true grain.
@@ -249,8 +260,8 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
     last_frame = std::max(last_frame, static_cast<long>(df[j]));
   }
   // The truth row each sampled track point follows.
-  const PointMatches pm = MatchPoints(tracks, truth, o.match_px, o.min_length);
-  const std::vector<long> followed = FollowedRows(tracks, truth, pm, o.min_length);
+  const PointMatches pm = MatchPoints(tracks, samples, truth, o.match_px, o.min_length);
+  const std::vector<long> followed = FollowedRows(tracks, truth, pm);
   std::map<std::pair<long, long>, size_t> track_row;
   const auto& pid = tracks.Get("particle").values;
   const auto& pf = tracks.Get("frame").values;

@@ -123,12 +123,17 @@ TEST(ScoreSelection, SampledNeedsATrackThatFollowsTheGrain) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->all.sampled, 2);
   EXPECT_EQ(r->by_direction[1].sampled, 1);
-  // With min_length 3 neither track is long enough to follow a grain.
+  // With min_length 3 a 2-point track is scored only where it gave samples (a short track whose
+  // streaks confirm its motion): track 8 without samples follows no grain.
   SelectionScoreOptions o = Options();
   o.min_length = 3;
+  s.samples = core::Table();
+  s.samples.AddColumn("particle", "1", {7}, true);
+  s.samples.AddColumn("frame", "frame", {0}, true);
   auto r3 = ScoreSelection(s.detections, s.tracks, s.samples, s.truth, o);
   ASSERT_TRUE(r3);
-  EXPECT_EQ(r3->all.sampled, 0);
+  EXPECT_EQ(r3->all.sampled, 1);
+  EXPECT_EQ(r3->by_direction[1].sampled, 0);
   EXPECT_EQ(r3->all.detected, 2);  // detection does not depend on the tracks
 }
 

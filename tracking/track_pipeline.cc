@@ -152,9 +152,25 @@ core::Status TrackOptions::Validate() const {
   if (min_track_length < 3) {
     return core::Fail(ErrorCode::kInvalidArgument, "min_track_length must be >= 3");
   }
+  if (min_streak_track_length != 0 &&
+      (min_streak_track_length < 2 || min_streak_track_length > min_track_length)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "min_streak_track_length must be 0 (off) or in [2, min_track_length = {}], "
+                      "got {}",
+                      min_track_length, min_streak_track_length);
+  }
+  if (!(streak_confirm_px > 0) || !(streak_confirm_rel >= 0) ||
+      !(streak_confirm_deg > 0 && streak_confirm_deg <= 90)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "streak_confirm_px must be > 0, streak_confirm_rel >= 0 and "
+                      "streak_confirm_deg in (0, 90]");
+  }
   if (!(max_accel > 0)) return core::Fail(ErrorCode::kInvalidArgument, "max_accel must be > 0");
   if (!(max_residual_px > 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "max_residual_px must be > 0");
+  }
+  if (!(max_residual_rel >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument, "max_residual_rel must be >= 0");
   }
   if (end_points_dropped < 0) {
     return core::Fail(ErrorCode::kInvalidArgument, "end_points_dropped must be >= 0");
@@ -589,6 +605,26 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
 
 }  // namespace
 
+bool StreaksConfirmMotion(const Track& t, const std::vector<FittedPoint>& fit,
+                          double exposure_frames, const TrackOptions& o) {
+  if (!(exposure_frames > 0) || fit.size() != t.points.size() || fit.empty()) return false;
+  for (size_t k = 0; k < fit.size(); ++k) {
+    const double expected = std::hypot(fit[k].vx, fit[k].vy) * exposure_frames;
+    if (expected < 2 * o.streak_confirm_px) return false;
+    const TrackPoint& p = t.points[k];
+    if (std::fabs(p.streak_length - expected) >
+        std::max(o.streak_confirm_px, o.streak_confirm_rel * expected)) {
+      return false;
+    }
+    // Axis against the velocity's direction, modulo 180 degrees.
+    const double v_deg = std::atan2(fit[k].vy, fit[k].vx) * 180 / M_PI;
+    double diff = std::fmod(std::fabs(p.streak_angle - v_deg), 180.0);
+    diff = std::min(diff, 180 - diff);
+    if (diff > o.streak_confirm_deg) return false;
+  }
+  return true;
+}
+
 core::Result<TrackSummary> RunTracking(const FrameInput& input,
                                        const std::optional<CameraCalibration>& calibration,
                                        const TrackOptions& options,
@@ -785,6 +821,10 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
     if (lo.exposure_frames == 0) lo.exposure_frames = cal.exposure_s * cal.frame_rate_hz;
   }
   Linker linker(lo);
+  // Short tracks' velocity fits take gravity as known (VelocityFitOptions::short_track_points).
+  VelocityFitOptions velocity = options.velocity;
+  velocity.known_ax_px = 0;
+  velocity.known_ay_px = lo.gravity_px;
   FrameBackground background(bg_mode, options.background_window, options.background_update,
                              BandpassHalfWidth(options, detect.spot_sigma_px));
   bool min_mass_scaled = false;  // detect.min_mass is given in counts (trackpy's units)
@@ -875,9 +915,13 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
         }
         continue;
       }
-      const std::vector<FittedPoint> fit = FitTrack(t, options.velocity);
+      const std::vector<FittedPoint> fit = FitTrack(t, velocity);
+      const int n_points = static_cast<int>(t.points.size());
       const bool gives_samples =
-          calibrated && static_cast<int>(t.points.size()) >= options.min_track_length;
+          calibrated &&
+          (n_points >= options.min_track_length ||
+           (options.min_streak_track_length > 0 && n_points >= options.min_streak_track_length &&
+            StreaksConfirmMotion(t, fit, lo.exposure_frames, options)));
       if (static_cast<int>(t.points.size()) >= options.min_track_length) ++summary.tracks_kept;
       // The grain's brightness, a covariate of the selection (tracking/selection.h): the median
       // of its detections' integrated intensities, in counts.
@@ -887,6 +931,15 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
         for (const TrackPoint& p : t.points) m.push_back(p.mass);
         std::nth_element(m.begin(), m.begin() + m.size() / 2, m.end());
         flux = m[m.size() / 2] * full_scale;
+      }
+      const bool short_fit = static_cast<int>(t.points.size()) < velocity.short_track_points;
+      // The residual threshold, grown with the track's median streak length.
+      double max_residual = options.max_residual_px;
+      if (options.max_residual_rel > 0 && gives_samples) {
+        std::vector<double> len;
+        for (const TrackPoint& p : t.points) len.push_back(p.streak_length);
+        std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
+        max_residual += options.max_residual_rel * len[len.size() / 2];
       }
       for (size_t k = 0; k < fit.size(); ++k) {
         const FittedPoint& f = fit[k];
@@ -913,7 +966,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
         int flags = 0;
         if (std::fabs(az + g_red) > options.max_accel * g_red) flags |= 1;
         if (f.at_end) flags |= 2;
-        if (f.residual_rms > options.max_residual_px) flags |= 4;
+        if (f.residual_rms > max_residual) flags |= 4;
         const double svals[12] = {static_cast<double>(t.id),
                                   static_cast<double>(f.frame),
                                   f.frame / cal.frame_rate_hz,
@@ -926,7 +979,10 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
                                   sv,
                                   flux,
                                   static_cast<double>(flags)};
-        const int from_end = static_cast<int>(std::min(k, fit.size() - 1 - k));
+        // End points are dropped where the quadratic was fitted off its centre; a short track
+        // fitted whole with a known acceleration has the same velocity error at every point.
+        const int from_end = short_fit ? options.end_points_dropped
+                                       : static_cast<int>(std::min(k, fit.size() - 1 - k));
         if ((flags & (1 | 4)) || from_end < options.end_points_dropped) {
           if (flags & (1 | 4)) ++summary.flagged;
           continue;  // implausible accelerations, bad fits and end points stay in /tracks only

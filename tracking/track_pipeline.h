@@ -77,8 +77,23 @@ struct TrackOptions {
   // more than this many px below the bed line are dropped (the bright, textured bed band holds
   // most false detections). < 0: off.
   double bed_mask_px = -1;
-  int min_track_length = 5;  // shorter tracks give no samples
-  double max_accel = 10;     // flag samples with |a_z + g~| > max_accel * g~
+  int min_track_length = 5;  // shorter tracks give no samples (but see below)
+  // Short tracks whose streaks confirm their motion: a grain rising fast through the window is in
+  // view for only a few frames, and its track breaks where its long streak's centre errs, so a
+  // fixed minimum length selects against the fastest grains (the fast preset's selection alone
+  // made gamma 22 % too small, bench/results/2026-12-24-tracking-selection-stages.md). With
+  // min_streak_track_length > 0, tracks of [min_streak_track_length, min_track_length) points give
+  // samples too when at every point the detection's streak agrees with the fitted velocity x the
+  // exposure: length within max(streak_confirm_px, streak_confirm_rel x the expected length),
+  // axis within streak_confirm_deg of the velocity, and the expected length >= 2 x
+  // streak_confirm_px (a shorter streak has no measurable axis; tracks of round spots are never
+  // confirmed). A chance chain of three detections of different grains rarely passes (their
+  // streaks point along their own motions). 0: off.
+  int min_streak_track_length = 0;
+  double streak_confirm_px = 2;
+  double streak_confirm_rel = 0.25;
+  double streak_confirm_deg = 15;
+  double max_accel = 10;  // flag samples with |a_z + g~| > max_accel * g~
   // The first and last `end_points_dropped` points of a track stay in /tracks only; the other
   // points whose fit window was shifted at a track end go to /samples, flagged 2. The end point
   // itself is where a track most often ends on a neighbour's image or a grain leaving the sheet
@@ -89,7 +104,13 @@ struct TrackOptions {
   // with two, truth -3.262 [-3.408, -3.139]. 0: keep every point.
   int end_points_dropped = 1;
   double max_residual_px = 0.3;  // flag samples whose local fit leaves a larger rms residual
-                                 // (a mis-link or an overlap inside the window)
+  // ... plus this fraction of the track's median streak length (px): a streak's fitted centre
+  // errs along it by about 2 % of its length (robust sd on the fast preset: 0.10 px at 0-5 px,
+  // 0.25 at 10-15, 0.54 at 20-30 px), so a fixed threshold flags fast grains' samples more often
+  // than slow ones' (a selection against the grains that decide gamma's third moment). 0: the
+  // fixed threshold alone.
+  double max_residual_rel = 0;
+  // (a mis-link or an overlap inside the window)
   // An output folder that holds an earlier run (any of TrackOutputs()) is refused
   // (kInvalidArgument), so that two runs' files are never mixed; with `overwrite` those files are
   // removed first.
@@ -129,6 +150,13 @@ struct TrackOptions {
   // detect with the automatic values replaced by the measurement's starting values.
   DetectorOptions StartDetector() const;
 };
+
+// TrackOptions::min_streak_track_length's test: at every point of `t` the detection's streak
+// agrees with the fitted velocity (`fit`, FitTrack's, one per point) x `exposure_frames` in
+// length and axis, and the expected length is >= 2 x streak_confirm_px. False for an empty
+// track, a fit of another size or no exposure.
+bool StreaksConfirmMotion(const Track& t, const std::vector<FittedPoint>& fit,
+                          double exposure_frames, const TrackOptions& o);
 
 struct TrackSummary {
   bool pixel_mode = false;         // no calibration: pixels and frames, no samples

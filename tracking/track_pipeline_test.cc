@@ -27,6 +27,48 @@
 namespace splash::tracking {
 namespace {
 
+// StreaksConfirmMotion on exact cases: a track moving 20 px/frame at -30 degrees (image axes)
+// with an exposure of half a frame expects 10 px streaks along -30 (or 150) degrees.
+TEST(StreaksConfirmMotion, LengthAndAxisMustAgreeWithTheVelocity) {
+  TrackOptions o;  // tolerances: 2 px or 25 %, 15 degrees
+  const double vx = 20 * std::cos(-M_PI / 6), vy = 20 * std::sin(-M_PI / 6);
+  auto make = [&](double len, double angle) {
+    Track t;
+    std::vector<FittedPoint> fit;
+    for (int f = 0; f < 3; ++f) {
+      TrackPoint p{f, f, vx * f, vy * f};
+      p.streak_length = len;
+      p.streak_angle = angle;
+      t.points.push_back(p);
+      FittedPoint q;
+      q.frame = f;
+      q.vx = vx;
+      q.vy = vy;
+      fit.push_back(q);
+    }
+    return std::make_pair(t, fit);
+  };
+  auto [good, fit] = make(10, -30);
+  EXPECT_TRUE(StreaksConfirmMotion(good, fit, 0.5, o));
+  EXPECT_TRUE(StreaksConfirmMotion(make(12.4, 150).first, fit, 0.5, o));   // axis mod 180
+  EXPECT_FALSE(StreaksConfirmMotion(make(12.6, -30).first, fit, 0.5, o));  // 2.6 px > 2.5
+  EXPECT_TRUE(StreaksConfirmMotion(make(10, -16).first, fit, 0.5, o));     // 14 degrees off
+  EXPECT_FALSE(StreaksConfirmMotion(make(10, -14).first, fit, 0.5, o));    // 16 degrees off
+  EXPECT_FALSE(StreaksConfirmMotion(good, fit, 0, o));                     // no exposure
+  // One point of three off is enough to refuse.
+  Track one_off = good;
+  one_off.points[1].streak_length = 4;
+  EXPECT_FALSE(StreaksConfirmMotion(one_off, fit, 0.5, o));
+  // Expected streaks shorter than 2 x 2 px have no measurable axis: never confirmed.
+  EXPECT_FALSE(StreaksConfirmMotion(make(3.5, -30).first, fit, 0.175, o));
+  EXPECT_FALSE(StreaksConfirmMotion(good, {}, 0.5, o));
+  TrackOptions bad;
+  bad.min_streak_track_length = 6;  // above min_track_length = 5
+  EXPECT_FALSE(bad.Validate().has_value());
+  bad.min_streak_track_length = 3;
+  EXPECT_TRUE(bad.Validate().has_value());
+}
+
 std::filesystem::path TempDir(const std::string& name) {
   auto d = std::filesystem::temp_directory_path() / ("splash_track_" + name);
   std::filesystem::remove_all(d);

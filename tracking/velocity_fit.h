@@ -21,6 +21,15 @@ struct VelocityFitOptions {
   int window = 7;                   // points per fit (>= 3)
   int end_window = 15;              // points per fit where the window is shifted (>= window)
   double position_sigma_px = 0.05;  // floor for the residual sd
+  // Short tracks (fewer than short_track_points points; 0: off): a quadratic's acceleration from
+  // 3-4 points is noise (a 1.5 px error along a long streak gives ~37 g at 1 000 frames/s, 0.1 mm
+  // px), so such a track is fitted as a whole, linear in time, with its acceleration fixed to
+  // known_ax/ay_px (px/frame^2; splash track sets gravity, g~ towards the bed, and no drag). Its
+  // points then report that acceleration, so no acceleration test can flag them; their velocity
+  // errors come from the linear fit (from position_sigma_px where it has no residual dof). Tracks
+  // of 2 points are fitted too.
+  int short_track_points = 0;
+  double known_ax_px = 0, known_ay_px = 0;
   core::Status Validate() const;
 };
 
@@ -35,7 +44,8 @@ struct FittedPoint {
   bool at_end = false;      // the window was shifted (track end)
 };
 
-// Tracks with fewer than 3 points give no fitted points.
+// Tracks with fewer than 3 points give no fitted points (2 where short tracks are fitted with a
+// known acceleration).
 std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& o);
 
 }  // namespace splash::tracking
