@@ -458,12 +458,15 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   hint_len.assign(candidates.size(), 0);
   hint_angle.assign(candidates.size(), 0);
   if (o.streaks && o.oriented_max_length_px > 0 && o.candidates == "maxima") {
-    const OrientedBank bank{OrientedLengths(o.spot_sigma_px, o.oriented_max_length_px),
-                            o.oriented_angles};
+    OrientedBank bank;
+    bank.lengths_px = OrientedLengths(o.spot_sigma_px, o.oriented_max_length_px);
+    bank.angles = o.oriented_angles;
+    bank.spot_sigma_px = o.spot_sigma_px;
     const double thr_sigma =
         o.weak_threshold_sigma > 0 ? o.weak_threshold_sigma : o.threshold_sigma;
     const size_t n_spot = candidates.size();
-    for (const OrientedCandidate& oc : OrientedCandidates(smooth, bank, thr_sigma, margin)) {
+    for (const OrientedCandidate& oc :
+         OrientedCandidates(smooth, med, sigma_n, bank, thr_sigma, margin)) {
       const double th = oc.angle_deg * M_PI / 180, ct = std::cos(th), st = std::sin(th);
       const double h = 0.5 * oc.length_px;
       bool covered = false;

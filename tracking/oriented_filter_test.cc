@@ -12,41 +12,56 @@
 namespace splash::tracking {
 namespace {
 
+// Median and robust sd (1.4826 MAD) of every pixel, as the detector measures the smoothed image.
+void RobustLevel(const cv::Mat& img, double* median, double* sd) {
+  std::vector<float> v(img.begin<float>(), img.end<float>());
+  auto mid = v.begin() + v.size() / 2;
+  std::nth_element(v.begin(), mid, v.end());
+  *median = *mid;
+  for (float& x : v) x = std::fabs(x - static_cast<float>(*median));
+  std::nth_element(v.begin(), mid, v.end());
+  *sd = 1.4826 * *mid;
+}
+
 TEST(OrientedFilter, LengthsDoubleFromFourSpotSigmasToTheLongest) {
-  const std::vector<double> l = OrientedLengths(1.5, 30);
-  ASSERT_EQ(l.size(), 4u);
+  std::vector<double> l = OrientedLengths(1.5, 30);
+  ASSERT_EQ(l.size(), 3u);  // 6, 12, 24; 30 is within sqrt(2) of 24
   EXPECT_DOUBLE_EQ(l[0], 6);
-  EXPECT_DOUBLE_EQ(l[1], 12);
   EXPECT_DOUBLE_EQ(l[2], 24);
-  EXPECT_DOUBLE_EQ(l[3], 30);
+  l = OrientedLengths(1.5, 40);
+  ASSERT_EQ(l.size(), 4u);
+  EXPECT_DOUBLE_EQ(l[3], 40);
   EXPECT_TRUE(OrientedLengths(1.5, 5).empty());  // shorter than 4 sigmas: no bank
 }
 
-TEST(OrientedFilter, LineKernelIsANormalisedCentredSegment) {
-  for (double angle : {0.0, 30.0, 90.0, 135.0}) {
-    const cv::Mat k = LineKernel(10, angle);
-    ASSERT_EQ(k.rows % 2, 1);
-    EXPECT_NEAR(cv::sum(k)[0], 1, 1e-6);
-    // Centred: the first moments vanish; the second moment along the segment is L^2 / 12.
-    const int h = k.rows / 2;
-    const double th = angle * M_PI / 180;
-    double mx = 0, my = 0, along2 = 0, across2 = 0;
-    for (int r = 0; r < k.rows; ++r) {
-      for (int c = 0; c < k.cols; ++c) {
-        const double w = k.at<float>(r, c), dx = c - h, dy = r - h;
-        mx += w * dx;
-        my += w * dy;
-        const double a = dx * std::cos(th) + dy * std::sin(th);
-        along2 += w * a * a;
-        across2 += w * (dx * dx + dy * dy - a * a);
-      }
-    }
-    EXPECT_NEAR(mx, 0, 1e-5) << angle;
-    EXPECT_NEAR(my, 0, 1e-5) << angle;
-    // Bilinear splitting adds at most 1/6 px^2 per axis.
-    EXPECT_NEAR(along2, 100.0 / 12, 0.4) << angle;
-    EXPECT_LT(across2, 0.4) << angle;
+// The segment mean's noise factor against a Monte-Carlo of smoothed white noise: the sd of the
+// mean of a smoothed image along a horizontal segment, sampled one point per px.
+TEST(OrientedFilter, SegmentNoiseFactorMatchesSmoothedWhiteNoise) {
+  EXPECT_DOUBLE_EQ(SegmentNoiseFactor(1, 1, 1.2), 1);
+  EXPECT_NEAR(SegmentNoiseFactor(16, 100, 1.2), 0.25, 1e-12);  // independent points: 1/sqrt(n)
+  const double sigma = 1.5;
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0, 1);
+  cv::Mat img(512, 512, CV_32F);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) img.at<float>(r, c) = noise(rng);
   }
+  cv::Mat smooth;
+  cv::GaussianBlur(img, smooth, cv::Size(0, 0), sigma);
+  double v1 = 0, vm = 0;
+  int n = 0;
+  const int len = 12;
+  for (int r = 8; r < img.rows - 8; r += 6) {
+    for (int c = 8; c + len < img.cols - 8; c += 24) {
+      double m = 0;
+      for (int k = 0; k < len; ++k) m += smooth.at<float>(r, c + k);
+      m /= len;
+      vm += m * m;
+      v1 += smooth.at<float>(r, c) * smooth.at<float>(r, c);
+      ++n;
+    }
+  }
+  EXPECT_NEAR(std::sqrt(vm / v1), SegmentNoiseFactor(len, 1, sigma), 0.05);
 }
 
 // A Gaussian streak (width sigma, length L, angle theta) of integrated matched-filter SNR `snr`
@@ -86,8 +101,10 @@ TEST(OrientedFilter, FindsALongFaintStreakAtItsCentreLengthAndAngle) {
     const cv::Mat img = StreakImage(96, 64, 47.3, 31.6, 24, 30, sigma, 11, seed);
     cv::Mat smooth;
     cv::GaussianBlur(img, smooth, cv::Size(0, 0), sigma);
-    OrientedBank bank{OrientedLengths(sigma, 24), 12};
-    const std::vector<OrientedCandidate> c = OrientedCandidates(smooth, bank, 6, 2);
+    OrientedBank bank{OrientedLengths(sigma, 24), 12, sigma};
+    double med = 0, sd = 0;
+    RobustLevel(smooth, &med, &sd);
+    const std::vector<OrientedCandidate> c = OrientedCandidates(smooth, med, sd, bank, 6, 2);
     bool here = false;
     for (const OrientedCandidate& o : c) {
       if (std::hypot(o.col - 47.3, o.row - 31.6) < 3) {
@@ -142,8 +159,10 @@ TEST(OrientedFilter, NoiseAloneGivesNoCandidates) {
   }
   cv::Mat smooth;
   cv::GaussianBlur(img, smooth, cv::Size(0, 0), 1.2);
-  OrientedBank bank{OrientedLengths(1.2, 30), 12};
-  EXPECT_TRUE(OrientedCandidates(smooth, bank, 6, 2).empty());
+  OrientedBank bank{OrientedLengths(1.2, 30), 12, 1.2};
+  double med = 0, sd = 0;
+  RobustLevel(smooth, &med, &sd);
+  EXPECT_TRUE(OrientedCandidates(smooth, med, sd, bank, 6, 2).empty());
 }
 
 TEST(OrientedFilter, OptionsAreValidated) {

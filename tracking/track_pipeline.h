@@ -42,7 +42,13 @@ struct TrackOptions {
   // gravity_px is filled from the calibration; link.motion from `motion`; new_track_radius_px 0
   // (the default here): NewTrackRadius() of the calibration.
   LinkerOptions link = AutoLinker();
-  VelocityFitOptions velocity;
+  // Short tracks (< 5 points) fitted whole with gravity as their acceleration (see
+  // min_streak_track_length; VelocityFitOptions::short_track_points).
+  VelocityFitOptions velocity = [] {
+    VelocityFitOptions v;
+    v.short_track_points = 5;
+    return v;
+  }();
   // "auto": ballistic with a calibration, constant-velocity in pixel mode; or "ballistic",
   // "constant-velocity", "nearest" (LinkerOptions::motion).
   std::string motion = "auto";
@@ -88,8 +94,13 @@ struct TrackOptions {
   // axis within streak_confirm_deg of the velocity, and the expected length >= 2 x
   // streak_confirm_px (a shorter streak has no measurable axis; tracks of round spots are never
   // confirmed). A chance chain of three detections of different grains rarely passes (their
-  // streaks point along their own motions). 0: off.
-  int min_streak_track_length = 0;
+  // streaks point along their own motions). 0: off. Default 3 (with max_residual_rel 0.05 and
+  // the short-track fit): on 4 000-frame recordings, 3 seeds of the fast preset and 2 of the
+  // disc preset, the tracked gamma's bias went from -8.3 % to -4.1 % (fast, mean) and from
+  // -7.2 % to -3.9 % (disc), vz error 1.1 -> 1.6 % and 1.5 -> 1.9 % of sd(vz), purity within
+  // 0.06 points; the fine preset (no streaks) is unchanged
+  // (bench/results/2026-12-24-tracking-selection-stages.md).
+  int min_streak_track_length = 3;
   double streak_confirm_px = 2;
   double streak_confirm_rel = 0.25;
   double streak_confirm_deg = 15;
@@ -109,7 +120,7 @@ struct TrackOptions {
   // 0.25 at 10-15, 0.54 at 20-30 px), so a fixed threshold flags fast grains' samples more often
   // than slow ones' (a selection against the grains that decide gamma's third moment). 0: the
   // fixed threshold alone.
-  double max_residual_rel = 0;
+  double max_residual_rel = 0.05;
   // (a mis-link or an overlap inside the window)
   // An output folder that holds an earlier run (any of TrackOutputs()) is refused
   // (kInvalidArgument), so that two runs' files are never mixed; with `overwrite` those files are
