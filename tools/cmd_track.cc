@@ -133,7 +133,8 @@ class TrackCommand : public Command {
                  "candidates = trackpy: trackpy's percentile");
     binder_->Add("detect.min_mass", "--min-mass", &o.detect.min_mass,
                  "minimum mass, in the camera's counts (trackpy's minmass)");
-    binder_->Add("detect.max_size_px", "", &o.detect.max_size_px, "maximum size, px");
+    binder_->Add("detect.max_size_px", "", &o.detect.max_size_px,
+                 "maximum size (per-axis width), px (0: max(6, 3 spot sigmas))");
     binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
                  "gate around the prediction, px");
     binder_->Add("link.new_track_radius_px", "--new-track-radius", &o.link.new_track_radius_px,

@@ -356,6 +356,11 @@ core::Status DetectorOptions::Validate() const {
                       "{}), got {}",
                       threshold_sigma, weak_threshold_sigma);
   }
+  if (!(max_size_px >= 0)) {
+    return core::Fail(ErrorCode::kInvalidArgument,
+                      "detect.max_size_px must be >= 0 (0: max(6, 3 spot sigmas)), got {}",
+                      max_size_px);
+  }
   if (!(separation_px >= 0)) {
     return core::Fail(ErrorCode::kInvalidArgument, "detect.separation_px must be >= 0");
   }
@@ -431,6 +436,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   if (noise_out) *noise_out = {med, sigma_n, sigma_raw};
   auto fit_noise2 = [&](double a) { return FitNoise2(sigma_raw, a); };
   const double threshold = med + o.threshold_sigma * sigma_n;
+  const double max_size = o.MaxSize();
   const int radius =
       o.radius_px > 0 ? o.radius_px : static_cast<int>(std::lround(2.5 * o.spot_sigma_px)) + 1;
   // Candidates (MaximaCandidates, or trackpy's: DetectorOptions::candidates), in raster order,
@@ -839,7 +845,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
             if (!mine(ey, ex)) owned = false;
             e.signal = smooth.at<float>(ey, ex);
             e.ep = StaticError(sigma_raw, e.mass, radius + 0.5 * e.streak_length);
-            if (e.mass < o.min_mass || e.size > o.max_size_px) continue;
+            if (e.mass < o.min_mass || e.size > max_size) continue;
             result[kept_pair++] = e;
           }
           if (owned && kept_pair > 0) return kept_pair;
@@ -855,7 +861,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       det.sigma_fit = det.size;
     }
     det.ep = StaticError(sigma_raw, det.mass, radius + 0.5 * det.streak_length);
-    if (det.mass < o.min_mass || det.size > o.max_size_px ||
+    if (det.mass < o.min_mass || det.size > max_size ||
         det.fit_rms > o.max_fit_rms * std::max(det.amplitude, 1e-12)) {
       return 0;
     }

@@ -17,6 +17,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -102,8 +103,16 @@ struct DetectorOptions {
   double trackpy_minmass = 0;      // trackpy's minmass, in the camera's counts
   double trackpy_percentile = 64;  // trackpy's percentile
   double full_scale = 1;           // the frames' full scale in counts (set by splash track)
-  double min_mass = 0;       // filters: mass in full-scale units (splash track converts counts)
-  double max_size_px = 6.0;  // of Detection::size (the per-axis width, not the table's Rg)
+  double min_mass = 0;  // filters: mass in full-scale units (splash track converts counts)
+  // Of Detection::size (the per-axis width, not the table's Rg), px; 0: max(6, 3 spot sigmas)
+  // (MaxSize). A fixed 6 px dropped faint grains several px across: on the disc preset (spot
+  // sigma 3.7 px) their noisy window moments exceed it, and 8 points of the window's SNR >= 5
+  // grain-frames were lost, more of the rising ones (bench/results/2026-12-24-tracking-
+  // selection-stages.md).
+  double max_size_px = 0;
+  double MaxSize() const {
+    return max_size_px > 0 ? max_size_px : std::max(6.0, 3 * spot_sigma_px);
+  }
   double max_fit_rms = 1e9;  // relative rms residual of the fit (fit_rms / amplitude)
   core::Status Validate() const;
 };

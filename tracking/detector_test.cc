@@ -875,6 +875,17 @@ namespace {
 // detect.candidates = "trackpy": the detections are trackpy's features (its minmass applied, in
 // counts), refined by the detector's own fit: Gaussian spots at sub-pixel positions are found
 // there, a dim one below the minmass is not, and the threshold in MADs plays no part.
+TEST(DetectorTest, TheSizeCapIsAtLeastThreeSpotSigmas) {
+  DetectorOptions d;
+  EXPECT_DOUBLE_EQ(d.MaxSize(), 6);  // spot sigma 1.2: 6 px
+  d.spot_sigma_px = 4.2;
+  EXPECT_DOUBLE_EQ(d.MaxSize(), 3 * 4.2);
+  d.max_size_px = 5;
+  EXPECT_DOUBLE_EQ(d.MaxSize(), 5);  // a given cap stands
+  d.max_size_px = -1;
+  EXPECT_FALSE(d.Validate().has_value());
+}
+
 TEST(DetectorTest, TrackpyCandidatesAreRefinedByTheFit) {
   cv::Mat f(80, 100, CV_32F, cv::Scalar(20 / 255.0));
   struct Spot {

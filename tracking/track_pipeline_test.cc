@@ -21,11 +21,50 @@
 #include "core/hdf5_file.h"
 #include "core/samples.h"
 #include "tracking/frame_source.h"
+#include "tracking/preset_scenes.h"
 #include "tracking/synth.h"
 #include "tracking/track_evaluation.h"
 
 namespace splash::tracking {
 namespace {
+
+// On the disc preset (grains ~10 px across, lognormal sizes, imaged as blurred discs) the
+// largest grains' fitted widths exceed a fixed 6 px: that cap lost them (8 points of the
+// window's SNR >= 5 grain-frames over 1 500 frames of seed 402, 2 points over these 120); the
+// default cap of 3 spot sigmas keeps them.
+TEST(TrackPipeline, LargeDiscGrainsAreNotDroppedBySize) {
+  SceneOptions o = testing::PresetScene("disc");
+  o.frames = 120;
+  auto dir = std::filesystem::temp_directory_path() / "splash_size_cap";
+  std::filesystem::remove_all(dir);
+  core::Provenance p = core::Provenance::Current("test", "");
+  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
+  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(cal);
+  auto truth = core::H5File::Open(dir / "rec" / "truth.h5")->root().ReadTable("truth");
+  ASSERT_TRUE(truth);
+  auto detected = [&](double max_size_px) {
+    TrackOptions t;
+    t.detect.max_size_px = max_size_px;
+    const auto out = dir / ("trk" + std::to_string(static_cast<int>(max_size_px)));
+    auto sum = RunTracking(dir / "rec" / "frames", *cal, t, out, p);
+    EXPECT_TRUE(sum) << sum.error().message;
+    auto f = core::H5File::Open(out / "track.h5");
+    SelectionScoreOptions so;
+    so.d_m = cal->d_m;
+    so.exposure_s = cal->exposure_s;
+    so.pixel_size_m = cal->pixel_size_m;
+    auto sc = ScoreSelection(*f->root().ReadTable("detections"), *f->root().ReadTable("tracks"),
+                             *f->root().ReadTable("samples"), *truth, so);
+    EXPECT_TRUE(sc);
+    return sc->all.detected_share();
+  };
+  const double capped = detected(6), grown = detected(0);
+  std::printf("disc preset, 120 frames: detected %.3f with a 6 px cap, %.3f with the default\n",
+              capped, grown);
+  EXPECT_GT(grown, capped + 0.01);  // 0.714 -> 0.734 on this seed
+  std::filesystem::remove_all(dir);
+}
 
 // StreaksConfirmMotion on exact cases: a track moving 20 px/frame at -30 degrees (image axes)
 // with an exposure of half a frame expects 10 px streaks along -30 (or 150) degrees.
