@@ -1,6 +1,7 @@
 #include "sim/energy_balance.h"
 
 #include "core/check.h"
+#include "core/window_gamma.h"
 
 #include <algorithm>
 #include <cmath>
@@ -282,15 +283,15 @@ EnergyBalance::Profiles EnergyBalance::Compute(double g_reduced, double z_from) 
 
 double EnergyBalance::WindowGamma(double lo, double hi, double g_reduced,
                                   bool mass_weighted) const {
-  double s2 = 0, s3 = 0;
+  core::GammaMoments m;
   for (int b = 0; b < bins_; ++b) {
     const double w = std::max(0.0, std::min(hi, (b + 1) * dz_) - std::max(lo, b * dz_)) / dz_;
     if (w <= 0) continue;
     const double* k = &kin_[static_cast<size_t>(b) * kKinetic];
-    s2 += w * (mass_weighted ? k[kS2zz] : k[kN2zz]);
-    s3 += w * (mass_weighted ? k[kS3zzz] : k[kN3zzz]);
+    m.AddMoments(w * (mass_weighted ? k[kS2zz] : k[kN2zz]),
+                 w * (mass_weighted ? k[kS3zzz] : k[kN3zzz]));
   }
-  return s2 > 0 ? -0.5 * g_reduced * s3 / s2 : NAN;
+  return m.Gamma(g_reduced);
 }
 
 double EnergyBalance::CollisionalFraction(double lo, double g_reduced) const {

@@ -4,6 +4,7 @@
 
 #include "core/check.h"
 #include "core/memory.h"
+#include "core/window_gamma.h"
 
 #include <gsl/gsl_rng.h>
 
@@ -737,8 +738,10 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
   }
   s.closure = TestStressClosure(z3, tf3, tp3, tau);
   const double g = flow_.g_reduced();
-  s.gamma_window_mass = energy_.WindowGamma(s.z0 + 8, s.z0 + 18, g, true);
-  s.gamma_window_number = energy_.WindowGamma(s.z0 + 8, s.z0 + 18, g, false);
+  s.gamma_window_mass =
+      energy_.WindowGamma(s.z0 + core::kGammaWindowLo, s.z0 + core::kGammaWindowHi, g, true);
+  s.gamma_window_number =
+      energy_.WindowGamma(s.z0 + core::kGammaWindowLo, s.z0 + core::kGammaWindowHi, g, false);
   s.p_coll_above_minus4 = energy_.CollisionalFraction(std::max(s.z0 - 4, exclusion_top()), g);
   s.p_coll_all = energy_.CollisionalFraction(exclusion_top(), g);
   const auto eb = energy_.Compute(g, exclusion_top());
@@ -762,8 +765,10 @@ core::Result<TransportSummary> TransportRun::Summarise() const {
     std::vector<double> gm, gn, pc4, pca;
     std::vector<EnergyBalance::Profiles> bp;
     for (const EnergyBalance& b : blocks) {
-      gm.push_back(b.WindowGamma(s.z0 + 8, s.z0 + 18, g, true));
-      gn.push_back(b.WindowGamma(s.z0 + 8, s.z0 + 18, g, false));
+      gm.push_back(
+          b.WindowGamma(s.z0 + core::kGammaWindowLo, s.z0 + core::kGammaWindowHi, g, true));
+      gn.push_back(
+          b.WindowGamma(s.z0 + core::kGammaWindowLo, s.z0 + core::kGammaWindowHi, g, false));
       pc4.push_back(b.CollisionalFraction(std::max(s.z0 - 4, exclusion_top()), g));
       pca.push_back(b.CollisionalFraction(exclusion_top(), g));
       bp.push_back(b.Compute(g, exclusion_top()));

@@ -9,6 +9,7 @@
 
 #include "core/output_folder.h"
 #include "core/progress.h"
+#include "core/window_gamma.h"
 #include "tracking/grain_flight.h"
 #include "tracking/renderer.h"
 #include "tracking/saltation_scene.h"
@@ -99,17 +100,12 @@ double SamplesWindowGamma(const core::SamplesFile& s, size_t* samples) {
   const auto& z = s.table.Get("z").values;
   const auto& vz = s.table.Get("vz").values;
   const double d = s.calibration.d;
-  double s2 = 0, s3 = 0;
-  size_t n = 0;
+  core::GammaMoments m;
   for (size_t i = 0; i < z.size(); ++i) {
-    const double zd = z[i] / d;
-    if (!(zd > 8 && zd < 18)) continue;
-    s2 += vz[i] * vz[i];
-    s3 += vz[i] * vz[i] * vz[i];
-    ++n;
+    if (core::InGammaWindow(z[i] / d)) m.Add(vz[i]);
   }
-  if (samples) *samples = n;
-  return s2 > 0 ? -s.calibration.g_reduced() / 2 * s3 / s2 : NAN;
+  if (samples) *samples = m.n;
+  return m.Gamma(s.calibration.g_reduced());
 }
 
 core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const DemRenderOptions& o,

@@ -8,6 +8,7 @@
 #include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/samples.h"
+#include "core/window_gamma.h"
 #include "tracking/calibration_file.h"
 #include "tracking/renderer.h"
 #include "tracking/saltation_scene.h"
@@ -56,17 +57,12 @@ double TruthGamma(const core::Table& truth, const SceneOptions& o, size_t* sampl
   const auto& z = truth.Get("z").values;
   const auto& vz = truth.Get("vz").values;
   const auto& in_sheet = truth.Get("in_sheet").values;
-  double s2 = 0, s3 = 0;
-  size_t n = 0;
+  core::GammaMoments m;
   for (size_t i = 0; i < z.size(); ++i) {
-    const double zd = z[i] / o.sand.d_m;
-    if (in_sheet[i] == 0 || !(zd > 8 && zd < 18)) continue;
-    s2 += vz[i] * vz[i];
-    s3 += vz[i] * vz[i] * vz[i];
-    ++n;
+    if (in_sheet[i] != 0 && core::InGammaWindow(z[i] / o.sand.d_m)) m.Add(vz[i]);
   }
-  if (samples) *samples = n;
-  return s2 > 0 ? -o.g_reduced() / 2 * s3 / s2 : NAN;
+  if (samples) *samples = m.n;
+  return m.Gamma(o.g_reduced());
 }
 
 double SynthMemoryBytes(const SceneOptions& o) {

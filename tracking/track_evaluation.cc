@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "core/window_gamma.h"
+
 namespace splash::tracking {
 
 namespace {
@@ -195,7 +197,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
     const double truth_vz = tvz[ti];
     e2 += std::pow(svz[j] - truth_vz, 2);
     abs_err.push_back(std::fabs(svz[j] - truth_vz));
-    if (szd[j] > 8 && szd[j] < 18) {
+    if (core::InGammaWindow(szd[j])) {
       w2 += std::pow(svz[j] - truth_vz, 2);
       wm += truth_vz;
       wm2 += truth_vz * truth_vz;
@@ -283,10 +285,10 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
   const auto& tvx = truth.Get("vx").values;
   const auto& tvz = truth.Get("vz").values;
   const auto& tz = truth.Get("z").values;
-  double v2[3] = {0, 0, 0}, v3[3] = {0, 0, 0};  // all, detected, sampled
+  core::GammaMoments all, on_detected, on_sampled;
   for (size_t i = 0; i < tf.size(); ++i) {
     const double zd = tz[i] / o.d_m;
-    if (tin[i] == 0 || !(tsnr[i] >= o.min_snr) || !(zd > 8 && zd < 18) ||
+    if (tin[i] == 0 || !(tsnr[i] >= o.min_snr) || !core::InGammaWindow(zd) ||
         static_cast<long>(tf[i]) > last_frame) {
       continue;
     }
@@ -306,22 +308,15 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
       c->detected += det;
       c->sampled += smp;
     }
-    const double w2 = tvz[i] * tvz[i], w3 = w2 * tvz[i];
-    v2[0] += w2;
-    v3[0] += w3;
-    if (det) {
-      v2[1] += w2;
-      v3[1] += w3;
-    }
-    if (smp) {
-      v2[2] += w2;
-      v3[2] += w3;
-    }
+    all.Add(tvz[i]);
+    if (det) on_detected.Add(tvz[i]);
+    if (smp) on_sampled.Add(tvz[i]);
   }
-  if (v2[0] > 0 && v3[0] != 0) {
-    const double g0 = v3[0] / v2[0];
-    if (v2[1] > 0) sc.gamma_ratio_detected = v3[1] / v2[1] / g0;
-    if (v2[2] > 0) sc.gamma_ratio_sampled = v3[2] / v2[2] / g0;
+  // Ratios of gamma estimates: g~ cancels (1 stands for it).
+  const double g0 = all.Gamma(1);
+  if (std::isfinite(g0) && g0 != 0) {
+    sc.gamma_ratio_detected = on_detected.Gamma(1) / g0;
+    sc.gamma_ratio_sampled = on_sampled.Gamma(1) / g0;
   }
   return sc;
 }
