@@ -23,6 +23,19 @@ void RobustLevel(const cv::Mat& img, double* median, double* sd) {
   *sd = 1.4826 * *mid;
 }
 
+// White noise of sd 1 (n x n px, `seed`) smoothed by a Gaussian of `sigma` px.
+cv::Mat SmoothedNoise(int n, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0, 1);
+  cv::Mat img(n, n, CV_32F);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) img.at<float>(r, c) = noise(rng);
+  }
+  cv::Mat smooth;
+  cv::GaussianBlur(img, smooth, cv::Size(0, 0), sigma);
+  return smooth;
+}
+
 TEST(OrientedFilter, LengthsDoubleFromFourSpotSigmasToTheLongest) {
   std::vector<double> l = OrientedLengths(1.5, 30);
   ASSERT_EQ(l.size(), 3u);  // 6, 12, 24; 30 is within sqrt(2) of 24
@@ -40,14 +53,8 @@ TEST(OrientedFilter, SegmentNoiseFactorMatchesSmoothedWhiteNoise) {
   EXPECT_DOUBLE_EQ(SegmentNoiseFactor(1, 1, 1.2), 1);
   EXPECT_NEAR(SegmentNoiseFactor(16, 100, 1.2), 0.25, 1e-12);  // independent points: 1/sqrt(n)
   const double sigma = 1.5;
-  std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0, 1);
-  cv::Mat img(512, 512, CV_32F);
-  for (int r = 0; r < img.rows; ++r) {
-    for (int c = 0; c < img.cols; ++c) img.at<float>(r, c) = noise(rng);
-  }
-  cv::Mat smooth;
-  cv::GaussianBlur(img, smooth, cv::Size(0, 0), sigma);
+  const cv::Mat smooth = SmoothedNoise(512, sigma, 11);
+  const cv::Mat& img = smooth;
   double v1 = 0, vm = 0;
   int n = 0;
   const int len = 12;
@@ -151,14 +158,7 @@ TEST(OrientedFilter, FindsALongFaintStreakAtItsCentreLengthAndAngle) {
 }
 
 TEST(OrientedFilter, NoiseAloneGivesNoCandidates) {
-  std::mt19937 rng(7);
-  std::normal_distribution<float> noise(0, 1);
-  cv::Mat img(256, 256, CV_32F);
-  for (int r = 0; r < img.rows; ++r) {
-    for (int c = 0; c < img.cols; ++c) img.at<float>(r, c) = noise(rng);
-  }
-  cv::Mat smooth;
-  cv::GaussianBlur(img, smooth, cv::Size(0, 0), 1.2);
+  const cv::Mat smooth = SmoothedNoise(256, 1.2, 7);
   OrientedBank bank{OrientedLengths(1.2, 30), 12, 1.2};
   double med = 0, sd = 0;
   RobustLevel(smooth, &med, &sd);
