@@ -54,6 +54,15 @@ std::string SampleColumnUnit(const std::string& name, const Calibration& cal) {
   return "";
 }
 
+std::vector<ExtendibleTable::ColumnSpec> SampleColumnSpecs(const std::vector<std::string>& names,
+                                                           const Calibration& cal) {
+  std::vector<ExtendibleTable::ColumnSpec> specs;
+  for (const std::string& n : names) {
+    specs.push_back({n, SampleColumnUnit(n, cal), n == "particle" || n == "frame" || n == "flags"});
+  }
+  return specs;
+}
+
 Status ValidateSamples(const Table& table, const Calibration& cal, const std::string& source) {
   SPLASH_RETURN_IF_ERROR(
       cal.Validate().map_error([&](const Error& e) { return e.WithContext(source); }));

@@ -68,6 +68,12 @@ const std::vector<std::string>& RequiredSampleColumns();
 // column the format does not know.
 std::string SampleColumnUnit(const std::string& name, const Calibration& cal);
 
+// Specs of samples columns for an extendible table (names in the order given; each unit from
+// SampleColumnUnit, "" for a name the format does not know; particle, frame and flags integer):
+// the one place a writer of samples tables takes them from.
+std::vector<ExtendibleTable::ColumnSpec> SampleColumnSpecs(const std::vector<std::string>& names,
+                                                           const Calibration& cal);
+
 // Checks required columns, their units against the calibration, and column lengths.
 // Errors name `source` and the column.
 Status ValidateSamples(const Table& table, const Calibration& cal, const std::string& source);

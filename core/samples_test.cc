@@ -70,3 +70,26 @@ TEST(SamplesTest, CalibrationValidateNamesField) {
 
 }  // namespace
 }  // namespace splash::core
+
+namespace splash::core {
+namespace {
+
+TEST(SampleColumnSpecs, UnitsAndIntegersFollowTheFormat) {
+  Calibration si;
+  si.d = 230e-6;
+  const auto specs = SampleColumnSpecs(
+      {"particle", "frame", "t", "z", "z_over_d", "vz", "flux", "flags", "unknown"}, si);
+  ASSERT_EQ(specs.size(), 9u);
+  const char* units[] = {"1", "frame", "s", "m", "1", "m/s", "counts", "1", ""};
+  const bool integer[] = {true, true, false, false, false, false, false, true, false};
+  for (size_t k = 0; k < specs.size(); ++k) {
+    EXPECT_EQ(specs[k].unit, units[k]) << specs[k].name;
+    EXPECT_EQ(specs[k].integer, integer[k]) << specs[k].name;
+  }
+  Calibration dem = si;
+  dem.unit_system = "dimensionless";
+  EXPECT_EQ(SampleColumnSpecs({"vz"}, dem)[0].unit, "U");
+}
+
+}  // namespace
+}  // namespace splash::core

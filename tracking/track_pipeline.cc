@@ -855,19 +855,12 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
   if (!track_table) return tl::unexpected(track_table.error());
   std::optional<core::ExtendibleTable> sample_table;  // calibrated only
   if (calibrated) {
-    auto created = core::ExtendibleTable::Create(root, "samples",
-                                                 {{"particle", "1", true},
-                                                  {"frame", "frame", true},
-                                                  {"t", "s", false},
-                                                  {"x", "m", false},
-                                                  {"z", "m", false},
-                                                  {"z_over_d", "1", false},
-                                                  {"vx", "m/s", false},
-                                                  {"vz", "m/s", false},
-                                                  {"sigma_vx", "m/s", false},
-                                                  {"sigma_vz", "m/s", false},
-                                                  {"flux", "counts", false},
-                                                  {"flags", "1", true}});
+    // The columns in the order the rows below fill them; units from core/samples.h.
+    auto created = core::ExtendibleTable::Create(
+        root, "samples",
+        core::SampleColumnSpecs({"particle", "frame", "t", "x", "z", "z_over_d", "vx", "vz",
+                                 "sigma_vx", "sigma_vz", "flux", "flags"},
+                                samples_cal));
     if (!created) return tl::unexpected(created.error());
     sample_table.emplace(std::move(*created));
   }
