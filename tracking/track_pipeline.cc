@@ -153,9 +153,9 @@ core::Status TrackOptions::Validate() const {
     return core::Fail(ErrorCode::kInvalidArgument, "min_track_length must be >= 3");
   }
   if (min_streak_track_length != 0 &&
-      (min_streak_track_length < 2 || min_streak_track_length > min_track_length)) {
+      (min_streak_track_length < 3 || min_streak_track_length > min_track_length)) {
     return core::Fail(ErrorCode::kInvalidArgument,
-                      "min_streak_track_length must be 0 (off) or in [2, min_track_length = {}], "
+                      "min_streak_track_length must be 0 (off) or in [3, min_track_length = {}], "
                       "got {}",
                       min_track_length, min_streak_track_length);
   }

@@ -104,6 +104,8 @@ TEST(StreaksConfirmMotion, LengthAndAxisMustAgreeWithTheVelocity) {
   TrackOptions bad;
   bad.min_streak_track_length = 6;  // above min_track_length = 5
   EXPECT_FALSE(bad.Validate().has_value());
+  bad.min_streak_track_length = 2;  // tracks of 2 points have no fit
+  EXPECT_FALSE(bad.Validate().has_value());
   bad.min_streak_track_length = 3;
   EXPECT_TRUE(bad.Validate().has_value());
 }
