@@ -436,7 +436,7 @@ class TrackCommand : public Command {
     auto sel = tracking::ScoreSelection(*detections, *tracks, *samples, *truth, so);
     if (!sel) return ReportError(sel.error());
     auto pct = [](double v) { return std::isfinite(v) ? fmt::format("{:.1f}", 100 * v) : "-"; };
-    std::string streak, streak_json;
+    std::string streak;
     for (const tracking::SelectionClass& c : sel->by_streak) {
       if (c.n == 0) continue;
       streak += fmt::format(" {} {}/{} ({});", c.name, pct(c.detected_share()),

@@ -241,6 +241,14 @@ struct Workspace {
   std::vector<double> hint_len, hint_angle;  // per candidate: an oriented filter's streak (0: none)
 };
 
+// Squared distance of the point (dx, dy), relative to a segment's centre, from the segment of
+// half-length h along the unit axis (ct, st).
+double SegmentDistance2(double dx, double dy, double ct, double st, double h) {
+  const double along = std::clamp(dx * ct + dy * st, -h, h);
+  const double ex = dx - along * ct, ey = dy - along * st;
+  return ex * ex + ey * ey;
+}
+
 // Candidates from the maxima of the smoothed image: pixels at least `thr` that are a maximum of
 // their 3 x 3 neighbourhood (a grey dilation tested only where the threshold is passed), at least
 // `margin` from the frame edge (the first and last rows and columns take the bounds-checked
@@ -479,8 +487,7 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
       for (size_t k = 0; k < n_spot && !covered; ++k) {
         const double dx = candidates[k].second - oc.col, dy = candidates[k].first - oc.row;
         if (std::fabs(dy) > h + radius || std::fabs(dx) > h + radius) continue;
-        const double along = std::clamp(dx * ct + dy * st, -h, h);
-        covered = std::hypot(dx - along * ct, dy - along * st) < radius;
+        covered = SegmentDistance2(dx, dy, ct, st, h) < radius * radius;
       }
       if (covered) continue;
       candidates.emplace_back(oc.row, oc.col);
@@ -940,11 +947,9 @@ std::vector<Detection> DetectGrains(const cv::Mat& frame, const cv::Mat& backgro
   kept.reserve(out.size());
   const double near = std::max(0.5 * radius, 1.5 * o.spot_sigma_px);
   auto on_image = [&](const Detection& seg, const Detection& p) {
-    const double th = seg.streak_angle * M_PI / 180, h = 0.5 * seg.streak_length;
-    const double dx = p.x - seg.x, dy = p.y - seg.y;
-    const double along = std::clamp(dx * std::cos(th) + dy * std::sin(th), -h, h);
-    const double ex = dx - along * std::cos(th), ey = dy - along * std::sin(th);
-    return ex * ex + ey * ey < near * near;
+    const double th = seg.streak_angle * M_PI / 180;
+    return SegmentDistance2(p.x - seg.x, p.y - seg.y, std::cos(th), std::sin(th),
+                            0.5 * seg.streak_length) < near * near;
   };
   for (size_t i = 0; i < out.size(); ++i) {
     const Detection& d = out[i];

@@ -108,6 +108,17 @@ std::vector<long> FollowedRows(const core::Table& tracks, const core::Table& tru
   return followed;
 }
 
+// Row of each (particle, frame) in the tracks table: samples rows align with track rows by it.
+std::map<std::pair<long, long>, size_t> TrackRowIndex(const core::Table& tracks) {
+  const auto& pid = tracks.Get("particle").values;
+  const auto& pf = tracks.Get("frame").values;
+  std::map<std::pair<long, long>, size_t> row;
+  for (size_t k = 0; k < pid.size(); ++k) {
+    row[{static_cast<long>(pid[k]), static_cast<long>(pf[k])}] = k;
+  }
+  return row;
+}
+
 }  // namespace
 
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
@@ -122,7 +133,6 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tvz = truth.Get("vz").values;
   const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
-  const auto& pf = tracks.Get("frame").values;
   const PointMatches pm = MatchPoints(tracks, samples, truth, match_px, min_length);
   const std::vector<long>& match = pm.match;
   const std::vector<std::vector<long>>& matches = pm.matches;
@@ -177,10 +187,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
     if (tsnr && (*tsnr)[i] >= TrackScore::kCeilingSnr) ++s.truth_above_ceiling;
   }
   // Velocity errors: samples rows align with track rows by (particle, frame).
-  std::map<std::pair<long, long>, size_t> track_row;
-  for (size_t k = 0; k < pid.size(); ++k) {
-    track_row[{static_cast<long>(pid[k]), static_cast<long>(pf[k])}] = k;
-  }
+  const std::map<std::pair<long, long>, size_t> track_row = TrackRowIndex(tracks);
   const auto& sid = samples.Get("particle").values;
   const auto& sf = samples.Get("frame").values;
   const auto& svz = samples.Get("vz").values;
@@ -264,12 +271,7 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
   // The truth row each sampled track point follows.
   const PointMatches pm = MatchPoints(tracks, samples, truth, o.match_px, o.min_length);
   const std::vector<long> followed = FollowedRows(tracks, truth, pm);
-  std::map<std::pair<long, long>, size_t> track_row;
-  const auto& pid = tracks.Get("particle").values;
-  const auto& pf = tracks.Get("frame").values;
-  for (size_t k = 0; k < pid.size(); ++k) {
-    track_row[{static_cast<long>(pid[k]), static_cast<long>(pf[k])}] = k;
-  }
+  const std::map<std::pair<long, long>, size_t> track_row = TrackRowIndex(tracks);
   std::vector<char> sampled(truth.num_rows(), 0);
   const auto& sid = samples.Get("particle").values;
   const auto& sf = samples.Get("frame").values;

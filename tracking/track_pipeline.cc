@@ -915,7 +915,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
           (n_points >= options.min_track_length ||
            (options.min_streak_track_length > 0 && n_points >= options.min_streak_track_length &&
             StreaksConfirmMotion(t, fit, lo.exposure_frames, options)));
-      if (static_cast<int>(t.points.size()) >= options.min_track_length) ++summary.tracks_kept;
+      if (n_points >= options.min_track_length) ++summary.tracks_kept;
       // The grain's brightness, a covariate of the selection (tracking/selection.h): the median
       // of its detections' integrated intensities, in counts.
       double flux = 0;
@@ -925,7 +925,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
         std::nth_element(m.begin(), m.begin() + m.size() / 2, m.end());
         flux = m[m.size() / 2] * full_scale;
       }
-      const bool short_fit = static_cast<int>(t.points.size()) < velocity.short_track_points;
+      const bool short_fit = n_points < velocity.short_track_points;
       // The residual threshold, grown with the track's median streak length.
       double max_residual = options.max_residual_px;
       if (options.max_residual_rel > 0 && gives_samples) {
