@@ -1,5 +1,5 @@
 add_library(splash_compare STATIC
-  block_length.cc campaign.cc comparison.cc coverage_study.cc dem_cases.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
+  block_length.cc campaign.cc comparison.cc comparison_report.cc coverage_study.cc dem_cases.cc gamma_estimator.cc gamma_options.cc gamma_report.cc
   profiles.cc ratio_bootstrap.cc selection_weights.cc synthetic_samples.cc)
 target_link_libraries(splash_compare PUBLIC splash_core PRIVATE splash_sim GSL::gsl Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
   nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "compare/comparison_report.h"
 #include "compare/gamma_estimator.h"
 #include "compare/synthetic_samples.h"
 #include "compare/test_util.h"
@@ -207,6 +208,24 @@ TEST(ComparisonTest, DimensionlessExperimentFileIsMixedUnits) {
   ASSERT_FALSE(c);
   EXPECT_THAT(c.error().message, HasSubstr("mixed units"));
   EXPECT_THAT(c.error().message, HasSubstr("r1"));
+}
+
+TEST(ComparisonReport, Base64MatchesRfc4648Vectors) {
+  EXPECT_EQ(Base64(""), "");
+  EXPECT_EQ(Base64("f"), "Zg==");
+  EXPECT_EQ(Base64("fo"), "Zm8=");
+  EXPECT_EQ(Base64("foo"), "Zm9v");
+  EXPECT_EQ(Base64("foob"), "Zm9vYg==");
+  EXPECT_EQ(Base64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(Base64(std::string("\xff\x00\x80", 3)), "/wCA");
+}
+
+TEST(ComparisonReport, MarkdownTableBecomesHtml) {
+  const std::string md = "| a | b<c |\n|---|---|\n| **x** | 1 & 2 |\n\nA note.\n";
+  EXPECT_EQ(MarkdownTableToHtml(md),
+            "<table>\n<tr><th> a </th><th> b&lt;c </th></tr>\n<tr><td> x </td><td> 1 &amp; 2 "
+            "</td></tr>\n</table>\n<p>A note.</p>\n<table>\n</table>\n");
 }
 
 }  // namespace

@@ -187,6 +187,199 @@ Interval Bca(const BootstrapDraws& draws, std::span<const ClusterTotal> clusters
 
 }  // namespace
 
+namespace {
+
+// The refusals before any estimate: an empty window, fewer than 2 tracks.
+core::Status CheckWindow(const GammaOptions& options, const GammaResult& res) {
+  if (res.n_samples == 0) {
+    return Fail(ErrorCode::kData,
+                "no samples in the window {} < z/d < {} ({} rows read, {} rejected as NaN)",
+                options.z_lo, options.z_hi, res.n_rows, res.n_rejected_nan);
+  }
+  if (res.n_tracks < 2) {
+    return Fail(ErrorCode::kData,
+                "{} track(s) in the window {} < z/d < {} ({} samples): need at least 2",
+                res.n_tracks, options.z_lo, options.z_hi, res.n_samples);
+  }
+  return {};
+}
+
+// The ratio R = sum w v_z^3 / sum w v_z^2 and gamma = -(g~/2) R with its scales and moments.
+core::Status PointEstimate(const Window& w, const core::Calibration& cal,
+                           const GammaOptions& options, GammaResult* res) {
+  double sx = 0, sy = 0;
+  for (const ClusterTotal& c : w.samples) {
+    sx += c.x;
+    sy += c.y;
+  }
+  if (!(sx > 0)) {
+    return Fail(ErrorCode::kData,
+                "zero (or negative) denominator sum w v_z^2 = {} over {} samples in the window", sx,
+                res->n_samples);
+  }
+  const double c = -cal.g_reduced() / 2;
+  const double r_hat = sy / sx;
+  res->g_reduced = cal.g_reduced();
+  res->gamma = c * r_hat;
+  res->gamma_scale = cal.g_reduced() * cal.velocity_scale();
+  res->gamma_dimensionless = res->gamma / res->gamma_scale;
+  res->sum_w_vz2 = sx;
+  res->sum_w_vz3 = sy;
+  res->sum_w = w.sum_w;
+  res->mean_vz2 = sx / w.sum_w;
+  res->mean_vz3 = sy / w.sum_w;
+  res->noise_corrected = options.noise_correction;
+  if (w.n_sigma > 0) res->sigma_vz_rms = std::sqrt(w.sum_sigma2 / w.n_sigma);
+  return {};
+}
+
+// The window's samples grouped into the clusters each interval resamples.
+struct Clusters {
+  std::vector<ClusterTotal> frames_nonempty;  // per frame with a sample
+  std::vector<ClusterTotal> tracks;           // per track
+  std::vector<ClusterTotal> blocks_all;       // per time block of block_length frames, empty too
+  std::vector<ClusterTotal> blocks;           // the non-empty time blocks
+};
+
+// Per-frame totals, the Politis-White block length of u_t = Y_t - R X_t (at least the longest
+// track, unless options.block_length is given) and the time blocks, each track in the block of
+// its first frame. Sets n_frames, longest_track, block_length(_pw) and n_blocks.
+Clusters BuildClusters(const Window& w, double r_hat, const GammaOptions& options,
+                       GammaResult* res) {
+  int64_t fmin = INT64_MAX, fmax = INT64_MIN;
+  for (int64_t f : w.frame) {
+    fmin = std::min(fmin, f);
+    fmax = std::max(fmax, f);
+  }
+  res->n_frames = static_cast<size_t>(fmax - fmin + 1);
+  std::vector<ClusterTotal> per_frame(res->n_frames);
+  for (size_t i = 0; i < w.samples.size(); ++i) {
+    ClusterTotal& pf = per_frame[w.frame[i] - fmin];
+    pf.x += w.samples[i].x;
+    pf.y += w.samples[i].y;
+  }
+  std::vector<double> u(res->n_frames);
+  for (size_t t = 0; t < res->n_frames; ++t) u[t] = per_frame[t].y - r_hat * per_frame[t].x;
+  Clusters cl;
+  for (const ClusterTotal& pf : per_frame) {
+    if (pf.x != 0 || pf.y != 0) cl.frames_nonempty.push_back(pf);
+  }
+  cl.tracks.reserve(w.tracks.size());
+  for (const Track& tr : w.tracks) {
+    cl.tracks.push_back(tr.total);
+    res->longest_track =
+        std::max(res->longest_track, static_cast<int>(tr.last_frame - tr.first_frame + 1));
+  }
+  res->block_length_pw = PolitisWhiteBlockLength(u).circular;
+  res->block_length =
+      options.block_length > 0
+          ? options.block_length
+          : std::max(static_cast<int>(std::ceil(res->block_length_pw)), res->longest_track);
+  cl.blocks_all.resize((res->n_frames + res->block_length - 1) / res->block_length);
+  for (const Track& tr : w.tracks) {
+    ClusterTotal& b = cl.blocks_all[(tr.first_frame - fmin) / res->block_length];
+    b.x += tr.total.x;
+    b.y += tr.total.y;
+  }
+  for (const ClusterTotal& b : cl.blocks_all) {
+    if (b.x != 0 || b.y != 0) cl.blocks.push_back(b);
+  }
+  res->n_blocks = cl.blocks.size();
+  return cl;
+}
+
+// Adjacent blocks in time (empty ones included, as zeros) share slow forcing; the resampling
+// treats them as independent. From the autocovariances of the influence totals
+// e_b = Y_b - R X_b up to options.block_se_lags: block_lag1 and the factor that inflates the
+// time-block SE (never below 1).
+void BlockSeInflation(const std::vector<ClusterTotal>& blocks_all, double r_hat,
+                      const GammaOptions& options, GammaResult* res) {
+  const int lags = options.block_se_lags;
+  std::vector<double> e(blocks_all.size());
+  for (size_t b = 0; b < blocks_all.size(); ++b) e[b] = blocks_all[b].y - r_hat * blocks_all[b].x;
+  double s0 = 0, sk = 0, s1 = 0;
+  for (size_t b = 0; b < e.size(); ++b) {
+    s0 += e[b] * e[b];
+    for (int k = 1; k <= lags; ++k) {
+      if (b + k < e.size()) sk += e[b] * e[b + k];
+    }
+    if (b + 1 < e.size()) s1 += e[b] * e[b + 1];
+  }
+  res->block_lag1 = s0 > 0 ? s1 / s0 : NAN;
+  if (lags > 0 && s0 > 0) {
+    res->block_se_factor = std::sqrt(std::max(1.0, 1 + 2 * sk / s0));
+  }
+}
+
+// Delta-method standard errors of gamma per clustering, the two-way SE and the iid normal
+// interval.
+void StandardErrors(const Window& w, const Clusters& cl, double ac, const GammaOptions& options,
+                    GammaResult* res) {
+  res->se_iid = ac * DeltaSe(w.samples);
+  res->se_trajectory = ac * DeltaSe(cl.tracks);
+  res->se_frame = ac * DeltaSe(cl.frames_nonempty);
+  res->se_time_block = ac * DeltaSe(cl.blocks);
+  res->se_time_block *= res->block_se_factor;
+  const double v2 = res->se_trajectory * res->se_trajectory + res->se_frame * res->se_frame -
+                    res->se_iid * res->se_iid;
+  res->se_two_way = v2 > 0 ? std::sqrt(v2) : std::max(res->se_trajectory, res->se_frame);
+  const double alpha = 1 - options.confidence;
+  const double zq = gsl_cdf_ugaussian_Pinv(1 - alpha / 2);
+  if (std::isfinite(res->se_iid)) {
+    res->iid_normal = {res->gamma - zq * res->se_iid, res->gamma + zq * res->se_iid, true};
+  }
+}
+
+// Bootstrap intervals, one random stream per method: trajectory (always) and time block (with
+// more than 3 blocks; otherwise a warning).
+void BootstrapIntervals(const Clusters& cl, double r_hat, double c, const GammaOptions& options,
+                        GammaResult* res) {
+  const double ac = std::fabs(c);
+  const double alpha = 1 - options.confidence;
+  const uint64_t seed_tb = MixSeed(options.seed, kStreamTimeBlock, 0);
+  const uint64_t seed_tr = MixSeed(options.seed, kStreamTrajectory, 0);
+  res->seeds["master"] = options.seed;
+  res->seeds["time_block"] = seed_tb;
+  res->seeds["trajectory"] = seed_tr;
+  {
+    BootstrapDraws d =
+        ResampleRatio(cl.tracks, options.resamples, seed_tr, kStreamTrajectory, options.threads);
+    res->trajectory_t = BootstrapT(d, r_hat, res->se_trajectory / ac, c, alpha);
+    res->trajectory_percentile = Percentile(d, c, alpha);
+  }
+  if (res->n_blocks > 3) {
+    BootstrapDraws d =
+        ResampleRatio(cl.blocks, options.resamples, seed_tb, kStreamTimeBlock, options.threads);
+    res->time_block_t = BootstrapT(d, r_hat, res->se_time_block / ac, c, alpha);
+    res->time_block_percentile = Percentile(d, c, alpha);
+    if (options.bca) res->time_block_bca = Bca(d, cl.blocks, r_hat, c, alpha, &res->warnings);
+  } else {
+    res->warnings.push_back(fmt::format(
+        "only {} time block(s) of {} frames: no time-block interval is reported (need > 3); "
+        "use the trajectory interval with care",
+        res->n_blocks, res->block_length));
+  }
+}
+
+// Warnings on a thin sample: few blocks, few tracks, rejected rows.
+void SampleSizeWarnings(const GammaOptions& options, GammaResult* res) {
+  if (res->n_blocks < static_cast<size_t>(options.min_blocks_warn)) {
+    res->warnings.push_back(
+        fmt::format("{} time blocks (< {}): intervals are likely too narrow; record longer",
+                    res->n_blocks, options.min_blocks_warn));
+  }
+  if (res->n_tracks < static_cast<size_t>(options.min_tracks_warn)) {
+    res->warnings.push_back(fmt::format("{} tracks (< {}): intervals are likely too narrow",
+                                        res->n_tracks, options.min_tracks_warn));
+  }
+  if (res->n_rejected_nan > 0) {
+    res->warnings.push_back(
+        fmt::format("{} rows with NaN values were rejected", res->n_rejected_nan));
+  }
+}
+
+}  // namespace
+
 core::Result<GammaResult> EstimateGamma(const core::SamplesFile& samples,
                                         const GammaOptions& options) {
   SPLASH_RETURN_IF_ERROR(options.Validate());
@@ -199,156 +392,15 @@ core::Result<GammaResult> EstimateGamma(const core::SamplesFile& samples,
   const Window& w = *win;
   res.n_samples = w.samples.size();
   res.n_tracks = w.tracks.size();
-  if (res.n_samples == 0) {
-    return Fail(ErrorCode::kData,
-                "no samples in the window {} < z/d < {} ({} rows read, {} rejected as NaN)",
-                options.z_lo, options.z_hi, res.n_rows, res.n_rejected_nan);
-  }
-  if (res.n_tracks < 2) {
-    return Fail(ErrorCode::kData,
-                "{} track(s) in the window {} < z/d < {} ({} samples): need at least 2",
-                res.n_tracks, options.z_lo, options.z_hi, res.n_samples);
-  }
-  double sx = 0, sy = 0;
-  for (const ClusterTotal& c : w.samples) {
-    sx += c.x;
-    sy += c.y;
-  }
-  if (!(sx > 0)) {
-    return Fail(ErrorCode::kData,
-                "zero (or negative) denominator sum w v_z^2 = {} over {} samples in the window", sx,
-                res.n_samples);
-  }
-  const core::Calibration& cal = samples.calibration;
-  const double c = -cal.g_reduced() / 2;
-  const double r_hat = sy / sx;
-  res.g_reduced = cal.g_reduced();
-  res.gamma = c * r_hat;
-  res.gamma_scale = cal.g_reduced() * cal.velocity_scale();
-  res.gamma_dimensionless = res.gamma / res.gamma_scale;
-  res.sum_w_vz2 = sx;
-  res.sum_w_vz3 = sy;
-  res.sum_w = w.sum_w;
-  res.mean_vz2 = sx / w.sum_w;
-  res.mean_vz3 = sy / w.sum_w;
-  res.noise_corrected = options.noise_correction;
-  if (w.n_sigma > 0) res.sigma_vz_rms = std::sqrt(w.sum_sigma2 / w.n_sigma);
-
-  // Per-frame totals and the Politis-White block length of u_t = Y_t - R X_t.
-  int64_t fmin = INT64_MAX, fmax = INT64_MIN;
-  for (int64_t f : w.frame) {
-    fmin = std::min(fmin, f);
-    fmax = std::max(fmax, f);
-  }
-  res.n_frames = static_cast<size_t>(fmax - fmin + 1);
-  std::vector<ClusterTotal> per_frame(res.n_frames);
-  for (size_t i = 0; i < w.samples.size(); ++i) {
-    ClusterTotal& pf = per_frame[w.frame[i] - fmin];
-    pf.x += w.samples[i].x;
-    pf.y += w.samples[i].y;
-  }
-  std::vector<double> u(res.n_frames);
-  for (size_t t = 0; t < res.n_frames; ++t) u[t] = per_frame[t].y - r_hat * per_frame[t].x;
-  std::vector<ClusterTotal> frames_nonempty;
-  for (const ClusterTotal& pf : per_frame) {
-    if (pf.x != 0 || pf.y != 0) frames_nonempty.push_back(pf);
-  }
-  std::vector<ClusterTotal> tracks;
-  tracks.reserve(w.tracks.size());
-  for (const Track& tr : w.tracks) {
-    tracks.push_back(tr.total);
-    res.longest_track =
-        std::max(res.longest_track, static_cast<int>(tr.last_frame - tr.first_frame + 1));
-  }
-  res.block_length_pw = PolitisWhiteBlockLength(u).circular;
-  res.block_length =
-      options.block_length > 0
-          ? options.block_length
-          : std::max(static_cast<int>(std::ceil(res.block_length_pw)), res.longest_track);
-  std::vector<ClusterTotal> blocks_all((res.n_frames + res.block_length - 1) / res.block_length);
-  for (const Track& tr : w.tracks) {
-    ClusterTotal& b = blocks_all[(tr.first_frame - fmin) / res.block_length];
-    b.x += tr.total.x;
-    b.y += tr.total.y;
-  }
-  std::vector<ClusterTotal> blocks;
-  for (const ClusterTotal& b : blocks_all) {
-    if (b.x != 0 || b.y != 0) blocks.push_back(b);
-  }
-  res.n_blocks = blocks.size();
-
-  // Delta-method standard errors (of gamma).
-  const double ac = std::fabs(c);
-  res.se_iid = ac * DeltaSe(w.samples);
-  res.se_trajectory = ac * DeltaSe(tracks);
-  res.se_frame = ac * DeltaSe(frames_nonempty);
-  res.se_time_block = ac * DeltaSe(blocks);
-  {
-    // Adjacent blocks in time (empty ones included, as zeros) share slow forcing; the
-    // resampling treats them as independent. r1 of the influence totals e_b = Y_b - R X_b.
-    const int lags = options.block_se_lags;
-    std::vector<double> e(blocks_all.size());
-    for (size_t b = 0; b < blocks_all.size(); ++b) e[b] = blocks_all[b].y - r_hat * blocks_all[b].x;
-    double s0 = 0, sk = 0, s1 = 0;
-    for (size_t b = 0; b < e.size(); ++b) {
-      s0 += e[b] * e[b];
-      for (int k = 1; k <= lags; ++k) {
-        if (b + k < e.size()) sk += e[b] * e[b + k];
-      }
-      if (b + 1 < e.size()) s1 += e[b] * e[b + 1];
-    }
-    res.block_lag1 = s0 > 0 ? s1 / s0 : NAN;
-    if (lags > 0 && s0 > 0) {
-      res.block_se_factor = std::sqrt(std::max(1.0, 1 + 2 * sk / s0));
-    }
-    res.se_time_block *= res.block_se_factor;
-  }
-  const double v2 =
-      res.se_trajectory * res.se_trajectory + res.se_frame * res.se_frame - res.se_iid * res.se_iid;
-  res.se_two_way = v2 > 0 ? std::sqrt(v2) : std::max(res.se_trajectory, res.se_frame);
-  const double alpha = 1 - options.confidence;
-  const double zq = gsl_cdf_ugaussian_Pinv(1 - alpha / 2);
-  if (std::isfinite(res.se_iid)) {
-    res.iid_normal = {res.gamma - zq * res.se_iid, res.gamma + zq * res.se_iid, true};
-  }
-
-  // Bootstrap: one random stream per method.
-  const uint64_t seed_tb = MixSeed(options.seed, kStreamTimeBlock, 0);
-  const uint64_t seed_tr = MixSeed(options.seed, kStreamTrajectory, 0);
-  res.seeds["master"] = options.seed;
-  res.seeds["time_block"] = seed_tb;
-  res.seeds["trajectory"] = seed_tr;
-  {
-    BootstrapDraws d =
-        ResampleRatio(tracks, options.resamples, seed_tr, kStreamTrajectory, options.threads);
-    res.trajectory_t = BootstrapT(d, r_hat, res.se_trajectory / ac, c, alpha);
-    res.trajectory_percentile = Percentile(d, c, alpha);
-  }
-  if (res.n_blocks > 3) {
-    BootstrapDraws d =
-        ResampleRatio(blocks, options.resamples, seed_tb, kStreamTimeBlock, options.threads);
-    res.time_block_t = BootstrapT(d, r_hat, res.se_time_block / ac, c, alpha);
-    res.time_block_percentile = Percentile(d, c, alpha);
-    if (options.bca) res.time_block_bca = Bca(d, blocks, r_hat, c, alpha, &res.warnings);
-  } else {
-    res.warnings.push_back(fmt::format(
-        "only {} time block(s) of {} frames: no time-block interval is reported (need > 3); "
-        "use the trajectory interval with care",
-        res.n_blocks, res.block_length));
-  }
-  if (res.n_blocks < static_cast<size_t>(options.min_blocks_warn)) {
-    res.warnings.push_back(
-        fmt::format("{} time blocks (< {}): intervals are likely too narrow; record longer",
-                    res.n_blocks, options.min_blocks_warn));
-  }
-  if (res.n_tracks < static_cast<size_t>(options.min_tracks_warn)) {
-    res.warnings.push_back(fmt::format("{} tracks (< {}): intervals are likely too narrow",
-                                       res.n_tracks, options.min_tracks_warn));
-  }
-  if (res.n_rejected_nan > 0) {
-    res.warnings.push_back(
-        fmt::format("{} rows with NaN values were rejected", res.n_rejected_nan));
-  }
+  SPLASH_RETURN_IF_ERROR(CheckWindow(options, res));
+  SPLASH_RETURN_IF_ERROR(PointEstimate(w, samples.calibration, options, &res));
+  const double c = -samples.calibration.g_reduced() / 2;
+  const double r_hat = res.sum_w_vz3 / res.sum_w_vz2;
+  const Clusters cl = BuildClusters(w, r_hat, options, &res);
+  BlockSeInflation(cl.blocks_all, r_hat, options, &res);
+  StandardErrors(w, cl, std::fabs(c), options, &res);
+  BootstrapIntervals(cl, r_hat, c, options, &res);
+  SampleSizeWarnings(options, &res);
   return res;
 }
 

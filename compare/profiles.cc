@@ -68,9 +68,18 @@ core::Status ProfileOptions::Validate() const {
   return core::Ok();
 }
 
-core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
-                                          const ProfileOptions& o) {
-  SPLASH_RETURN_IF_ERROR(o.Validate());
+namespace {
+
+// The samples' weighted sums per (time block, height bin), sums[block * n_bins + bin].
+struct Binned {
+  int n_bins = 0;
+  size_t n_frames = 0, n_blocks = 0;
+  std::vector<Sums> sums;
+};
+
+// Rows with a non-finite z, vx, vz, weight or frame, or outside [z_min, z_max) d, are left out;
+// time blocks are o.block_length frames from the first frame.
+core::Result<Binned> BinSamples(const core::SamplesFile& samples, const ProfileOptions& o) {
   const core::Table& t = samples.table;
   const core::Column* mass = t.Find("mass");
   if (o.weighting == Weighting::kMass && mass == nullptr) {
@@ -81,7 +90,8 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
   const auto& vx = t.Get("vx").values;
   const auto& vz = t.Get("vz").values;
   const double d = samples.calibration.d;
-  const int n_bins = static_cast<int>(std::ceil((o.z_max - o.z_min) / o.bin_width - 1e-9));
+  Binned b;
+  b.n_bins = static_cast<int>(std::ceil((o.z_max - o.z_min) / o.bin_width - 1e-9));
   double fmin = INFINITY, fmax = -INFINITY;
   for (size_t i = 0; i < t.num_rows(); ++i) {
     if (std::isfinite(frame[i])) {
@@ -91,9 +101,9 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
   }
   if (!std::isfinite(fmin)) return core::Fail(core::ErrorCode::kData, "no samples for profiles");
   const int L = std::max(1, o.block_length);
-  const size_t n_frames = static_cast<size_t>(fmax - fmin + 1);
-  const size_t n_blocks = (n_frames + L - 1) / L;
-  std::vector<Sums> sums(n_blocks * n_bins);
+  b.n_frames = static_cast<size_t>(fmax - fmin + 1);
+  b.n_blocks = (b.n_frames + L - 1) / L;
+  b.sums.resize(b.n_blocks * b.n_bins);
   for (size_t i = 0; i < t.num_rows(); ++i) {
     const double w = o.weighting == Weighting::kMass ? mass->values[i] : 1.0;
     if (!std::isfinite(z[i]) || !std::isfinite(vx[i]) || !std::isfinite(vz[i]) ||
@@ -102,9 +112,9 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
     }
     const double zd = z[i] / d;
     if (zd < o.z_min || zd >= o.z_max) continue;
-    const int bin = std::min(n_bins - 1, static_cast<int>((zd - o.z_min) / o.bin_width));
+    const int bin = std::min(b.n_bins - 1, static_cast<int>((zd - o.z_min) / o.bin_width));
     const size_t block = static_cast<size_t>(frame[i] - fmin) / L;
-    Sums& s = sums[block * n_bins + bin];
+    Sums& s = b.sums[block * b.n_bins + bin];
     s.n += 1;
     s.w += w;
     s.wvx += w * vx[i];
@@ -113,12 +123,13 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
     s.wvz2 += w * vz[i] * vz[i];
     s.wvz3 += w * vz[i] * vz[i] * vz[i];
   }
-  const double g_red = samples.calibration.g_reduced();
-  std::vector<Sums> total(n_bins);
-  for (size_t b = 0; b < n_blocks; ++b) {
-    for (int k = 0; k < n_bins; ++k) total[k].Add(sums[b * n_bins + k]);
-  }
-  // draws[(r * n_bins + k) * kQuantities + q]
+  return b;
+}
+
+// Block-bootstrap draws of every quantity in every bin, draws[(r * n_bins + k) * kQuantities + q];
+// one random stream per chunk of 64 resamples, so the draws do not depend on the thread count.
+std::vector<double> BootstrapProfiles(const Binned& b, const ProfileOptions& o, double g_red) {
+  const int n_bins = b.n_bins;
   std::vector<double> draws(static_cast<size_t>(o.resamples) * n_bins * kQuantities, NAN);
   const int nthreads = o.threads > 0 ? o.threads : omp_get_max_threads();
   constexpr int kChunk = 64;
@@ -132,18 +143,30 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
       gsl_rng_set(rng, MixSeed(o.seed, 3, static_cast<uint64_t>(chunk)));
       for (int r = chunk * kChunk; r < std::min(o.resamples, (chunk + 1) * kChunk); ++r) {
         std::fill(acc.begin(), acc.end(), Sums{});
-        for (size_t j = 0; j < n_blocks; ++j) {
-          const size_t b = gsl_rng_uniform_int(rng, n_blocks);
-          for (int k = 0; k < n_bins; ++k) acc[k].Add(sums[b * n_bins + k]);
+        for (size_t j = 0; j < b.n_blocks; ++j) {
+          const size_t blk = gsl_rng_uniform_int(rng, b.n_blocks);
+          for (int k = 0; k < n_bins; ++k) acc[k].Add(b.sums[blk * n_bins + k]);
         }
         for (int k = 0; k < n_bins; ++k) {
-          auto q = Stats(acc[k], static_cast<double>(n_frames), o.bin_width, g_red);
+          auto q = Stats(acc[k], static_cast<double>(b.n_frames), o.bin_width, g_red);
           std::copy(q.begin(), q.end(),
                     draws.begin() + (static_cast<size_t>(r) * n_bins + k) * kQuantities);
         }
       }
     }
     gsl_rng_free(rng);
+  }
+  return draws;
+}
+
+// The output table: bin edges, sample counts, and each quantity with its percentile interval
+// (NaN in an empty bin or with fewer than 2 finite draws).
+core::Table ProfileTable(const core::SamplesFile& samples, const ProfileOptions& o, const Binned& b,
+                         const std::vector<double>& draws, double g_red) {
+  const int n_bins = b.n_bins;
+  std::vector<Sums> total(n_bins);
+  for (size_t blk = 0; blk < b.n_blocks; ++blk) {
+    for (int k = 0; k < n_bins; ++k) total[k].Add(b.sums[blk * n_bins + k]);
   }
   core::Table out;
   auto& zlo = out.AddColumn("z_lo", "d").values;
@@ -171,7 +194,7 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
     zhi.push_back(o.z_min + (k + 1) * o.bin_width);
     zmid.push_back(o.z_min + (k + 0.5) * o.bin_width);
     nsamp.push_back(total[k].n);
-    auto q_hat = Stats(total[k], static_cast<double>(n_frames), o.bin_width, g_red);
+    auto q_hat = Stats(total[k], static_cast<double>(b.n_frames), o.bin_width, g_red);
     for (int q = 0; q < kQuantities; ++q) {
       v.clear();
       for (int r = 0; r < o.resamples; ++r) {
@@ -190,6 +213,18 @@ core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
     }
   }
   return out;
+}
+
+}  // namespace
+
+core::Result<core::Table> ComputeProfiles(const core::SamplesFile& samples,
+                                          const ProfileOptions& o) {
+  SPLASH_RETURN_IF_ERROR(o.Validate());
+  auto binned = BinSamples(samples, o);
+  if (!binned) return tl::unexpected(binned.error());
+  const double g_red = samples.calibration.g_reduced();
+  const std::vector<double> draws = BootstrapProfiles(*binned, o, g_red);
+  return ProfileTable(samples, o, *binned, draws, g_red);
 }
 
 }  // namespace splash::compare
