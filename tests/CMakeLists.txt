@@ -16,3 +16,9 @@ add_test(NAME bad_input COMMAND ${CMAKE_SOURCE_DIR}/tests/bad_input/run.sh ${SPL
 set_tests_properties(bad_input PROPERTIES LABELS "integration;bad_input" ENVIRONMENT ${SPLASH_TEST_ENV})
 add_test(NAME run_lifecycle COMMAND ${CMAKE_SOURCE_DIR}/tests/bad_input/lifecycle.sh ${SPLASH_BIN})
 set_tests_properties(run_lifecycle PROPERTIES LABELS "integration;bad_input" ENVIRONMENT ${SPLASH_TEST_ENV})
+
+# The module dependency rule (ARCHITECTURE.md) from the includes and the CMake link lines, and a
+# self-test that a tree breaking it is caught.
+add_test(NAME dependency_rule COMMAND ${CMAKE_SOURCE_DIR}/tests/dependency_rule_test.py ${CMAKE_SOURCE_DIR})
+add_test(NAME dependency_rule_self_test COMMAND ${CMAKE_SOURCE_DIR}/tests/dependency_rule_test.py --self-test)
+set_tests_properties(dependency_rule dependency_rule_self_test PROPERTIES LABELS unit)
