@@ -1,4 +1,4 @@
-// The coverage study of the gamma intervals (issue 5): synthetic correlated data with exactly
+// The coverage study of the gamma intervals: synthetic correlated data with exactly
 // known gamma (compare/synthetic_samples.h) in several scenarios and sizes, many replications,
 // and the fraction of nominal 95 % intervals that contain the truth, per method.
 // Deterministic for a seed and independent of the thread count. Thread-safe.

@@ -6,7 +6,7 @@
 // Units: the DEM's code units (U = sqrt((s-1) g d), d, rho_p; gamma in U^3/d); the dimensionless
 // gamma / (g~ U) of the estimator sits beside it. Health flags: `steady` (no trend, stress
 // closure), `sustained`, `closure_ok` (T1, T2 and T3 within 2 %, E1 and E2 within 5 % of their
-// peaks beyond 3 block standard errors (model.md 6.8): model.md 6.8 and issue 7). A case that is
+// peaks beyond 3 block standard errors (model.md 6.8)). A case that is
 // not finished is an error naming the folder; a case whose gamma cannot be estimated keeps its row
 // with NaN intervals and the reason in `note`.
 #pragma once

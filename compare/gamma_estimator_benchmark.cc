@@ -1,4 +1,4 @@
-// Benchmark: EstimateGamma with B = 9999 on 100 000 samples in 10 000 tracks (issue 5 target:
+// Benchmark: EstimateGamma with B = 9999 on 100 000 samples in 10 000 tracks (the target:
 // well under a second on 2 cores). Run: build-bench/bench/splash_benchmarks
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Validation (ctest label `validation`, issue 23 part 4): the selection correction on synthetic
+// Validation (ctest label `validation`): the selection correction on synthetic
 // recordings with exact truth. For each preset and seed: synth -> splash track --selection 10 ->
 // the unweighted and the selection-weighted gamma(13d +- 5d) against the truth's, and whether
 // the truth lies in the weighted 95 % interval. Prints the figures of

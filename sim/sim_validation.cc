@@ -1,5 +1,5 @@
-// Validation (ctest label `validation`, ~1 min): the closures of model.md 6.7-6.8 with the full
-// tolerances of issue 7 on a bedload run long enough for them: T1 and T2 within 2 % of the peak
+// Validation (ctest label `validation`): the closures of model.md 6.7-6.8 with the full
+// tolerances on a bedload run long enough for them: T1 and T2 within 2 % of the peak
 // stress, E1, E2 (the paper's pairing) and E2[c] (the fluctuation pairing) within 5 % of the peak
 // flux beyond 3 block standard errors. Prints every figure. Saltation needs hours of averaging
 // for the same tolerances (rare high hops dominate T1 and E1 on small boxes: 11.7 % and 10.9 %

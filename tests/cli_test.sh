@@ -250,7 +250,7 @@ expect_rc 2 "dem threshold --refit without a ladder" "$SPLASH" -q dem threshold 
 expect_text "$tmp/err" "threshold_rungs.csv" "dem threshold --refit names the missing table"
 expect_rc 2 "dem threshold: ladder must descend" "$SPLASH" -q dem threshold --config "$src/data_samples/dem/quick_bedload.toml" --output-dir "$tmp/thr2" --ratios 1,2,3
 expect_text "$tmp/err" "descend" "dem threshold names the bad ladder"
-# synth --from-dem (issue 8, closed loop): a hand-made dimensionless DEM-like samples table
+# synth --from-dem (the closed loop): a hand-made dimensionless DEM-like samples table
 # (ballistic hops in the 6-20 d band, s = 2000, periodic box 200 d) is rendered every 2nd DEM frame,
 # tracked and fed to gamma; the quick bedload run (no grains 6-20 d), an SI file and a bad stride
 # are refused.
@@ -291,7 +291,7 @@ expect_text "$tmp/err" "unit_system" "synth --from-dem names the unit system"
 expect_rc 2 "synth --from-dem: frame stride 0" "$SPLASH" -q synth --from-dem "$tmp/dem_like.csv" --frame-stride 0 "${fromdem[@]}" -o "$tmp/fromdem_bad"
 expect_text "$tmp/err" "frame_stride" "synth --from-dem names the bad stride"
 [ ! -e "$tmp/fromdem_bad" ] && [ ! -e "$tmp/fromdem_si" ] || { echo "FAIL: refused synth --from-dem left output"; fail=1; }
-# Closed loop (issue 8), small scale: a short saltation DEM run rendered as the camera sees it,
+# Closed loop, small scale: a short saltation DEM run rendered as the camera sees it,
 # tracked, and gamma(13d +- 5d) from the tracked grains compared with the DEM's own: the tracked
 # dimensionless gamma must lie inside the DEM's 95 % interval (time-block, or trajectory when the
 # short run has 3 or fewer time blocks).
