@@ -34,6 +34,7 @@ endif()
 
 include(cmake/Dependencies.cmake)
 include(cmake/GitRevision.cmake)
+include(cmake/ModuleDeps.cmake)
 
 if(SPLASH_BUILD_TESTS)
   enable_testing()
@@ -78,6 +79,7 @@ function(splash_add_validation_test module name source)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(synth)
 add_subdirectory(tracking)
 add_subdirectory(sim)
 add_subdirectory(compare)

@@ -3,7 +3,7 @@
 completeness >= 95 % of in-sheet grain-frames), and how many `splash track` found, per ideal SNR.
 
 The ideal SNR of a grain-frame is the truth's `snr` column (Renderer::IdealSnr in
-tracking/renderer.h: a matched filter that knows the grain's position, shape and streak,
+synth/renderer.h: a matched filter that knows the grain's position, shape and streak,
 SNR^2 = sum over pixels of the noise-free image^2 / noise variance). A detector that does not
 know where grains are must set its threshold well above the noise of the ~1e4 independent spot-sized cells of a frame: at SNR 4 a
 Gaussian noise peak crosses it in 3e-5 of the cells (~0.3 false candidates per frame), at SNR 3

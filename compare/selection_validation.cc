@@ -15,10 +15,10 @@
 
 #include "compare/gamma_estimator.h"
 #include "compare/selection_weights.h"
+#include "core/calibration_file.h"
 #include "core/samples.h"
-#include "tracking/calibration_file.h"
-#include "tracking/preset_scenes.h"
-#include "tracking/synth.h"
+#include "synth/preset_scenes.h"
+#include "synth/synth.h"
 #include "tracking/track_pipeline.h"
 
 namespace splash::compare {
@@ -35,15 +35,15 @@ TEST(SelectionValidation, WeightedGammaMeetsTheIssueTargets) {
     int n = 0;
     for (uint64_t seed : {1001, 1002}) {
       if (name == "disc" && seed == 1002) continue;  // one disc seed: 2.3x the cost of the others
-      tracking::SceneOptions o = tracking::testing::PresetScene(name);
+      synth::SceneOptions o = synth::testing::PresetScene(name);
       o.frames = frames;
       o.seed = seed;
       auto dir = std::filesystem::temp_directory_path() /
                  ("splash_sel_" + name + "_" + std::to_string(seed));
       std::filesystem::remove_all(dir);
       core::Provenance p = core::Provenance::Current("validation", "");
-      ASSERT_TRUE(tracking::RunSynth(o, dir / "rec", p));
-      auto cal = tracking::ReadCalibrationFile(dir / "rec" / "calibration.toml");
+      ASSERT_TRUE(synth::RunSynth(o, dir / "rec", p));
+      auto cal = core::ReadCalibrationFile(dir / "rec" / "calibration.toml");
       ASSERT_TRUE(cal);
       tracking::TrackOptions to;
       to.selection.per_frame = 10;

@@ -1,6 +1,6 @@
 configure_file(version.cc.in ${CMAKE_BINARY_DIR}/generated/core/version.cc @ONLY)
 add_library(splash_core STATIC
-  atomic_file.cc config_file.cc toml_file.cc hdf5_file.cc logging.cc memory.cc output_folder.cc plot.cc
+  atomic_file.cc calibration_file.cc config_file.cc toml_file.cc hdf5_file.cc logging.cc memory.cc output_folder.cc plot.cc
   progress.cc provenance.cc
   samples.cc table.cc
   ${CMAKE_BINARY_DIR}/generated/core/version.cc ${SPLASH_GIT_REVISION_CC})

@@ -1,7 +1,7 @@
 // gamma(13d +- 5d), the statistic this project exists for: -(g~/2) sum(v_z^3) / sum(v_z^2) over the
 // grains whose height above the bed lies in the window 8 d < z < 18 d (the paper's eq. 27 at
 // 13 d, Pahtz et al. 2015). One point estimate and one window for every place that computes it:
-// the synthetic truth (tracking/synth.h), a rendered DEM run's samples (tracking/dem_render.h),
+// the synthetic truth (synth/synth.h), a rendered DEM run's samples (synth/dem_render.h),
 // the tracking scores (tracking/track_evaluation.h) and the DEM's own balance
 // (sim/energy_balance.h). The interval estimator with its configurable window is compare/'s
 // (compare/gamma_estimator.h). Header-only, value types.

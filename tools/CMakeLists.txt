@@ -5,7 +5,7 @@ target_link_libraries(splash_tools_lib PUBLIC splash_core CLI11::CLI11)
 # module (python/).
 add_library(splash_cli STATIC cli.cc cmd_compare.cc cmd_dem.cc cmd_gamma.cc cmd_gamma_coverage.cc
   cmd_info.cc cmd_synth.cc cmd_synth_samples.cc cmd_track.cc)
-target_link_libraries(splash_cli PUBLIC splash_tools_lib splash_compare splash_tracking splash_sim
+target_link_libraries(splash_cli PUBLIC splash_tools_lib splash_compare splash_tracking splash_synth splash_sim
   nlohmann_json::nlohmann_json Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} GSL::gsl OpenMP::OpenMP_CXX)
 target_include_directories(splash_cli SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 

@@ -11,9 +11,9 @@
 #include "compare/campaign.h"
 #include "compare/comparison.h"
 #include "core/atomic_file.h"
+#include "core/calibration_file.h"
 #include "core/provenance.h"
 #include "tools/command.h"
-#include "tracking/calibration_file.h"
 #include "tracking/track_pipeline.h"
 
 namespace splash::tools {
@@ -57,7 +57,7 @@ class CompareCommand : public Command {
       compare::ExperimentInput in;
       in.run = r;
       if (!r.frames.empty()) {
-        auto cal = tracking::ReadCalibrationFile(r.calibration);
+        auto cal = core::ReadCalibrationFile(r.calibration);
         if (!cal) return ReportError(cal.error());
         if (in.run.u_star <= 0) in.run.u_star = cal->u_star;
         const fs::path cache = out / "cache" / r.name;

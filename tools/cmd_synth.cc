@@ -1,16 +1,16 @@
 // `splash synth --config scene.toml --output-dir DIR`: a synthetic wind-tunnel PTV recording
-// with exact ground truth (tracking/synth.h). Every SceneOptions field is a config key; the
+// with exact ground truth (synth/synth.h). Every SceneOptions field is a config key; the
 // common ones also have flags. With `--from-dem RUN/samples.h5 --d D --frame-stride K` the grains
-// of a DEM run are rendered instead of the scene's own (tracking/dem_render.h); sand.d_m, sand.g
+// of a DEM run are rendered instead of the scene's own (synth/dem_render.h); sand.d_m, sand.g
 // and sand.rho_p give the physical scale, the camera/optics/noise options apply as usual.
 #include <spdlog/spdlog.h>
 
 #include "core/provenance.h"
 #include "core/samples.h"
+#include "synth/dem_render.h"
+#include "synth/synth.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
-#include "tracking/dem_render.h"
-#include "tracking/synth.h"
 
 namespace splash::tools {
 namespace {
@@ -112,7 +112,7 @@ class SynthCommand : public Command {
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["scene"] = o_.seed;
-    auto s = tracking::RunSynth(o_, output_dir_, prov, !global.quiet, overwrite_);
+    auto s = synth::RunSynth(o_, output_dir_, prov, !global.quiet, overwrite_);
     if (!s) return ReportError(s.error());
     if (s->visible_rows == 0) {
       return ReportError(
@@ -148,7 +148,7 @@ class SynthCommand : public Command {
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     prov.seeds["scene"] = o_.seed;
     auto s =
-        tracking::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet, overwrite_);
+        synth::RunDemSynth(*dem, dem_, output_dir_, prov, from_dem_, !global.quiet, overwrite_);
     if (!s) return ReportError(s.error());
     fmt::print(
         Out(),
@@ -165,10 +165,10 @@ class SynthCommand : public Command {
   std::unique_ptr<OptionBinder> binder_;
   std::string config_;
   std::string output_dir_;
-  tracking::SceneOptions o_;
+  synth::SceneOptions o_;
   std::string from_dem_;
   bool overwrite_ = false;
-  tracking::DemRenderOptions dem_;
+  synth::DemRenderOptions dem_;
 };
 
 }  // namespace

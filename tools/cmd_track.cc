@@ -6,12 +6,12 @@
 #include <optional>
 
 #include "core/atomic_file.h"
+#include "core/calibration_file.h"
 #include "core/hdf5_file.h"
 #include "core/provenance.h"
 #include "core/table.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
-#include "tracking/calibration_file.h"
 #include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
 #include "tracking/trackpy_comparison.h"
@@ -212,9 +212,9 @@ class TrackCommand : public Command {
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
     if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
-    std::optional<tracking::CameraCalibration> cal;
+    std::optional<core::CameraCalibration> cal;
     if (!calib_.empty()) {
-      auto c = tracking::ReadCalibrationFile(calib_);
+      auto c = core::ReadCalibrationFile(calib_);
       if (!c) {
         core::Error e = c.error();
         if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
@@ -401,7 +401,7 @@ class TrackCommand : public Command {
   }
 
   // Scores the written track.h5 against `truth_` (tracking/track_evaluation.h).
-  int Score(const tracking::CameraCalibration& cal) const {
+  int Score(const core::CameraCalibration& cal) const {
     const double d_m = cal.d_m;
     auto truth_file = core::H5File::Open(truth_);
     if (!truth_file) return ReportError(truth_file.error());

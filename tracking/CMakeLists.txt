@@ -1,13 +1,14 @@
-# splash_tracking: the experiment side. So far: synthetic recordings with exact truth
-# (`splash synth`) and the calibration file; detection and linking are issue 4.
+# splash_tracking: the experiment side, frames to tracks to samples (detection, linking, velocity
+# fits, the selection, scores against a truth table). Depends on core/ only (the guard below);
+# its tests render scenes with splash_synth, linked by the test targets alone.
 add_library(splash_tracking STATIC
-  background.cc calibration_file.cc dem_render.cc detector.cc frame_source.cc oriented_filter.cc grain_flight.cc linker.cc renderer.cc
-  saltation_scene.cc scene_options.cc synth.cc synth_io.cc track_evaluation.cc track_pipeline.cc
-  trackpy_comparison.cc trackpy_locate.cc selection.cc velocity_fit.cc)
+  background.cc detector.cc frame_source.cc oriented_filter.cc linker.cc track_evaluation.cc
+  track_pipeline.cc trackpy_comparison.cc trackpy_locate.cc selection.cc velocity_fit.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_test.cc linker_test.cc
-  selection_test.cc spot_models_test.cc synth_test.cc trackpy_comparison_test.cc trackpy_locate_test.cc
+splash_check_module_deps(splash_tracking ALLOWED splash_core)
+splash_add_module_test(tracking background_test.cc detector_test.cc linker_test.cc
+  selection_test.cc spot_models_test.cc trackpy_comparison_test.cc trackpy_locate_test.cc
   oriented_filter_test.cc track_evaluation_test.cc track_pipeline_test.cc
-  LIBS GSL::gsl Eigen3::Eigen)
-splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)
+  LIBS splash_synth GSL::gsl Eigen3::Eigen)
+splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc splash_synth)

@@ -4,10 +4,10 @@
 
 #include <random>
 
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
 #include "tracking/detector.h"
 #include "tracking/linker.h"
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
 
 namespace splash::tracking {
 namespace {
@@ -16,18 +16,19 @@ struct Frame {
   cv::Mat image, background;
   int visible = 0;
   Frame() {
-    SceneOptions o;
+    synth::SceneOptions o;
     o.camera.width_px = 1024;
     o.camera.height_px = 1024;
     o.camera.bed_row_px = 1000;
     o.camera.pixel_size_m = 60e-6;
     o.launch.grains_in_flight = 900;
-    SaltationScene scene(o);
+    synth::SaltationScene scene(o);
     scene.AdvanceTo(0);
-    Renderer r(o);
+    synth::Renderer r(o);
     r.Finish(r.RenderSignal(scene.grains(), scene.model()), 0).convertTo(image, CV_32F, 1 / 255.0);
     background = r.background();
-    for (const GrainImage& g : r.Project(scene.grains())) visible += g.in_image && g.in_sheet;
+    for (const synth::GrainImage& g : r.Project(scene.grains()))
+      visible += g.in_image && g.in_sheet;
   }
 };
 

@@ -14,7 +14,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "tracking/renderer.h"
+#include "synth/renderer.h"
 #include "tracking/spot_test_util.h"
 
 namespace splash::tracking {
@@ -51,9 +51,10 @@ TEST(DetectorTest, IsolatedSpotsAtSnr50AreWithinThreeHundredthsOfAPixel) {
 
 // A straight streak (drag and gravity off) of `length_px` at `angle_deg` (image angle from +x
 // towards +y, down) centred on (x, y) px.
-Grain StreakGrain(const SceneOptions& o, double x, double y, double length_px, double angle_deg) {
+synth::Grain StreakGrain(const synth::SceneOptions& o, double x, double y, double length_px,
+                         double angle_deg) {
   const double speed = length_px * o.camera.pixel_size_m / o.camera.exposure_s;
-  Grain g;
+  synth::Grain g;
   g.d_p = 230e-6;
   g.state.x = x * o.camera.pixel_size_m;
   g.state.z = (o.camera.bed_row_px - y) * o.camera.pixel_size_m;
@@ -62,8 +63,8 @@ Grain StreakGrain(const SceneOptions& o, double x, double y, double length_px, d
   return g;
 }
 
-SceneOptions StreakScene(bool noise) {
-  SceneOptions o = SpotScene(20, noise);
+synth::SceneOptions StreakScene(bool noise) {
+  synth::SceneOptions o = SpotScene(20, noise);
   o.sand.drag = false;
   o.sand.g = 1e-9;  // straight streaks
   o.camera.exposure_s = 400e-6;
@@ -73,17 +74,18 @@ SceneOptions StreakScene(bool noise) {
 // Noise-free: the Gaussian-streak fit gives the centre, length, angle and width exactly (the
 // renderer sums point spots 0.25 sigma apart along the path, close to the model's integral).
 // Detections (spot sigma 1.3 px) on the noise-free rendering of `grains` in scene `o`.
-std::vector<Detection> DetectNoiseFree(const SceneOptions& o, const std::vector<Grain>& grains) {
-  Renderer r(o);
-  FlightModel m(o);
+std::vector<Detection> DetectNoiseFree(const synth::SceneOptions& o,
+                                       const std::vector<synth::Grain>& grains) {
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   DetectorOptions d;
   d.spot_sigma_px = 1.3;
   return DetectGrains(r.RenderSignal(grains, m), r.background(), 0, d);
 }
 
 TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
-  const SceneOptions o = StreakScene(false);
-  const Renderer r(o);
+  const synth::SceneOptions o = StreakScene(false);
+  const synth::Renderer r(o);
   const auto dets = DetectNoiseFree(o, {StreakGrain(o, 200.3, 180.6, 20.0, -30.0)});
   ASSERT_EQ(dets.size(), 1u) << "one detection per streak";
   EXPECT_NEAR(dets[0].x, 200.3, 0.005);
@@ -99,10 +101,10 @@ TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
 // for each streak, and the centre's rms error below the moments' (which weigh the noisy tails),
 // 0.1 px at most.
 TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
-  SceneOptions o = StreakScene(true);
+  synth::SceneOptions o = StreakScene(true);
   o.noise.snr = 160;
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions fit, moments;
@@ -111,7 +113,7 @@ TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
   double se_fit = 0, se_mom = 0, worst_len = 0, worst_angle = 0;
   int n = 0;
   for (int f = 0; f < 6; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     std::vector<std::array<double, 4>> truth;
     for (int k = 0; k < 36; ++k) {
       const double x = 40 + 60 * (k % 6) + u(rng), y = 40 + 60 * (k / 6) + u(rng);
@@ -159,7 +161,7 @@ TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
 // Two streaks side by side, 7 px apart across their length (grains flying together): both are
 // reported. (A suppression radius of the two half-lengths plus the window dropped the dimmer one.)
 TEST(DetectorTest, ParallelStreaksSideBySideAreBothDetected) {
-  const SceneOptions o = StreakScene(false);
+  const synth::SceneOptions o = StreakScene(false);
   const auto dets =
       DetectNoiseFree(o, {StreakGrain(o, 200.2, 180.4, 20.0, 10.0),
                           StreakGrain(o, 200.2 - 7 * std::sin(10 * M_PI / 180),
@@ -181,11 +183,11 @@ struct PairResult {
   double worst_len = 0, worst_angle = 0;
 };
 PairResult RunStreakPairs(double gap_px, double cross_deg, bool split, uint64_t seed) {
-  SceneOptions o = StreakScene(true);
+  synth::SceneOptions o = StreakScene(true);
   o.noise.snr = 160;
   o.seed = seed;
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions d;
@@ -193,7 +195,7 @@ PairResult RunStreakPairs(double gap_px, double cross_deg, bool split, uint64_t 
   if (!split) d.split_evidence = 0;
   PairResult res;
   for (int f = 0; f < 4; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     std::vector<std::array<double, 4>> truth;
     for (int k = 0; k < 25; ++k) {
       const double x = 40 + 75 * (k % 5) + u(rng), y = 40 + 75 * (k / 5) + u(rng);
@@ -275,18 +277,18 @@ TEST(DetectorTest, CrossingStreaksAreSplit) {
 
 // Single streaks are not split: on 216 streaks 8-24 px long at SNR 20-60, one detection each.
 TEST(DetectorTest, SingleStreaksAreNotSplit) {
-  SceneOptions o = StreakScene(true);
+  synth::SceneOptions o = StreakScene(true);
   o.noise.snr = 160;
   o.seed = 23;
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(23);
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions d;
   d.spot_sigma_px = 1.3;
   int streaks = 0, detections = 0;
   for (int f = 0; f < 6; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     for (int k = 0; k < 36; ++k) {
       grains.push_back(StreakGrain(o, 40 + 60 * (k % 6) + u(rng), 40 + 60 * (k / 6) + u(rng),
                                    8 + 16 * u(rng), -90 + 180 * u(rng)));
@@ -305,10 +307,10 @@ TEST(DetectorTest, SingleStreaksAreNotSplit) {
 // 25 %. (At a peak of 2-3 sigmas, 35-60 % are centred, with the window grown on the smoothed
 // image or on the raw one.)
 TEST(DetectorTest, DimStreaksAreMeasuredAsStreaks) {
-  SceneOptions o = StreakScene(true);
+  synth::SceneOptions o = StreakScene(true);
   o.noise.snr = 22;  // round-spot SNR; a 16 px streak's peak is ~0.23 of a round spot's
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions d;
@@ -316,7 +318,7 @@ TEST(DetectorTest, DimStreaksAreMeasuredAsStreaks) {
   d.threshold_sigma = 4;
   int n = 0, centred = 0, as_streak = 0;
   for (int f = 0; f < 4; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     std::vector<std::array<double, 2>> truth;
     for (int k = 0; k < 36; ++k) {
       const double x = 40 + 60 * (k % 6) + u(rng), y = 40 + 60 * (k / 6) + u(rng);
@@ -344,10 +346,10 @@ TEST(DetectorTest, DimStreaksAreMeasuredAsStreaks) {
 }
 
 TEST(DetectorTest, NoiseFreeSpotIsExact) {
-  SceneOptions o = SpotScene(20, false);
-  Renderer r(o);
-  FlightModel m(o);
-  Grain g;
+  synth::SceneOptions o = SpotScene(20, false);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
+  synth::Grain g;
   g.d_p = 230e-6;
   g.state.x = 100.37 * o.camera.pixel_size_m;
   g.state.z = (o.camera.bed_row_px - 50.81) * o.camera.pixel_size_m;
@@ -425,12 +427,12 @@ TEST(DetectorTest, SpotsAtTheFrameEdgeAreFitOnTheClippedWindow) {
 }
 
 TEST(DetectorTest, IdenticalForOneAndTwoThreads) {
-  SceneOptions o = SpotScene(20, true);
-  Renderer r(o);
-  FlightModel m(o);
-  std::vector<Grain> grains;
+  synth::SceneOptions o = SpotScene(20, true);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
+  std::vector<synth::Grain> grains;
   for (int k = 0; k < 100; ++k) {
-    Grain g;
+    synth::Grain g;
     g.d_p = 230e-6;
     g.state.x = (30 + 34 * (k % 10) + 0.1 * k / 10.0) * o.camera.pixel_size_m;
     g.state.z = (o.camera.bed_row_px - 30 - 34 * (k / 10)) * o.camera.pixel_size_m;
@@ -524,18 +526,18 @@ TEST(DetectorTest, WeakThresholdAddsFlaggedDimSpots) {
 // (touching images, split streaks, dim neighbours beside bright ones): the detections without
 // a weak threshold are exactly the unflagged ones with it.
 TEST(DetectorTest, WeakThresholdLeavesTheStrongDetectionsAlone) {
-  SceneOptions o = StreakScene(true);
-  Renderer r(o);
-  FlightModel m(o);
+  synth::SceneOptions o = StreakScene(true);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   long weak = 0, strong = 0;
   for (int frame = 0; frame < 4; ++frame) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     for (int k = 0; k < 120; ++k) {
       const double x = 20 + u(rng) * (o.camera.width_px - 40);
       const double y = 20 + u(rng) * (o.camera.bed_row_px - 40);
-      Grain g = StreakGrain(o, x, y, 4 + 16 * u(rng), -80 + 160 * u(rng));
+      synth::Grain g = StreakGrain(o, x, y, 4 + 16 * u(rng), -80 + 160 * u(rng));
       g.state.y = (u(rng) - 0.5) * 4 * o.optics.sheet_sigma_m;  // bright to dim across the sheet
       grains.push_back(g);
     }
@@ -768,14 +770,14 @@ struct DiscSplitResult {
 };
 DiscSplitResult RunDiscStreaks(double gap_d, double snr, double spot_sigma, bool flat,
                                uint64_t seed) {
-  SceneOptions o = StreakScene(true);
+  synth::SceneOptions o = StreakScene(true);
   o.noise.snr = snr;
   o.camera.pixel_size_m = 40e-6;
   o.optics.grain_image = "disc";
   o.optics.psf_sigma_px = 0.8;
   o.seed = seed;
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   DetectorOptions d;
@@ -786,7 +788,7 @@ DiscSplitResult RunDiscStreaks(double gap_d, double snr, double spot_sigma, bool
   const int per = gap_d > 0 ? 2 : 1;
   DiscSplitResult res;
   for (int f = 0; f < 8; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     std::vector<std::array<double, 4>> truth;
     for (int k = 0; k < 16; ++k) {
       const double x = 50 + 100 * (k % 4) + u(rng), y = 50 + 100 * (k / 4) + u(rng);

@@ -79,8 +79,9 @@ core::Result<InjectionBox> InjectionBoxOf(const core::SamplesFile& samples, doub
   return b;
 }
 
-Injector::Injector(const SelectionOptions& o, const InjectionBox& box, const CameraCalibration& cal,
-                   double spot_sigma_px, bool flat, double full_scale)
+Injector::Injector(const SelectionOptions& o, const InjectionBox& box,
+                   const core::CameraCalibration& cal, double spot_sigma_px, bool flat,
+                   double full_scale)
     : o_(o),
       box_(box),
       cal_(cal),
@@ -183,8 +184,8 @@ void Injector::Inject(int frame, cv::Mat& img) {
   live_ = std::move(still);
 }
 
-long MatchInjected(const core::SamplesFile& samples, const CameraCalibration& cal, double match_px,
-                   std::vector<InjectedPoint>* points) {
+long MatchInjected(const core::SamplesFile& samples, const core::CameraCalibration& cal,
+                   double match_px, std::vector<InjectedPoint>* points) {
   const core::Table& t = samples.table;
   const auto& frame = t.Get("frame").values;
   const auto& x = t.Get("x").values;
@@ -216,7 +217,7 @@ long MatchInjected(const core::SamplesFile& samples, const CameraCalibration& ca
 
 core::Status WriteSelectionFile(const std::filesystem::path& path,
                                 const std::vector<InjectedPoint>& points,
-                                const CameraCalibration& cal, const InjectionBox& box,
+                                const core::CameraCalibration& cal, const InjectionBox& box,
                                 const SelectionOptions& o, const core::Provenance& prov) {
   core::Table t;
   auto& grain = t.AddColumn("grain", "1", true);

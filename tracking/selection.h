@@ -33,10 +33,10 @@
 #include <string>
 #include <vector>
 
+#include "core/calibration_file.h"
 #include "core/error.h"
 #include "core/provenance.h"
 #include "core/samples.h"
-#include "tracking/calibration_file.h"
 
 namespace splash::tracking {
 
@@ -78,7 +78,7 @@ class Injector {
  public:
   // `flat`: draw the flat one-grain model (tracking/spot_models.h FlatStreakCost at its widest
   // offset, width spot_sigma_px / sqrt(2) so that its rms width is spot_sigma_px).
-  Injector(const SelectionOptions& o, const InjectionBox& box, const CameraCalibration& cal,
+  Injector(const SelectionOptions& o, const InjectionBox& box, const core::CameraCalibration& cal,
            double spot_sigma_px, bool flat, double full_scale);
   // Adds the grains in view at `frame` to `img` (CV_32F, full scale 1) and records them.
   void Inject(int frame, cv::Mat& img);
@@ -93,7 +93,7 @@ class Injector {
   void Draw(cv::Mat& img, double x, double y, double vx_px, double vy_px, double flux_fs) const;
   SelectionOptions o_;
   InjectionBox box_;
-  CameraCalibration cal_;
+  core::CameraCalibration cal_;
   double sigma_, full_scale_;
   bool flat_;
   std::mt19937_64 rng_;
@@ -104,15 +104,15 @@ class Injector {
 
 // Marks each injected point found when `samples` (SI, from the injected run) has a sample in its
 // frame within match_px of it. Returns the number found.
-long MatchInjected(const core::SamplesFile& samples, const CameraCalibration& cal, double match_px,
-                   std::vector<InjectedPoint>* points);
+long MatchInjected(const core::SamplesFile& samples, const core::CameraCalibration& cal,
+                   double match_px, std::vector<InjectedPoint>* points);
 
 // selection.h5 (docs/formats/selection.md): /injected/<column> (grain, frame, x_px, y_px, z,
 // z_over_d, vx, vz, flux, found, measured_flux) with units, /calibration, /provenance, and the box
 // and options as attributes. Written atomically.
 core::Status WriteSelectionFile(const std::filesystem::path& path,
                                 const std::vector<InjectedPoint>& points,
-                                const CameraCalibration& cal, const InjectionBox& box,
+                                const core::CameraCalibration& cal, const InjectionBox& box,
                                 const SelectionOptions& o, const core::Provenance& prov);
 
 }  // namespace splash::tracking

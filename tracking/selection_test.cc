@@ -7,8 +7,8 @@
 namespace splash::tracking {
 namespace {
 
-CameraCalibration Calibration() {
-  CameraCalibration c;
+core::CameraCalibration Calibration() {
+  core::CameraCalibration c;
   c.pixel_size_m = 40e-6;
   c.frame_rate_hz = 2000;
   c.exposure_s = 200e-6;
@@ -29,7 +29,7 @@ TEST(SelectionTest, InjectedGrainsCarryTheirFluxAndTruth) {
     o.lifetime_frames = 6;
     o.seed = 4;
     InjectionBox box{0.5, 3.0, 1.0, 2000, 2001};  // counts: full scale 255 -> ~7.8 each
-    const CameraCalibration cal = Calibration();
+    const core::CameraCalibration cal = Calibration();
     Injector inj(o, box, cal, 1.6, flat, 255);
     double total_flux = 0, total_image = 0;
     for (int f = 0; f < 40; ++f) {
@@ -63,7 +63,7 @@ TEST(SelectionTest, InjectedGrainsCarryTheirFluxAndTruth) {
 // A sample in the same frame within match_px finds an injected point; one farther, or in
 // another frame, does not; its flux is recorded.
 TEST(SelectionTest, MatchingIsByFrameAndDistance) {
-  const CameraCalibration cal = Calibration();
+  const core::CameraCalibration cal = Calibration();
   core::SamplesFile s;
   s.calibration = cal.ToSamplesCalibration();
   auto& frame = s.table.AddColumn("frame", "frame", true).values;

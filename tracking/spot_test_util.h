@@ -6,13 +6,13 @@
 #include <random>
 #include <vector>
 
+#include "synth/renderer.h"
 #include "tracking/detector.h"
-#include "tracking/renderer.h"
 
 namespace splash::tracking::testing {
 
-SceneOptions SpotScene(double snr, bool noise) {
-  SceneOptions o;
+synth::SceneOptions SpotScene(double snr, bool noise) {
+  synth::SceneOptions o;
   o.camera.width_px = 400;
   o.camera.height_px = 400;
   o.camera.bed_row_px = 399;
@@ -34,21 +34,21 @@ struct SpotResult {
 
 // A grid of isolated static spots at random sub-pixel positions; sigma ~1.2-1.5 px.
 SpotResult RunSpots(double snr, uint64_t seed, int frames) {
-  SceneOptions o = SpotScene(snr, true);
+  synth::SceneOptions o = SpotScene(snr, true);
   o.seed = seed;
-  Renderer r(o);
-  FlightModel m(o);
+  synth::Renderer r(o);
+  synth::FlightModel m(o);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   double se = 0;
   int in_mid = 0, n_frac = 0;
   SpotResult res;
   for (int f = 0; f < frames; ++f) {
-    std::vector<Grain> grains;
+    std::vector<synth::Grain> grains;
     std::vector<std::pair<double, double>> truth;
     for (int gy = 0; gy < 18; ++gy) {
       for (int gx = 0; gx < 18; ++gx) {
-        Grain g;
+        synth::Grain g;
         g.d_p = 230e-6 * (1.0 + 0.4 * u(rng));
         const double x = 20 + 20 * gx + u(rng), y = 20 + 20 * gy + u(rng);
         g.state.x = x * o.camera.pixel_size_m;

@@ -52,7 +52,7 @@ int LengthBin(size_t n) {
 
 // Image -> SI conversion at one boundary.
 struct ToSi {
-  CameraCalibration c;
+  core::CameraCalibration c;
   double X(double x_px) const {
     return (c.flow_direction == "+x" ? 1 : -1) * x_px * c.pixel_size_m;
   }
@@ -109,7 +109,7 @@ core::Status ParseRoi(const std::string& s, int* x0, int* y0, int* x1, int* y1) 
   return core::Ok();
 }
 
-double TrackOptions::NewTrackRadius(const std::optional<CameraCalibration>& c) {
+double TrackOptions::NewTrackRadius(const std::optional<core::CameraCalibration>& c) {
   if (!c || !(c->u_star > 0)) return kNewTrackRadiusPx;
   return std::max(kNewTrackRadiusPx,
                   kNewTrackSpeedUstar * c->u_star / (c->frame_rate_hz * c->pixel_size_m));
@@ -511,7 +511,7 @@ namespace {
 // The selection of the run just made (TrackOptions::selection): the same recording with injected
 // grains, tracked with the settings it resolved (spot size, streaks, grain image, bed line, gates,
 // motion model), into output_dir/.selection-run (removed afterwards), scored into selection.h5.
-core::Status MeasureSelection(const FrameInput& input, const CameraCalibration& cal,
+core::Status MeasureSelection(const FrameInput& input, const core::CameraCalibration& cal,
                               const TrackOptions& options, const DetectorOptions& detect,
                               const LinkerOptions& link, double full_scale,
                               const core::SamplesFile& real,
@@ -598,7 +598,7 @@ core::Result<GivenDetections> ReadGivenDetections(const core::Table& t, const st
 }
 
 core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetections* given,
-                                       const std::optional<CameraCalibration>& calibration,
+                                       const std::optional<core::CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance, bool show_progress);
@@ -626,7 +626,7 @@ bool StreaksConfirmMotion(const Track& t, const std::vector<FittedPoint>& fit,
 }
 
 core::Result<TrackSummary> RunTracking(const FrameInput& input,
-                                       const std::optional<CameraCalibration>& calibration,
+                                       const std::optional<core::CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance, bool show_progress) {
@@ -634,7 +634,7 @@ core::Result<TrackSummary> RunTracking(const FrameInput& input,
 }
 
 core::Result<TrackSummary> LinkDetections(const core::Table& detections, const std::string& name,
-                                          const std::optional<CameraCalibration>& calibration,
+                                          const std::optional<core::CameraCalibration>& calibration,
                                           const TrackOptions& options,
                                           const std::filesystem::path& output_dir,
                                           const core::Provenance& provenance, bool show_progress) {
@@ -662,7 +662,7 @@ namespace {
 
 // RunTracking (`input`: frames) or LinkDetections (`given`: detections), one of them non-null.
 core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetections* given,
-                                       const std::optional<CameraCalibration>& calibration,
+                                       const std::optional<core::CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance, bool show_progress) {
@@ -770,7 +770,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
   }
   if (calibrated && options.streaks == "auto" && detect.streaks) {
     // The longest blur the exposure allows a grain at kMaxSpeedUstar u*, where u* is known.
-    const CameraCalibration& c = *calibration;
+    const core::CameraCalibration& c = *calibration;
     const double blur_px = TrackOptions::kMaxSpeedUstar * c.u_star * c.exposure_s / c.pixel_size_m;
     if (c.exposure_s == 0 ||
         (c.u_star > 0 && blur_px < detect.min_streak_sigmas * detect.spot_sigma_px)) {
@@ -802,7 +802,7 @@ core::Result<TrackSummary> TrackInputs(const FrameInput* input, const GivenDetec
   summary.streak_ecc = detect.streak_ecc;
   // Pixel mode: `cal` stays default-constructed (pixel size and frame rate 0) and is never used
   // for a conversion: no gravity, no exposure, no samples, no bed line.
-  CameraCalibration cal;
+  core::CameraCalibration cal;
   if (calibrated) cal = *calibration;
   const core::Calibration samples_cal =
       calibrated ? cal.ToSamplesCalibration() : core::Calibration{};

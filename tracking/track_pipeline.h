@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
+#include "core/calibration_file.h"
 #include "core/error.h"
 #include "core/provenance.h"
 #include "core/table.h"
 #include "tracking/background.h"
-#include "tracking/calibration_file.h"
 #include "tracking/detector.h"
 #include "tracking/frame_source.h"
 #include "tracking/linker.h"
@@ -146,7 +146,7 @@ struct TrackOptions {
   // fixed 25 px gate lost the fastest grains: bench/results/2026-12-21-tracking-disc-preset.md);
   // else kNewTrackRadiusPx.
   static constexpr double kNewTrackRadiusPx = 25, kNewTrackSpeedUstar = 10;
-  static double NewTrackRadius(const std::optional<CameraCalibration>& c);
+  static double NewTrackRadius(const std::optional<core::CameraCalibration>& c);
   static LinkerOptions AutoLinker() {
     LinkerOptions l;
     l.new_track_radius_px = 0;
@@ -177,7 +177,7 @@ struct TrackSummary {
   bool flat_grains = false;        // one grain's image may be flat-topped (grain_image)
   std::string grain_image_reason;  // why (auto) or "given"
   double polarity = 0;  // (bright - dark) / (bright + dark) outliers of the first frames, [-1, 1]
-  std::vector<std::string> calibration_defaults;  // CameraCalibration::defaulted
+  std::vector<std::string> calibration_defaults;  // core::CameraCalibration::defaulted
   int frames = 0, skipped_frames = 0;
   long detections = 0, tracks = 0, tracks_kept = 0, samples = 0, flagged = 0;
   long masked_detections = 0;      // dropped outside the region of interest or below the bed mask
@@ -262,7 +262,7 @@ constexpr double kWrongPolarity = -0.5;
 
 // `calibration` empty: pixel mode. `input`: a path or frames in memory (tracking/frame_source.h).
 core::Result<TrackSummary> RunTracking(const FrameInput& input,
-                                       const std::optional<CameraCalibration>& calibration,
+                                       const std::optional<core::CameraCalibration>& calibration,
                                        const TrackOptions& options,
                                        const std::filesystem::path& output_dir,
                                        const core::Provenance& provenance,
@@ -281,7 +281,7 @@ core::Result<TrackSummary> RunTracking(const FrameInput& input,
 // In pixel mode the tracks equal RunTracking's on the frames the detections came from
 // (python/tests/test_track.py checks it).
 core::Result<TrackSummary> LinkDetections(const core::Table& detections, const std::string& name,
-                                          const std::optional<CameraCalibration>& calibration,
+                                          const std::optional<core::CameraCalibration>& calibration,
                                           const TrackOptions& options,
                                           const std::filesystem::path& output_dir,
                                           const core::Provenance& provenance,

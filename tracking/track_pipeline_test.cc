@@ -20,9 +20,9 @@
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
+#include "synth/preset_scenes.h"
+#include "synth/synth.h"
 #include "tracking/frame_source.h"
-#include "tracking/preset_scenes.h"
-#include "tracking/synth.h"
 #include "tracking/track_evaluation.h"
 
 namespace splash::tracking {
@@ -33,13 +33,13 @@ namespace {
 // window's SNR >= 5 grain-frames over 1 500 frames of seed 402, 2 points over these 120); the
 // default cap of 3 spot sigmas keeps them.
 TEST(TrackPipeline, LargeDiscGrainsAreNotDroppedBySize) {
-  SceneOptions o = testing::PresetScene("disc");
+  synth::SceneOptions o = synth::testing::PresetScene("disc");
   o.frames = 120;
   auto dir = std::filesystem::temp_directory_path() / "splash_size_cap";
   std::filesystem::remove_all(dir);
   core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, dir / "rec", p));
-  auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+  ASSERT_TRUE(synth::RunSynth(o, dir / "rec", p));
+  auto cal = core::ReadCalibrationFile(dir / "rec" / "calibration.toml");
   ASSERT_TRUE(cal);
   auto truth = core::H5File::Open(dir / "rec" / "truth.h5")->root().ReadTable("truth");
   ASSERT_TRUE(truth);
@@ -117,8 +117,8 @@ std::filesystem::path TempDir(const std::string& name) {
   return d;
 }
 
-SceneOptions FineSmall(uint64_t seed) {
-  SceneOptions o;  // fine sand, 60 um/px, 2 kHz (data_samples/synth_fine.toml, smaller)
+synth::SceneOptions FineSmall(uint64_t seed) {
+  synth::SceneOptions o;  // fine sand, 60 um/px, 2 kHz (data_samples/synth_fine.toml, smaller)
   o.camera.pixel_size_m = 60e-6;
   o.camera.width_px = 320;
   o.camera.height_px = 200;
@@ -136,16 +136,16 @@ SceneOptions FineSmall(uint64_t seed) {
 // test failure, when either step fails).
 struct Recording {
   std::filesystem::path dir, frames;
-  CameraCalibration cal;
+  core::CameraCalibration cal;
 };
-std::optional<Recording> Render(const SceneOptions& o, const std::string& name) {
+std::optional<Recording> Render(const synth::SceneOptions& o, const std::string& name) {
   Recording r;
   r.dir = TempDir(name);
   r.frames = r.dir / "rec" / "frames";
-  auto s = RunSynth(o, r.dir / "rec", core::Provenance::Current("test", ""));
+  auto s = synth::RunSynth(o, r.dir / "rec", core::Provenance::Current("test", ""));
   EXPECT_TRUE(s) << s.error().message;
   if (!s) return std::nullopt;
-  auto cal = ReadCalibrationFile(r.dir / "rec" / "calibration.toml");
+  auto cal = core::ReadCalibrationFile(r.dir / "rec" / "calibration.toml");
   EXPECT_TRUE(cal) << cal.error().message;
   if (!cal) return std::nullopt;
   r.cal = *cal;
@@ -193,12 +193,12 @@ TEST(FrameSourceTest, BadInputsAreNamed) {
 }
 
 TEST(TrackPipelineTest, TracksASyntheticRecording) {
-  SceneOptions o = FineSmall(21);
+  synth::SceneOptions o = FineSmall(21);
   auto synth_dir = TempDir("synth");
   core::Provenance p = core::Provenance::Current("test", "");
-  auto s = RunSynth(o, synth_dir, p);
+  auto s = synth::RunSynth(o, synth_dir, p);
   ASSERT_TRUE(s) << s.error().message;
-  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  auto cal = core::ReadCalibrationFile(synth_dir / "calibration.toml");
   ASSERT_TRUE(cal);
   auto out = TempDir("out");
   TrackOptions to;
@@ -229,11 +229,11 @@ TEST(TrackPipelineTest, TracksASyntheticRecording) {
 }
 
 TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
-  SceneOptions o = FineSmall(24);
+  synth::SceneOptions o = FineSmall(24);
   o.frames = 30;
   auto synth_dir = TempDir("synth_suggest");
   core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, synth_dir, p));
+  ASSERT_TRUE(synth::RunSynth(o, synth_dir, p));
   TrackOptions to;
   to.detect.spot_sigma_px = 3.0;  // a poor guess
   auto sg = SuggestDetector(synth_dir / "frames", to, /*calibrated=*/true);
@@ -251,7 +251,7 @@ TEST(TrackPipelineTest, SuggestsTheRenderedSpotSize) {
 // the fixed 1.2 px start value is not; an explicit value is used as given. The streak test's
 // eccentricity follows from the share of streaks among the strong detections.
 TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
-  SceneOptions o = FineSmall(25);
+  synth::SceneOptions o = FineSmall(25);
   o.sand.d_m = 630e-6;  // rendered sigma sqrt((0.25 d_p / px)^2 + 0.7^2), d_p 0.8-1.2 d
   o.camera.pixel_size_m = 100e-6;
   o.camera.frame_rate_hz = 1000;  // the fast preset's camera and launches: 10 px streaks
@@ -289,7 +289,7 @@ TEST(TrackPipelineTest, MeasuresTheSpotSigmaWhenNotGiven) {
 // The overlay as a video: one MJPG file with the requested frames at the frame size, written
 // through a temporary (no other file left beside it), and no PNG folder.
 TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
-  SceneOptions o = FineSmall(27);
+  synth::SceneOptions o = FineSmall(27);
   o.frames = 30;
   const auto rec = Render(o, "overlay_video");
   ASSERT_TRUE(rec);
@@ -318,7 +318,7 @@ TEST(TrackPipelineTest, WritesTheOverlayAsAVideo) {
 // says; fewer points dropped give more samples; with 3 (half the 7-point window) no shifted
 // window reaches /samples (no flag 2).
 TEST(TrackPipelineTest, DropsTheRequestedTrackEndPoints) {
-  SceneOptions o = FineSmall(28);
+  synth::SceneOptions o = FineSmall(28);
   o.frames = 40;
   const auto rec = Render(o, "end_points");
   ASSERT_TRUE(rec);
@@ -368,7 +368,7 @@ TEST(TrackPipelineTest, DropsTheRequestedTrackEndPoints) {
 // its link counts, every track starts at a strong detection, and the strong detections are
 // those of the run without a weak threshold (the same rows, bit for bit).
 TEST(TrackPipelineTest, WeakThresholdReachesTheOutputs) {
-  SceneOptions o = FineSmall(29);
+  synth::SceneOptions o = FineSmall(29);
   o.frames = 40;
   const auto rec = Render(o, "weak");
   ASSERT_TRUE(rec);
@@ -422,12 +422,12 @@ TEST(TrackPipelineTest, WeakThresholdReachesTheOutputs) {
 }
 
 TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
-  SceneOptions o = FineSmall(22);
+  synth::SceneOptions o = FineSmall(22);
   o.frames = 20;
   auto synth_dir = TempDir("synth_bed");
   core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, synth_dir, p));
-  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  ASSERT_TRUE(synth::RunSynth(o, synth_dir, p));
+  auto cal = core::ReadCalibrationFile(synth_dir / "calibration.toml");
   cal->bed_row_px = -1;
   auto summary = RunTracking(synth_dir / "frames", *cal, TrackOptions{}, TempDir("out_bed"), p);
   ASSERT_TRUE(summary) << summary.error().message;
@@ -441,13 +441,13 @@ TEST(TrackPipelineTest, EstimatesTheBedLineWhenNotGiven) {
 }
 
 TEST(TrackPipelineTest, NoGrainsGivesEmptyTablesAndAWarning) {
-  SceneOptions o = FineSmall(23);
+  synth::SceneOptions o = FineSmall(23);
   o.launch.grains_in_flight = 0;
   o.frames = 12;
   auto synth_dir = TempDir("synth_empty");
   core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, synth_dir, p));
-  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  ASSERT_TRUE(synth::RunSynth(o, synth_dir, p));
+  auto cal = core::ReadCalibrationFile(synth_dir / "calibration.toml");
   auto out = TempDir("out_empty");
   auto summary = RunTracking(synth_dir / "frames", *cal, TrackOptions{}, out, p);
   ASSERT_TRUE(summary) << summary.error().message;
@@ -560,8 +560,8 @@ TEST(TrackPipelineTest, PixelModeTracksRoundTracersWithoutACalibration) {
 }
 
 // Tracers under a microscope (1 um/px, 24 frames/s, 2 um grains in water); no bed line.
-CameraCalibration TracerCalibration() {
-  CameraCalibration cal;
+core::CameraCalibration TracerCalibration() {
+  core::CameraCalibration cal;
   cal.pixel_size_m = 1e-6;
   cal.frame_rate_hz = 24;
   cal.d_m = 2e-6;
@@ -584,7 +584,7 @@ TEST(TrackPipelineTest, OneFrameIsTrackedWithTheBandpass) {
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->background, "bandpass");
   EXPECT_EQ(s->detections, 40);
-  CameraCalibration cal = TracerCalibration();
+  core::CameraCalibration cal = TracerCalibration();
   cal.bed_row_px = 199;
   s = RunTracking(dir / "frames", cal, to, dir / "out_cal", core::Provenance::Current("test", ""));
   ASSERT_TRUE(s) << s.error().message;
@@ -768,7 +768,7 @@ TEST(TrackPipelineTest, LinkingGivenDetectionsReproducesTheTracks) {
   e = LinkDetections(minimal, "m", std::nullopt, overlay, dir / "e2", p);
   ASSERT_FALSE(e);
   EXPECT_EQ(e.error().code, core::ErrorCode::kInvalidArgument);
-  CameraCalibration cal = TracerCalibration();
+  core::CameraCalibration cal = TracerCalibration();
   cal.bed_row_px = -1;
   e = LinkDetections(minimal, "m", cal, to, dir / "e3", p);
   ASSERT_FALSE(e);
@@ -787,7 +787,7 @@ TEST(CalibrationFileTest, RequiredKeysAndRecordedDefaults) {
     std::ofstream(dir / name) << text;
     return dir / name;
   };
-  auto c = ReadCalibrationFile(write("ok.toml", full));
+  auto c = core::ReadCalibrationFile(write("ok.toml", full));
   ASSERT_TRUE(c) << c.error().message;
   EXPECT_EQ(c->flow_direction, "+x");
   EXPECT_LT(c->bed_row_px, 0);
@@ -803,20 +803,21 @@ TEST(CalibrationFileTest, RequiredKeysAndRecordedDefaults) {
     for (std::string line; std::getline(in, line);) {
       if (line.rfind(std::string(key) + " =", 0) != 0) text += line + "\n";
     }
-    auto bad = ReadCalibrationFile(write(std::string("no_") + key + ".toml", text));
+    auto bad = core::ReadCalibrationFile(write(std::string("no_") + key + ".toml", text));
     ASSERT_FALSE(bad) << key;
     EXPECT_EQ(bad.error().code, core::ErrorCode::kConfig);
     EXPECT_NE(bad.error().message.find(std::string("calibration.") + key + " is missing"),
               std::string::npos)
         << bad.error().message;
   }
-  auto no_tilt = ReadCalibrationFile(write("no_tilt.toml", full + "bed_row_px = 200\n"));
+  auto no_tilt = core::ReadCalibrationFile(write("no_tilt.toml", full + "bed_row_px = 200\n"));
   ASSERT_FALSE(no_tilt);
   EXPECT_NE(no_tilt.error().message.find("bed_tilt is missing"), std::string::npos);
-  EXPECT_TRUE(ReadCalibrationFile(write("tilt.toml", full + "bed_row_px = 200\nbed_tilt = 0\n")));
+  EXPECT_TRUE(
+      core::ReadCalibrationFile(write("tilt.toml", full + "bed_row_px = 200\nbed_tilt = 0\n")));
   std::string slow = full;
   slow.replace(slow.find("exposure_s = 5e-5"), 17, "exposure_s = 1e-3");
-  auto long_exp = ReadCalibrationFile(write("long.toml", slow));
+  auto long_exp = core::ReadCalibrationFile(write("long.toml", slow));
   ASSERT_FALSE(long_exp);
   EXPECT_NE(long_exp.error().message.find("longer than the frame interval"), std::string::npos);
 }
@@ -824,7 +825,7 @@ TEST(CalibrationFileTest, RequiredKeysAndRecordedDefaults) {
 // `--csv` writes a samples.csv with its calibration line, which the samples reader (splash
 // gamma's) takes back with the same rows.
 TEST(TrackPipelineTest, SamplesCsvReadsBack) {
-  SceneOptions o = FineSmall(31);
+  synth::SceneOptions o = FineSmall(31);
   o.frames = 30;
   const auto rec = Render(o, "samples_csv");
   ASSERT_TRUE(rec);
@@ -848,12 +849,12 @@ namespace {
 
 // The region of interest and the bed mask drop detections before linking, and are counted.
 TEST(TrackPipelineTest, RegionOfInterestAndBedMaskDropDetections) {
-  SceneOptions o = FineSmall(29);
+  synth::SceneOptions o = FineSmall(29);
   o.frames = 20;
   auto synth_dir = TempDir("synth_roi");
   core::Provenance p = core::Provenance::Current("test", "");
-  ASSERT_TRUE(RunSynth(o, synth_dir, p));
-  auto cal = ReadCalibrationFile(synth_dir / "calibration.toml");
+  ASSERT_TRUE(synth::RunSynth(o, synth_dir, p));
+  auto cal = core::ReadCalibrationFile(synth_dir / "calibration.toml");
   ASSERT_TRUE(cal);
   TrackOptions all;
   auto whole = RunTracking(synth_dir / "frames", *cal, all, TempDir("roi_all"), p);
@@ -895,7 +896,7 @@ namespace {
 
 TEST(TrackPipelineTest, NewTrackGateScalesWithTheCalibrationsFastestGrains) {
   EXPECT_EQ(TrackOptions::NewTrackRadius(std::nullopt), 25);
-  CameraCalibration c;
+  core::CameraCalibration c;
   c.frame_rate_hz = 2000;
   c.pixel_size_m = 40e-6;
   c.u_star = 0;  // unknown

@@ -9,28 +9,28 @@
 
 #include "core/hdf5_file.h"
 #include "core/samples.h"
+#include "synth/preset_scenes.h"
+#include "synth/renderer.h"
+#include "synth/synth.h"
 #include "tracking/detector.h"
-#include "tracking/preset_scenes.h"
-#include "tracking/renderer.h"
 #include "tracking/spot_test_util.h"
-#include "tracking/synth.h"
 #include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
 
 namespace splash::tracking {
 namespace {
 
-SceneOptions Preset(const std::string& name) { return testing::PresetScene(name); }
+synth::SceneOptions Preset(const std::string& name) { return synth::testing::PresetScene(name); }
 
 TEST(TrackingValidation, PresetsMeetTheLinkingAndVelocityTargets) {
   for (const std::string name : {"fine", "fast"}) {
-    SceneOptions o = Preset(name);
+    synth::SceneOptions o = Preset(name);
     auto dir = std::filesystem::temp_directory_path() / ("splash_val_" + name);
     std::filesystem::remove_all(dir);
     core::Provenance p = core::Provenance::Current("validation", "");
-    auto s = RunSynth(o, dir / "rec", p);
+    auto s = synth::RunSynth(o, dir / "rec", p);
     ASSERT_TRUE(s) << s.error().message;
-    auto cal = ReadCalibrationFile(dir / "rec" / "calibration.toml");
+    auto cal = core::ReadCalibrationFile(dir / "rec" / "calibration.toml");
     auto sum = RunTracking(dir / "rec" / "frames", *cal, TrackOptions{}, dir / "trk", p);
     ASSERT_TRUE(sum) << sum.error().message;
     auto f = core::H5File::Open(dir / "trk" / "track.h5");

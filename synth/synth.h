@@ -13,9 +13,9 @@
 #include "core/error.h"
 #include "core/provenance.h"
 #include "core/table.h"
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct SynthSummary {
   int frames = 0;
@@ -48,4 +48,4 @@ core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem
                                     const core::Provenance& provenance, bool show_progress = false,
                                     bool overwrite = false);
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -1,4 +1,4 @@
-#include "tracking/renderer.h"
+#include "synth/renderer.h"
 
 #include <gsl/gsl_integration.h>
 #include <gsl/gsl_randist.h>
@@ -12,7 +12,7 @@
 #include <memory>
 #include <type_traits>
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 using RngPtr = std::unique_ptr<gsl_rng, void (*)(gsl_rng*)>;
@@ -340,4 +340,4 @@ cv::Mat Renderer::Finish(const cv::Mat& signal, int frame) const {
   return out;
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

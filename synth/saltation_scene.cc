@@ -1,4 +1,4 @@
-#include "tracking/saltation_scene.h"
+#include "synth/saltation_scene.h"
 
 #include <gsl/gsl_randist.h>
 
@@ -7,7 +7,7 @@
 
 #include "core/check.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 SaltationScene::SaltationScene(const SceneOptions& o) : o_(o), model_(o) {
   SPLASH_CHECK(o_.Validate().has_value(), "invalid SceneOptions");
@@ -88,4 +88,4 @@ void SaltationScene::AdvanceTo(double t) {
   }
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

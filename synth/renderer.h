@@ -25,10 +25,10 @@
 #include <utility>
 #include <vector>
 
-#include "tracking/saltation_scene.h"
-#include "tracking/scene_options.h"
+#include "synth/saltation_scene.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct GrainImage {
   long id = 0;
@@ -101,4 +101,4 @@ class Renderer {
   mutable std::map<std::pair<long, long>, double> disc_sums_;
 };
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

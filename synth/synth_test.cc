@@ -1,4 +1,4 @@
-#include "tracking/synth.h"
+#include "synth/synth.h"
 
 #include <gtest/gtest.h>
 
@@ -6,13 +6,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/calibration_file.h"
 #include "core/hdf5_file.h"
 #include "core/samples.h"
-#include "tracking/calibration_file.h"
-#include "tracking/grain_flight.h"
-#include "tracking/renderer.h"
+#include "synth/grain_flight.h"
+#include "synth/renderer.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 constexpr double kCentroidTolPx = 0.02;
@@ -335,7 +335,7 @@ TEST(SynthTest, TruthGammaRecomputedFromTheTruthFiles) {
   ASSERT_TRUE(samples) << samples.error().message;
   EXPECT_EQ(samples->table.num_rows(), s->visible_rows);
   // The calibration file reads back.
-  auto cal = ReadCalibrationFile(dir / "calibration.toml");
+  auto cal = core::ReadCalibrationFile(dir / "calibration.toml");
   ASSERT_TRUE(cal) << cal.error().message;
   EXPECT_EQ(cal->pixel_size_m, o.camera.pixel_size_m);
   EXPECT_EQ(cal->bed_row_px, o.camera.bed_row_px);
@@ -374,4 +374,4 @@ TEST(SynthTest, InvalidParametersNameTheField) {
 }
 
 }  // namespace
-}  // namespace splash::tracking
+}  // namespace splash::synth

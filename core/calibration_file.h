@@ -5,6 +5,9 @@
 // exposure_s, d_m, rho_p, rho_f and g are required (kConfig naming the key when missing); the
 // other keys have documented defaults, and every default used is listed in `defaulted`, which
 // `splash track` prints and stores in its summary. Value type.
+//
+// In core/ because it is the contract between the two sides of a recording: synth/ writes it
+// with the frames it renders, tracking/ reads it with frames from a camera or from synth/.
 #pragma once
 
 #include <filesystem>
@@ -14,7 +17,7 @@
 #include "core/error.h"
 #include "core/samples.h"
 
-namespace splash::tracking {
+namespace splash::core {
 
 struct CameraCalibration {
   double pixel_size_m = 0;
@@ -30,12 +33,12 @@ struct CameraCalibration {
   double u_star = 0;                   // m/s (0: unknown)
   std::vector<std::string> defaulted;  // "calibration.key = value (why)" for each default used
 
-  core::Status Validate() const;
-  core::Calibration ToSamplesCalibration() const;  // SI samples calibration
+  Status Validate() const;
+  Calibration ToSamplesCalibration() const;  // SI samples calibration
 };
 
-core::Status WriteCalibrationFile(const std::filesystem::path& path, const CameraCalibration& c,
-                                  const std::string& provenance_comment);
-core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path& path);
+Status WriteCalibrationFile(const std::filesystem::path& path, const CameraCalibration& c,
+                            const std::string& provenance_comment);
+Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path& path);
 
-}  // namespace splash::tracking
+}  // namespace splash::core

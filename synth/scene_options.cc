@@ -1,9 +1,9 @@
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 core::Status Positive(double v, const char* field) {
@@ -134,4 +134,4 @@ core::Status SceneOptions::Validate() const {
   return core::Ok();
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -4,10 +4,10 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 struct Fixture {
@@ -85,6 +85,6 @@ void BM_AdvanceScene(benchmark::State& state) {
 BENCHMARK(BM_AdvanceScene)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace splash::tracking
+}  // namespace splash::synth
 
 BENCHMARK_MAIN();

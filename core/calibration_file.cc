@@ -1,19 +1,18 @@
-#include "tracking/calibration_file.h"
+#include "core/calibration_file.h"
 
 #include <cmath>
 
 #include "core/atomic_file.h"
 #include "core/config_file.h"
 
-namespace splash::tracking {
+namespace splash::core {
 
-core::Status CameraCalibration::Validate() const {
-  using core::ErrorCode;
-  auto positive = [](double v, const char* f) -> core::Status {
+Status CameraCalibration::Validate() const {
+  auto positive = [](double v, const char* f) -> Status {
     if (!(v > 0) || !std::isfinite(v)) {
-      return core::Fail(ErrorCode::kInvalidArgument, "calibration.{} must be > 0, got {}", f, v);
+      return Fail(ErrorCode::kInvalidArgument, "calibration.{} must be > 0, got {}", f, v);
     }
-    return core::Ok();
+    return Ok();
   };
   SPLASH_RETURN_IF_ERROR(positive(pixel_size_m, "pixel_size_m"));
   SPLASH_RETURN_IF_ERROR(positive(frame_rate_hz, "frame_rate_hz"));
@@ -21,32 +20,31 @@ core::Status CameraCalibration::Validate() const {
   SPLASH_RETURN_IF_ERROR(positive(g, "g"));
   SPLASH_RETURN_IF_ERROR(positive(rho_f, "rho_f"));
   if (!(rho_p > rho_f)) {
-    return core::Fail(ErrorCode::kInvalidArgument, "calibration.rho_p must exceed rho_f");
+    return Fail(ErrorCode::kInvalidArgument, "calibration.rho_p must exceed rho_f");
   }
   if (!(exposure_s >= 0) || !std::isfinite(exposure_s)) {
-    return core::Fail(ErrorCode::kInvalidArgument, "calibration.exposure_s must be >= 0, got {}",
-                      exposure_s);
+    return Fail(ErrorCode::kInvalidArgument, "calibration.exposure_s must be >= 0, got {}",
+                exposure_s);
   }
   if (exposure_s > 1.0 / frame_rate_hz * (1 + 1e-9)) {
-    return core::Fail(ErrorCode::kInvalidArgument,
-                      "calibration.exposure_s = {} s is longer than the frame interval 1 / "
-                      "frame_rate_hz = {} s",
-                      exposure_s, 1.0 / frame_rate_hz);
+    return Fail(ErrorCode::kInvalidArgument,
+                "calibration.exposure_s = {} s is longer than the frame interval 1 / "
+                "frame_rate_hz = {} s",
+                exposure_s, 1.0 / frame_rate_hz);
   }
   if (flow_direction != "+x" && flow_direction != "-x") {
-    return core::Fail(ErrorCode::kInvalidArgument,
-                      "calibration.flow_direction must be \"+x\" or \"-x\", got \"{}\"",
-                      flow_direction);
+    return Fail(ErrorCode::kInvalidArgument,
+                "calibration.flow_direction must be \"+x\" or \"-x\", got \"{}\"", flow_direction);
   }
   if (up != "-y" && up != "+y") {
-    return core::Fail(ErrorCode::kInvalidArgument,
-                      "calibration.up must be \"-y\" or \"+y\", got \"{}\"", up);
+    return Fail(ErrorCode::kInvalidArgument, "calibration.up must be \"-y\" or \"+y\", got \"{}\"",
+                up);
   }
-  return core::Ok();
+  return Ok();
 }
 
-core::Calibration CameraCalibration::ToSamplesCalibration() const {
-  core::Calibration c;
+Calibration CameraCalibration::ToSamplesCalibration() const {
+  Calibration c;
   c.unit_system = "SI";
   c.d = d_m;
   c.rho_p = rho_p;
@@ -56,8 +54,8 @@ core::Calibration CameraCalibration::ToSamplesCalibration() const {
   return c;
 }
 
-core::Status WriteCalibrationFile(const std::filesystem::path& path, const CameraCalibration& c,
-                                  const std::string& provenance_comment) {
+Status WriteCalibrationFile(const std::filesystem::path& path, const CameraCalibration& c,
+                            const std::string& provenance_comment) {
   SPLASH_RETURN_IF_ERROR(c.Validate());
   std::string s = "# splash camera calibration (docs/formats/calibration.md), SI units\n# ";
   for (char ch : provenance_comment) {
@@ -72,11 +70,11 @@ core::Status WriteCalibrationFile(const std::filesystem::path& path, const Camer
   s += fmt::format("bed_row_px = {}\nbed_tilt = {}\n", c.bed_row_px, c.bed_tilt);
   s += fmt::format("d_m = {}\nrho_p = {}\nrho_f = {}\ng = {}\nu_star = {}\n", c.d_m, c.rho_p,
                    c.rho_f, c.g, c.u_star);
-  return core::WriteTextAtomically(path, s);
+  return WriteTextAtomically(path, s);
 }
 
-core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path& path) {
-  auto cf = core::ConfigFile::Load(path);
+Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path& path) {
+  auto cf = ConfigFile::Load(path);
   if (!cf) return tl::unexpected(cf.error());
   CameraCalibration c;
   const std::string p = "calibration.";
@@ -86,18 +84,18 @@ core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path&
         std::pair{"exposure_s", &c.exposure_s}, std::pair{"d_m", &c.d_m},
         std::pair{"rho_p", &c.rho_p}, std::pair{"rho_f", &c.rho_f}, std::pair{"g", &c.g}}) {
     if (!cf->Has(p + key)) {
-      return core::Fail(core::ErrorCode::kConfig,
-                        "{}: required key calibration.{} is missing (docs/formats/calibration.md; "
-                        "without a calibration, `splash track` tracks in pixels)",
-                        path.string(), key);
+      return Fail(ErrorCode::kConfig,
+                  "{}: required key calibration.{} is missing (docs/formats/calibration.md; "
+                  "without a calibration, `splash track` tracks in pixels)",
+                  path.string(), key);
     }
     SPLASH_RETURN_IF_ERROR(cf->Get(p + key, dst));
   }
   // Keys with a documented default: each one left out is recorded (and reported by the caller).
-  auto optional = [&](const char* key, auto* dst, const std::string& what) -> core::Status {
+  auto optional = [&](const char* key, auto* dst, const std::string& what) -> Status {
     if (!cf->Has(p + key)) {
       c.defaulted.push_back(fmt::format("calibration.{} = {}", key, what));
-      return core::Ok();
+      return Ok();
     }
     return cf->Get(p + key, dst);
   };
@@ -113,16 +111,16 @@ core::Result<CameraCalibration> ReadCalibrationFile(const std::filesystem::path&
   SPLASH_RETURN_IF_ERROR(cf->Get(p + "bed_row_px", &c.bed_row_px));
   SPLASH_RETURN_IF_ERROR(cf->Get(p + "bed_tilt", &c.bed_tilt));
   if (has_row && c.bed_row_px >= 0 && !has_tilt) {
-    return core::Fail(core::ErrorCode::kConfig,
-                      "{}: calibration.bed_row_px is given but calibration.bed_tilt is missing "
-                      "(give both, 0 for a level bed, or neither to estimate the bed line)",
-                      path.string());
+    return Fail(ErrorCode::kConfig,
+                "{}: calibration.bed_row_px is given but calibration.bed_tilt is missing "
+                "(give both, 0 for a level bed, or neither to estimate the bed line)",
+                path.string());
   }
   if (!has_row) c.defaulted.push_back("calibration.bed_row_px = -1 (estimated from the images)");
   SPLASH_RETURN_IF_ERROR(cf->CheckNoUnknownKeys());
   SPLASH_RETURN_IF_ERROR(
-      c.Validate().map_error([&](const core::Error& e) { return e.WithContext(path.string()); }));
+      c.Validate().map_error([&](const Error& e) { return e.WithContext(path.string()); }));
   return c;
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::core

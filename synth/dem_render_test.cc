@@ -1,4 +1,4 @@
-#include "tracking/dem_render.h"
+#include "synth/dem_render.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -7,11 +7,11 @@
 #include <cmath>
 #include <map>
 
+#include "core/calibration_file.h"
 #include "core/table.h"
-#include "tracking/calibration_file.h"
-#include "tracking/renderer.h"
+#include "synth/renderer.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 constexpr double kS = 2000;            // density ratio of the hand-made DEM run
@@ -171,7 +171,7 @@ TEST(DemRender, TruthIsTheDemScaledToSi) {
   EXPECT_EQ(spots, 3);
 
   // (c) The calibration round-trips.
-  auto cal = ReadCalibrationFile(dir / "calibration.toml");
+  auto cal = core::ReadCalibrationFile(dir / "calibration.toml");
   ASSERT_TRUE(cal) << cal.error().message;
   EXPECT_DOUBLE_EQ(cal->frame_rate_hz, kFrameRate / T);
   EXPECT_DOUBLE_EQ(cal->d_m, kDm);
@@ -244,4 +244,4 @@ TEST(DemRender, RejectsSiSamplesEmptyFilesAndBadStride) {
 }
 
 }  // namespace
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -1,7 +1,7 @@
 // `splash synth --from-dem`: renders the grains of a DEM saltation run (its samples.h5, written by
 // sim::WriteDemSamples) as the camera of `splash synth` would see them, so that `splash track` +
 // `splash gamma` on the frames can be checked against the DEM's own gamma(13d +- 5d) (issue 8,
-// the closed loop). Writes the same layout as RunSynth (tracking/synth.h, docs/formats/synth.md):
+// the closed loop). Writes the same layout as RunSynth (synth/synth.h, docs/formats/synth.md):
 // frames/frame_NNNNNN.png|tif, calibration.toml, truth.h5, truth.csv and samples_truth.h5 (SI).
 //
 // Scaling. The DEM file is dimensionless (calibration unit_system "dimensionless", d = 1,
@@ -36,9 +36,9 @@
 #include "core/error.h"
 #include "core/provenance.h"
 #include "core/samples.h"
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct DemRenderOptions {
   double d_m = 230e-6;      // grain diameter d, m
@@ -87,4 +87,4 @@ core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const De
                                           const std::string& source = "DEM samples",
                                           bool show_progress = false, bool overwrite = false);
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

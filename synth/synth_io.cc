@@ -1,4 +1,4 @@
-#include "tracking/synth_io.h"
+#include "synth/synth_io.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -8,7 +8,7 @@
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 TruthColumns MakeTruthTable(core::Table* t) {
   return {&t->AddColumn("particle", "1", true).values,
@@ -51,8 +51,8 @@ void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<G
   }
 }
 
-CameraCalibration CalibrationOf(const SceneOptions& o) {
-  CameraCalibration c;
+core::CameraCalibration CalibrationOf(const SceneOptions& o) {
+  core::CameraCalibration c;
   c.pixel_size_m = o.camera.pixel_size_m;
   c.frame_rate_hz = o.camera.frame_rate_hz;
   c.exposure_s = o.camera.exposure_s;
@@ -115,7 +115,7 @@ core::Status WriteFrameStacks(const std::filesystem::path& dir, const std::vecto
 }
 
 core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Table& truth,
-                              const core::SamplesFile& samples, const CameraCalibration& cal,
+                              const core::SamplesFile& samples, const core::CameraCalibration& cal,
                               const std::vector<std::string>& header, double truth_gamma,
                               size_t gamma_samples, const std::vector<TruthScalar>& extra,
                               const core::Provenance& provenance) {
@@ -138,9 +138,9 @@ core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Tabl
         return f->Close();
       }));
   SPLASH_RETURN_IF_ERROR(core::WriteSamplesHdf5(dir / "samples_truth.h5", samples, provenance));
-  return WriteCalibrationFile(dir / "calibration.toml", cal,
-                              fmt::format("git_revision: {}\ncommand_line: {}",
-                                          provenance.git_revision, provenance.command_line));
+  return core::WriteCalibrationFile(dir / "calibration.toml", cal,
+                                    fmt::format("git_revision: {}\ncommand_line: {}",
+                                                provenance.git_revision, provenance.command_line));
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -1,10 +1,10 @@
-#include "tracking/grain_flight.h"
+#include "synth/grain_flight.h"
 
 #include <cmath>
 
 #include "core/drag_law.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 FlightModel::FlightModel(const SceneOptions& o)
     : g_reduced_(o.g_reduced()),
@@ -61,4 +61,4 @@ GrainState FlightModel::Step(const GrainState& s, double d_p, double dt, double 
   return out;
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -11,10 +11,10 @@
 #include <memory>
 #include <vector>
 
-#include "tracking/grain_flight.h"
-#include "tracking/scene_options.h"
+#include "synth/grain_flight.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct Grain {
   long id = 0;  // one id per hop (a track)
@@ -49,4 +49,4 @@ class SaltationScene {
   double fov_width_, x_lo_, x_hi_, y_half_;
 };
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -1,4 +1,4 @@
-#include "tracking/dem_render.h"
+#include "synth/dem_render.h"
 
 #include <fmt/format.h>
 
@@ -10,13 +10,13 @@
 #include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/window_gamma.h"
-#include "tracking/grain_flight.h"
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
-#include "tracking/synth.h"
-#include "tracking/synth_io.h"
+#include "synth/grain_flight.h"
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
+#include "synth/synth.h"
+#include "synth/synth_io.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 // splitmix64 of (seed, id): the per-passage draws, independent of the row order.
@@ -243,7 +243,7 @@ core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const De
   SPLASH_RETURN_IF_ERROR(WriteFrameStacks(dir, all_frames, scene.camera));
 
   // The visible rows in the samples format (SI).
-  const CameraCalibration cal = CalibrationOf(scene);
+  const core::CameraCalibration cal = CalibrationOf(scene);
   core::SamplesFile samples;
   samples.calibration = cal.ToSamplesCalibration();
   const auto& in_sheet = truth.Get("in_sheet").values;
@@ -284,4 +284,4 @@ core::Result<DemSynthSummary> RunDemSynth(const core::SamplesFile& dem, const De
   return summary;
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

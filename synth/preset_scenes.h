@@ -5,9 +5,9 @@
 
 #include <string>
 
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking::testing {
+namespace splash::synth::testing {
 
 inline SceneOptions PresetScene(const std::string& name) {
   SceneOptions o;
@@ -66,4 +66,4 @@ inline SceneOptions PresetScene(const std::string& name) {
   return o;
 }
 
-}  // namespace splash::tracking::testing
+}  // namespace splash::synth::testing

@@ -6,9 +6,9 @@
 // RK4 (exact to round-off for ballistic flight). Pure functions, thread-safe.
 #pragma once
 
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct GrainState {
   double x = 0, y = 0, z = 0;     // m (centre; z above the bed surface)
@@ -35,4 +35,4 @@ class FlightModel {
   bool drag_;
 };
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

@@ -1,20 +1,20 @@
-#include "tracking/synth.h"
+#include "synth/synth.h"
 
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 
+#include "core/calibration_file.h"
 #include "core/memory.h"
 #include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/samples.h"
 #include "core/window_gamma.h"
-#include "tracking/calibration_file.h"
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
-#include "tracking/synth_io.h"
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
+#include "synth/synth_io.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 // The visible rows in the samples format (core/samples.h).
@@ -139,4 +139,4 @@ core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem
   return summary;
 }
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

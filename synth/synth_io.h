@@ -1,5 +1,5 @@
-// Output helpers shared by the synthetic recordings (`splash synth`, tracking/synth.h, and its
-// DEM-driven variant, tracking/dem_render.h): the truth table's columns, image and stack writing,
+// Output helpers shared by the synthetic recordings (`splash synth`, synth/synth.h, and its
+// DEM-driven variant, synth/dem_render.h): the truth table's columns, image and stack writing,
 // the calibration of a scene, and the truth/samples/calibration files of docs/formats/synth.md.
 // SI units; every file is written atomically (core/atomic_file.h). Errors name the file.
 // Free functions, thread-compatible.
@@ -11,16 +11,16 @@
 #include <string>
 #include <vector>
 
+#include "core/calibration_file.h"
 #include "core/error.h"
 #include "core/provenance.h"
 #include "core/samples.h"
 #include "core/table.h"
-#include "tracking/calibration_file.h"
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
-#include "tracking/scene_options.h"
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 // Pointers into the columns of a truth table (stable: core::Table keeps columns in a deque).
 struct TruthColumns {
@@ -37,7 +37,7 @@ void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<G
                  const std::vector<GrainImage>& ims);
 
 // The camera calibration a recording of scene `o` is taken with.
-CameraCalibration CalibrationOf(const SceneOptions& o);
+core::CameraCalibration CalibrationOf(const SceneOptions& o);
 
 // Writes one frame (format by the extension) atomically; kIo naming the path.
 core::Status WriteImage(const std::filesystem::path& path, const cv::Mat& img);
@@ -57,9 +57,9 @@ struct TruthScalar {
 // truth_gamma [m^2/s^3], its sample count, `extra` scalars, provenance), samples_truth.h5
 // (`samples`) and calibration.toml (`cal`) into `dir`.
 core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Table& truth,
-                              const core::SamplesFile& samples, const CameraCalibration& cal,
+                              const core::SamplesFile& samples, const core::CameraCalibration& cal,
                               const std::vector<std::string>& header, double truth_gamma,
                               size_t gamma_samples, const std::vector<TruthScalar>& extra,
                               const core::Provenance& provenance);
 
-}  // namespace splash::tracking
+}  // namespace splash::synth

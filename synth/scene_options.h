@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 
 struct SandOptions {
   double d_m = 230e-6;    // mean grain diameter
@@ -66,7 +66,7 @@ struct OpticsOptions {
   // "gaussian": the Gaussian spot above (the detector's own model); "disc": a uniform disc of
   // diameter disc_scale * d_p / pixel size (surface brightness = the grain's brightness) blurred
   // by the Gaussian psf_sigma_px and integrated over each pixel, as real grains of several pixels
-  // image (tracking/renderer.h).
+  // image (synth/renderer.h).
   std::string grain_image = "gaussian";
   double disc_scale = 1.0;
   double peak_intensity =
@@ -110,4 +110,4 @@ struct SceneOptions {
   double step() const;
 };
 
-}  // namespace splash::tracking
+}  // namespace splash::synth
