@@ -1,7 +1,7 @@
 // `splash synth --from-dem`: renders the grains of a DEM saltation run (its samples.h5, written by
 // sim::WriteDemSamples) as the camera of `splash synth` would see them, so that `splash track` +
-// `splash gamma` on the frames can be checked against the DEM's own gamma(13d +- 5d) (issue 8,
-// the closed loop). Writes the same layout as RunSynth (synth/synth.h, docs/formats/synth.md):
+// `splash gamma` on the frames can be checked against the DEM's own gamma(13d +- 5d) (the
+// closed loop). Writes the same layout as RunSynth (synth/synth.h, docs/formats/synth.md):
 // frames/frame_NNNNNN.png|tif, calibration.toml, truth.h5, truth.csv and samples_truth.h5 (SI).
 //
 // Scaling. The DEM file is dimensionless (calibration unit_system "dimensionless", d = 1,

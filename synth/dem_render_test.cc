@@ -9,6 +9,7 @@
 
 #include "core/calibration_file.h"
 #include "core/table.h"
+#include "synth/dem_render_stages.h"
 #include "synth/renderer.h"
 
 namespace splash::synth {
@@ -241,6 +242,74 @@ TEST(DemRender, RejectsSiSamplesEmptyFilesAndBadStride) {
   r = RunDemSynth(HandMadeDem(), o, TempDir("box"), p, "run/samples.h5");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("box_length_d"), std::string::npos) << r.error().message;
+}
+
+TEST(DemRenderStages, ScalesAreTheDemUnitsInSi) {
+  const DemSynthSummary s = dem_render::Scales(HandMadeDem().calibration, Options());
+  EXPECT_DOUBLE_EQ(s.s, kS);
+  EXPECT_DOUBLE_EQ(s.velocity_scale, std::sqrt((kS - 1) * 9.81 * kDm));
+  EXPECT_DOUBLE_EQ(s.time_scale, kDm / s.velocity_scale);
+  EXPECT_DOUBLE_EQ(s.frame_rate_hz, kFrameRate / s.time_scale);
+}
+
+TEST(DemRenderStages, RowsPerCameraFrameTakesEveryStrideThDemFrame) {
+  // DEM frames 5..9 with stride 2: camera frames show DEM frames 5, 7 and 9; 6 and 8 are skipped.
+  const std::vector<double> frame = {5, 6, 7, 8, 9, 5, 7};
+  const auto rows = dem_render::RowsPerCameraFrame(frame, 2, 0);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0], (std::vector<size_t>{0, 5}));
+  EXPECT_EQ(rows[1], (std::vector<size_t>{2, 6}));
+  EXPECT_EQ(rows[2], (std::vector<size_t>{4}));
+  EXPECT_EQ(dem_render::RowsPerCameraFrame(frame, 2, 2).size(), 2u);
+  EXPECT_EQ(dem_render::RowsPerCameraFrame(frame, 1, 0).size(), 5u);
+}
+
+TEST(DemRenderStages, BoxLengthIsTheOptionOrTheLargestX) {
+  const std::vector<double> x = {3, 42.5, 7};
+  EXPECT_DOUBLE_EQ(*dem_render::BoxLength(x, 0, "f.h5"), 42.5);
+  EXPECT_DOUBLE_EQ(*dem_render::BoxLength(x, 50, "f.h5"), 50);
+  auto r = dem_render::BoxLength(x, 40, "f.h5");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, core::ErrorCode::kData);
+  EXPECT_NE(r.error().message.find("f.h5"), std::string::npos) << r.error().message;
+}
+
+TEST(DemRenderStages, PassagesUnwrapAcrossTheBoxAndTakeNewIdsAtTheImageEdge) {
+  SceneOptions scene = Options().scene;
+  scene.camera.pixel_size_m = kDm / 10;  // 10 px per d: the image period W is 25.6 d
+  const double W_d = scene.camera.width_px / 10.0, U = 2;
+  dem_render::PassagePlacer placer(scene, kDm, U, kBox);
+  // Passage 4 moves +1 d per frame from x = 98 d across the periodic box's edge at 100 d.
+  const Grain a = placer.Place(4, 98, 10, 0.5, -0.25);
+  EXPECT_EQ(a.id, 0);
+  EXPECT_DOUBLE_EQ(a.state.z, 10 * kDm);
+  EXPECT_DOUBLE_EQ(a.state.vx, 0.5 * U);
+  EXPECT_DOUBLE_EQ(a.state.vz, -0.25 * U);
+  EXPECT_DOUBLE_EQ(a.d_p, kDm);
+  const Grain other = placer.Place(9, 1, 12, 0, 0);
+  EXPECT_EQ(other.id, 1);  // truth ids in order of first sight
+  const Grain b = placer.Place(4, 99, 10, 0.5, 0);
+  const Grain c = placer.Place(4, 0, 10, 0.5, 0);  // unwrapped: 100 d
+  // 98, 99 and 100 d lie in the same image period [76.8, 102.4) d: one truth id, x continuous.
+  EXPECT_EQ(b.id, 0);
+  EXPECT_EQ(c.id, 0);
+  EXPECT_NEAR(c.state.x - b.state.x, kDm, 1e-12);
+  EXPECT_NEAR(b.state.x, (99 - 3 * W_d) * kDm - 0.5 * scene.camera.pixel_size_m, 1e-12);
+  // Across the sheet and in brightness the passage keeps its draws.
+  EXPECT_EQ(c.state.y, a.state.y);
+  EXPECT_EQ(c.reflectivity, a.reflectivity);
+  EXPECT_LE(std::fabs(a.state.y), scene.optics.sheet_sigma_m);
+  // Leaving through the right edge of the image (x >= 102.4 d) makes a new grain at the left.
+  const Grain d = placer.Place(4, 3, 10, 0.5, 0);  // unwrapped: 103 d
+  EXPECT_EQ(d.id, 2);
+  EXPECT_NEAR(d.state.x, (103 - 4 * W_d) * kDm - 0.5 * scene.camera.pixel_size_m, 1e-12);
+  EXPECT_EQ(placer.truth_ids(), 3);
+
+  // The draws depend on (seed, id) alone, not on the order passages appear in.
+  dem_render::PassagePlacer again(scene, kDm, U, kBox);
+  const Grain first = again.Place(9, 1, 12, 0, 0);
+  EXPECT_EQ(first.state.y, other.state.y);
+  EXPECT_EQ(first.reflectivity, other.reflectivity);
 }
 
 }  // namespace

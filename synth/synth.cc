@@ -6,8 +6,6 @@
 
 #include "core/calibration_file.h"
 #include "core/memory.h"
-#include "core/output_folder.h"
-#include "core/progress.h"
 #include "core/samples.h"
 #include "core/window_gamma.h"
 #include "synth/renderer.h"
@@ -17,24 +15,14 @@
 namespace splash::synth {
 namespace {
 
-// The visible rows in the samples format (core/samples.h).
+// The visible rows in the samples format, each grain's mass from its diameter.
 core::SamplesFile TruthSamples(const core::Table& truth, const SceneOptions& o) {
-  core::SamplesFile s;
-  s.calibration = CalibrationOf(o).ToSamplesCalibration();
-  const auto& in_sheet = truth.Get("in_sheet").values;
-  for (const char* name : {"particle", "frame", "t", "x", "z", "vx", "vz"}) {
-    const core::Column& src = truth.Get(name);
-    core::Column& dst = s.table.AddColumn(name, src.unit, src.integer);
-    for (size_t i = 0; i < src.values.size(); ++i) {
-      if (in_sheet[i] != 0) dst.values.push_back(src.values[i]);
-    }
-  }
-  core::Column& mass = s.table.AddColumn("mass", "kg");
   const auto& d_p = truth.Get("d_p").values;
+  std::vector<double> mass_kg(d_p.size());
   for (size_t i = 0; i < d_p.size(); ++i) {
-    if (in_sheet[i] != 0) mass.values.push_back(o.sand.rho_p * M_PI * std::pow(d_p[i], 3) / 6);
+    mass_kg[i] = o.sand.rho_p * M_PI * std::pow(d_p[i], 3) / 6;
   }
-  return s;
+  return VisibleSamples(truth, CalibrationOf(o), mass_kg);
 }
 
 }  // namespace
@@ -78,13 +66,6 @@ double SynthMemoryBytes(const SceneOptions& o) {
   return n * per_grain + truth + frames + 8 * pixels * 8.0;
 }
 
-const std::vector<std::string>& SynthOutputs() {
-  static const std::vector<std::string> kOutputs = {
-      "frames",           "truth.h5",   "truth.csv", "samples_truth.h5",
-      "calibration.toml", "frames.tif", "frames.avi"};
-  return kOutputs;
-}
-
 core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem::path& dir,
                                     const core::Provenance& provenance, bool show_progress,
                                     bool overwrite) {
@@ -93,42 +74,25 @@ core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem
       SynthMemoryBytes(o), fmt::format("a scene of {:g} grains (--grains, launch.grains_in_flight) "
                                        "over {} frames (--frames)",
                                        o.launch.grains_in_flight, o.frames)));
-  core::OutputFolderOptions folder;
-  folder.overwrite = overwrite;
-  SPLASH_RETURN_IF_ERROR(core::PrepareOutputFolder(dir, SynthOutputs(), folder));
-  std::error_code ec;
-  std::filesystem::create_directories(dir / "frames", ec);
-  if (ec) {
-    return core::Fail(core::ErrorCode::kIo, "{}: cannot create output folder: {}", dir.string(),
-                      ec.message());
-  }
+  SPLASH_RETURN_IF_ERROR(PrepareRecordingFolder(dir, overwrite));
   SaltationScene scene(o);
   Renderer renderer(o);
   core::Table truth;
   TruthColumns cols = MakeTruthTable(&truth);
-  std::vector<cv::Mat> all_frames;
-  const bool keep = o.camera.multipage_tiff || o.camera.video;
-  const std::string ext = o.camera.format == "tiff" ? ".tif" : ".png";
-  core::ProgressReporter::Options po;
-  po.label = "synth frames";
-  po.enabled = show_progress;
-  core::ProgressReporter progress(o.frames, po);
+  FrameWriter frames(dir, o.camera, o.frames, "synth frames", show_progress);
   for (int f = 0; f < o.frames; ++f) {
     const double t = f / o.camera.frame_rate_hz;
     scene.AdvanceTo(t);
     AppendTruth(cols, f, t, scene.grains(), renderer.Project(scene.grains()));
-    cv::Mat img = renderer.Finish(renderer.RenderSignal(scene.grains(), scene.model()), f);
-    SPLASH_RETURN_IF_ERROR(WriteImage(dir / "frames" / fmt::format("frame_{:06d}{}", f, ext), img));
-    if (keep) all_frames.push_back(img);
-    progress.Add();
+    SPLASH_RETURN_IF_ERROR(
+        frames.Write(f, renderer.Finish(renderer.RenderSignal(scene.grains(), scene.model()), f)));
   }
-  progress.Finish();
-  SPLASH_RETURN_IF_ERROR(WriteFrameStacks(dir, all_frames, o.camera));
+  SPLASH_RETURN_IF_ERROR(frames.Finish());
   SynthSummary summary;
   summary.frames = o.frames;
   summary.truth_rows = truth.num_rows();
   summary.truth_gamma = TruthGamma(truth, o, &summary.gamma_samples);
-  for (double v : truth.Get("in_sheet").values) summary.visible_rows += v != 0;
+  summary.visible_rows = CountVisible(truth);
 
   SPLASH_RETURN_IF_ERROR(WriteSynthRecord(
       dir, truth, TruthSamples(truth, o), CalibrationOf(o),

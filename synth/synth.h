@@ -1,9 +1,11 @@
 // `splash synth`: renders a synthetic wind-tunnel PTV recording with exact ground truth
 // (docs/formats/synth.md). Writes into `dir`:
-//   frames/frame_NNNNNN.png|tif   8- or 16-bit frames; optionally frames.tif (multipage),
-//   frames.avi truth.h5, truth.csv           one row per grain per frame in the image (see
-//   SynthTruthColumns) samples_truth.h5              the visible grains' true values in the samples
-//   format calibration.toml              the camera calibration `splash track` reads
+//   - frames/frame_NNNNNN.png|tif: 8- or 16-bit frames; optionally frames.tif (multipage) and
+//     frames.avi;
+//   - truth.h5, truth.csv: one row per grain per frame in the image (MakeTruthTable's columns,
+//     synth/synth_io.h);
+//   - samples_truth.h5: the visible grains' true values in the samples format;
+//   - calibration.toml: the camera calibration `splash track` reads (core/calibration_file.h).
 // Every file is written atomically and carries provenance. Deterministic: the same options and
 // seed give bit-identical frames and truth. Not thread-safe.
 #pragma once
@@ -35,15 +37,12 @@ double TruthGamma(const core::Table& truth, const SceneOptions& o, size_t* sampl
 // Memory a RunSynth of `o` needs at most, bytes (grains, truth table, kept frames).
 double SynthMemoryBytes(const SceneOptions& o);
 
-// The files and folders RunSynth and RunDemSynth write into their folder (core/output_folder.h).
-// calibration.toml is written last: a folder without it is an incomplete run.
-const std::vector<std::string>& SynthOutputs();
-
 // `show_progress`: a progress bar / log lines on stderr (off for --quiet and in tests).
-// A folder that holds an earlier run (any of SynthOutputs()) is refused with kInvalidArgument,
-// or with `overwrite` that run's files are removed first (core::PrepareOutputFolder).
-// Nothing in the folder sees the disk before the options are validated and the memory the run
-// needs (about 2 kB per grain in the domain) is checked against the machine's (core/memory.h).
+// A folder that holds an earlier run (any of SynthOutputs(), synth/synth_io.h) is refused with
+// kInvalidArgument, or with `overwrite` that run's files are removed first
+// (core::PrepareOutputFolder). Nothing in the folder sees the disk before the options are validated
+// and the memory the run needs (about 2 kB per grain in the domain) is checked against the
+// machine's (core/memory.h).
 core::Result<SynthSummary> RunSynth(const SceneOptions& o, const std::filesystem::path& dir,
                                     const core::Provenance& provenance, bool show_progress = false,
                                     bool overwrite = false);

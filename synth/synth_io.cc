@@ -3,12 +3,36 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 
 #include "core/atomic_file.h"
 #include "core/hdf5_file.h"
+#include "core/output_folder.h"
 
 namespace splash::synth {
+
+const std::vector<std::string>& SynthOutputs() {
+  static const std::vector<std::string> kOutputs = {
+      "frames",           "truth.h5",   "truth.csv", "samples_truth.h5",
+      "calibration.toml", "frames.tif", "frames.avi"};
+  return kOutputs;
+}
+
+core::Status PrepareRecordingFolder(const std::filesystem::path& dir, bool overwrite) {
+  core::OutputFolderOptions folder;
+  folder.overwrite = overwrite;
+  SPLASH_RETURN_IF_ERROR(core::PrepareOutputFolder(dir, SynthOutputs(), folder));
+  std::error_code ec;
+  std::filesystem::create_directories(dir / "frames", ec);
+  if (ec) {
+    return core::Fail(core::ErrorCode::kIo, "{}: cannot create output folder: {}", dir.string(),
+                      ec.message());
+  }
+  return core::Ok();
+}
 
 TruthColumns MakeTruthTable(core::Table* t) {
   return {&t->AddColumn("particle", "1", true).values,
@@ -49,6 +73,31 @@ void AppendTruth(const TruthColumns& c, int frame, double t, const std::vector<G
     c.in_sheet->push_back(ims[i].in_sheet ? 1 : 0);
     c.snr->push_back(ims[i].snr);
   }
+}
+
+size_t CountVisible(const core::Table& truth) {
+  size_t n = 0;
+  for (double v : truth.Get("in_sheet").values) n += v != 0;
+  return n;
+}
+
+core::SamplesFile VisibleSamples(const core::Table& truth, const core::CameraCalibration& cal,
+                                 const std::vector<double>& mass_kg) {
+  core::SamplesFile s;
+  s.calibration = cal.ToSamplesCalibration();
+  const auto& in_sheet = truth.Get("in_sheet").values;
+  for (const char* name : {"particle", "frame", "t", "x", "z", "vx", "vz"}) {
+    const core::Column& src = truth.Get(name);
+    core::Column& dst = s.table.AddColumn(name, src.unit, src.integer);
+    for (size_t i = 0; i < src.values.size(); ++i) {
+      if (in_sheet[i] != 0) dst.values.push_back(src.values[i]);
+    }
+  }
+  core::Column& mass = s.table.AddColumn("mass", "kg");
+  for (size_t i = 0; i < mass_kg.size(); ++i) {
+    if (in_sheet[i] != 0) mass.values.push_back(mass_kg[i]);
+  }
+  return s;
 }
 
 core::CameraCalibration CalibrationOf(const SceneOptions& o) {
@@ -112,6 +161,36 @@ core::Status WriteFrameStacks(const std::filesystem::path& dir, const std::vecto
         }));
   }
   return core::Ok();
+}
+
+namespace {
+core::ProgressReporter::Options ProgressOptions(const std::string& label, bool show_progress) {
+  core::ProgressReporter::Options po;
+  po.label = label;
+  po.enabled = show_progress;
+  return po;
+}
+}  // namespace
+
+FrameWriter::FrameWriter(const std::filesystem::path& dir, const CameraOptions& camera,
+                         uint64_t frames, const std::string& label, bool show_progress)
+    : dir_(dir),
+      camera_(camera),
+      ext_(camera.format == "tiff" ? ".tif" : ".png"),
+      keep_(camera.multipage_tiff || camera.video),
+      progress_(frames, ProgressOptions(label, show_progress)) {}
+
+core::Status FrameWriter::Write(long frame, const cv::Mat& img) {
+  SPLASH_RETURN_IF_ERROR(
+      WriteImage(dir_ / "frames" / fmt::format("frame_{:06d}{}", frame, ext_), img));
+  if (keep_) kept_.push_back(img);
+  progress_.Add();
+  return core::Ok();
+}
+
+core::Status FrameWriter::Finish() {
+  progress_.Finish();
+  return WriteFrameStacks(dir_, kept_, camera_);
 }
 
 core::Status WriteSynthRecord(const std::filesystem::path& dir, const core::Table& truth,
