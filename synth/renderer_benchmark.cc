@@ -1,5 +1,5 @@
 // Benchmark: rendering a 1 Mpx frame (1024 x 1024) with ~300 grains in view, one core
-// (issue 3 target: >= 100 frames/s). Signal only, signal + noise/quantisation, and with PNG
+// (aim: >= 100 frames/s). Signal only, signal + noise/quantisation, and with PNG
 // encoding to memory.
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>

@@ -2,7 +2,9 @@
 // distributions, camera, optics, background and noise. SI units throughout (m, s, kg);
 // pixel quantities carry a _px suffix. Image convention: origin at the centre of the top-left
 // pixel, columns x_px to the right (downstream), rows y_px down; the bed surface is the row
-// bed_row_px + bed_tilt * x_px; heights z are measured up from it.
+// bed_row_px + bed_tilt * x_px; heights z are measured up from it. Each struct's Validate()
+// returns kInvalidArgument naming the field by its config key ("camera.frame_rate_hz must be > 0,
+// got 0"); SceneOptions::Validate checks the sections in the order of its members, then its own.
 #pragma once
 
 #include <cstdint>
@@ -24,6 +26,8 @@ struct SandOptions {
   double nu = 1.5e-5;   // m^2/s
   double g = 9.81;      // m/s^2
   bool drag = true;     // false: ballistic flight (tests)
+
+  core::Status Validate() const;
 };
 
 struct WindOptions {
@@ -34,6 +38,8 @@ struct WindOptions {
   // streamwise sd turbulence * u*, vertical sd 0.6 turbulence * u*, correlation time
   // max(kappa z / u*, 0.1 ms) at the grain's height (0: the steady log law, no random draws).
   double turbulence = 0;
+
+  core::Status Validate() const;
 };
 
 struct LaunchOptions {
@@ -44,6 +50,8 @@ struct LaunchOptions {
   // sd of the launch velocity across the sheet per launch speed: drift through the laser sheet
   // (grains brighten and fade along their flight).
   double vy_ratio = 0.02;
+
+  core::Status Validate() const;
 };
 
 struct CameraOptions {
@@ -58,6 +66,8 @@ struct CameraOptions {
   std::string format = "png";   // png | tiff
   bool multipage_tiff = false;  // also write frames.tif
   bool video = false;           // also write frames.avi (MJPG, 8 bit)
+
+  core::Status Validate() const;
 };
 
 struct OpticsOptions {
@@ -74,6 +84,8 @@ struct OpticsOptions {
   double sheet_sigma_m = 0.5e-3;  // laser sheet Gaussian profile, standard deviation across it
   double sheet_cutoff = 3.0;      // grains beyond cutoff * sigma are invisible
   double reflectivity_sd = 0.2;   // per-grain reflectivity ~ 1 +- sd (clamped >= 0.2)
+
+  core::Status Validate() const;
 };
 
 struct BackgroundOptions {
@@ -82,12 +94,16 @@ struct BackgroundOptions {
   double bed_brightness = 0.5;          // mean level of the bed band below the bed surface
   double bed_texture = 0.25;            // relative texture of the bed band
   int reflections = 3;                  // static bright spots
+
+  core::Status Validate() const;
 };
 
 struct NoiseOptions {
   bool enabled = true;
   double snr = 20;                      // peak grain signal / read-noise standard deviation
   double photons_at_full_scale = 4000;  // shot noise: Poisson with this many photons at 1.0
+
+  core::Status Validate() const;
 };
 
 struct SceneOptions {
