@@ -6,4 +6,5 @@ add_library(splash_synth STATIC
 target_link_libraries(splash_synth PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl)
 target_include_directories(splash_synth SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 splash_check_module_deps(splash_synth ALLOWED splash_core)
-splash_add_module_test(synth dem_render_test.cc synth_test.cc LIBS GSL::gsl)
+splash_add_module_test(synth dem_render_test.cc grain_flight_test.cc renderer_test.cc
+  saltation_scene_test.cc scene_options_test.cc synth_test.cc LIBS GSL::gsl)

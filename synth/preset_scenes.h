@@ -1,6 +1,7 @@
-// The synth presets of data_samples/ as SceneOptions, for the validation tests (the TOML files
-// are read by tools/ only): "fine" (synth_fine.toml), "fast" (synth_fast.toml) and "disc"
-// (synth_disc.toml: not the detector's model). Header-only, test helpers.
+// Scenes for tests. The synth presets of data_samples/ as SceneOptions, for the validation tests
+// (the TOML files are read by tools/ only): "fine" (synth_fine.toml), "fast" (synth_fast.toml)
+// and "disc" (synth_disc.toml: not the detector's model); and a quiet scene for unit tests.
+// Header-only, test helpers.
 #pragma once
 
 #include <string>
@@ -63,6 +64,20 @@ inline SceneOptions PresetScene(const std::string& name) {
     o.background.bed_texture = 0.4;
     o.noise.snr = 15;
   }
+  return o;
+}
+
+// A 200 x 200 px scene without noise, background, bed band or reflections (bed at row 190):
+// a grain's image alone, for the renderer's and the scene's unit tests.
+inline SceneOptions QuietScene() {
+  SceneOptions o;
+  o.noise.enabled = false;
+  o.background.level = 0;
+  o.background.bed_brightness = 0;
+  o.background.reflections = 0;
+  o.camera.width_px = 200;
+  o.camera.height_px = 200;
+  o.camera.bed_row_px = 190;
   return o;
 }
 

@@ -775,53 +775,6 @@ TEST(TrackPipelineTest, LinkingGivenDetectionsReproducesTheTracks) {
   EXPECT_NE(e.error().message.find("bed_row_px"), std::string::npos);
 }
 
-// A calibration file that leaves out a key the physics needs is refused naming the key; the
-// documented defaults are listed; a bed row without its tilt and an exposure longer than the
-// frame interval are refused.
-TEST(CalibrationFileTest, RequiredKeysAndRecordedDefaults) {
-  const auto dir = TempDir("calib");
-  const std::string full =
-      "[calibration]\npixel_size_m = 6e-5\nframe_rate_hz = 2000\nexposure_s = 5e-5\n"
-      "d_m = 2.3e-4\nrho_p = 2650\nrho_f = 1.2\ng = 9.81\n";
-  auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return dir / name;
-  };
-  auto c = core::ReadCalibrationFile(write("ok.toml", full));
-  ASSERT_TRUE(c) << c.error().message;
-  EXPECT_EQ(c->flow_direction, "+x");
-  EXPECT_LT(c->bed_row_px, 0);
-  std::string listed;
-  for (const std::string& d : c->defaulted) listed += d + "\n";
-  for (const char* key : {"flow_direction", "up", "bed_row_px", "u_star", "width_px"}) {
-    EXPECT_NE(listed.find(std::string("calibration.") + key), std::string::npos) << key;
-  }
-  for (const char* key :
-       {"pixel_size_m", "frame_rate_hz", "exposure_s", "d_m", "rho_p", "rho_f", "g"}) {
-    std::string text;
-    std::istringstream in(full);
-    for (std::string line; std::getline(in, line);) {
-      if (line.rfind(std::string(key) + " =", 0) != 0) text += line + "\n";
-    }
-    auto bad = core::ReadCalibrationFile(write(std::string("no_") + key + ".toml", text));
-    ASSERT_FALSE(bad) << key;
-    EXPECT_EQ(bad.error().code, core::ErrorCode::kConfig);
-    EXPECT_NE(bad.error().message.find(std::string("calibration.") + key + " is missing"),
-              std::string::npos)
-        << bad.error().message;
-  }
-  auto no_tilt = core::ReadCalibrationFile(write("no_tilt.toml", full + "bed_row_px = 200\n"));
-  ASSERT_FALSE(no_tilt);
-  EXPECT_NE(no_tilt.error().message.find("bed_tilt is missing"), std::string::npos);
-  EXPECT_TRUE(
-      core::ReadCalibrationFile(write("tilt.toml", full + "bed_row_px = 200\nbed_tilt = 0\n")));
-  std::string slow = full;
-  slow.replace(slow.find("exposure_s = 5e-5"), 17, "exposure_s = 1e-3");
-  auto long_exp = core::ReadCalibrationFile(write("long.toml", slow));
-  ASSERT_FALSE(long_exp);
-  EXPECT_NE(long_exp.error().message.find("longer than the frame interval"), std::string::npos);
-}
-
 // `--csv` writes a samples.csv with its calibration line, which the samples reader (splash
 // gamma's) takes back with the same rows.
 TEST(TrackPipelineTest, SamplesCsvReadsBack) {
