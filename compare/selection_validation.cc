@@ -1,8 +1,8 @@
-// Validation (ctest label `validation`, issue 23 part 4): the selection correction on synthetic
+// Validation (ctest label `validation`): the selection correction on synthetic
 // recordings with exact truth. For each preset and seed: synth -> splash track --selection 10 ->
 // the unweighted and the selection-weighted gamma(13d +- 5d) against the truth's, and whether
 // the truth lies in the weighted 95 % interval. Prints the figures of
-// bench/results/<date>-tracking-selection.md and checks the issue's targets: weighted gamma
+// bench/results/<date>-tracking-selection.md and checks the targets: weighted gamma
 // within 2 % of the truth on every recording, the truth inside its interval on every seed, and
 // the mean bias over the seeds below a quarter of the mean half-width. Frames per recording:
 // $SPLASH_SELECTION_FRAMES (4000); presets: $SPLASH_SELECTION_PRESETS ("fast,fine,disc"). Long:

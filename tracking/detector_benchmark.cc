@@ -1,4 +1,4 @@
-// Benchmarks (issue 4): detection on a 1 Mpx 8-bit frame with ~300 grains (one core), and
+// Benchmarks: detection on a 1 Mpx 8-bit frame with ~300 grains (one core), and
 // linking throughput (detections per second) on synthetic ballistic grains.
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// The selection of a tracked recording, measured by injection (issue 23 part 4; the method in
+// The selection of a tracked recording, measured by injection (the method in
 // docs/statistics.md, "Selection correction"): synthetic grains are added to the recording's own
 // frames, and the same detector, linker and velocity fit, with the settings the real run
 // resolved, decide which of their grain-frames end in a sample. The result is a table of
@@ -16,7 +16,9 @@
 // model at the run's measured spot size (a Gaussian spot or streak; with flat grains, the flat
 // streak at its widest offset) integrated over the exposure, added to the frame before the
 // background is subtracted (so injected grains also crowd the real ones and the background). The
-// grains' own shot noise is not added (the frames' noise is). Deterministic for `seed`.
+// grains' own shot noise is not added (the frames' noise is). Deterministic for `seed`. Drawn
+// with the detector's model (tracking/spot_models.h), not with synth/'s renderer, so tracking/
+// needs no synth/ code (it depends on core/ only).
 //
 // Units: pixels and frames in the image, SI (m, m/s) for the covariates, counts for the flux
 // (the camera's units, as the samples' flux column). A found grain-frame is one with a sample in

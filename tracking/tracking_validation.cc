@@ -1,4 +1,4 @@
-// Validation (ctest label `validation`): tracking accuracy against the issue-4 targets on
+// Validation (ctest label `validation`): tracking accuracy against its targets on
 // synthetic recordings with exact truth. Prints the figures reported in bench/results/.
 //  - isolated-spot position error against SNR 5..50 (and the Cramer-Rao bound);
 //  - link purity >= 99 %, completeness >= 95 % (in-sheet grain-frames; also reported for grains
