@@ -2,7 +2,7 @@
 // recordings with exact truth. For each preset and seed: synth -> splash track --selection 10 ->
 // the unweighted and the selection-weighted gamma(13d +- 5d) against the truth's, and whether
 // the truth lies in the weighted 95 % interval. Prints the figures of
-// bench/results/<date>-tracking-selection.md and checks the issue's targets: weighted gamma
+// bench/results/<date>-tracking-selection.md and checks the targets: weighted gamma
 // within 2 % of the truth on every recording, the truth inside its interval on every seed, and
 // the mean bias over the seeds below a quarter of the mean half-width. Frames per recording:
 // $SPLASH_SELECTION_FRAMES (4000); presets: $SPLASH_SELECTION_PRESETS ("fast,fine,disc"). Long:
@@ -15,10 +15,10 @@
 
 #include "compare/gamma_estimator.h"
 #include "compare/selection_weights.h"
+#include "core/calibration_file.h"
 #include "core/samples.h"
-#include "tracking/calibration_file.h"
-#include "tracking/preset_scenes.h"
-#include "tracking/synth.h"
+#include "synth/preset_scenes.h"
+#include "synth/synth.h"
 #include "tracking/track_pipeline.h"
 
 namespace splash::compare {
@@ -35,15 +35,15 @@ TEST(SelectionValidation, WeightedGammaMeetsTheIssueTargets) {
     int n = 0;
     for (uint64_t seed : {1001, 1002}) {
       if (name == "disc" && seed == 1002) continue;  // one disc seed: 2.3x the cost of the others
-      tracking::SceneOptions o = tracking::testing::PresetScene(name);
+      synth::SceneOptions o = synth::testing::PresetScene(name);
       o.frames = frames;
       o.seed = seed;
       auto dir = std::filesystem::temp_directory_path() /
                  ("splash_sel_" + name + "_" + std::to_string(seed));
       std::filesystem::remove_all(dir);
       core::Provenance p = core::Provenance::Current("validation", "");
-      ASSERT_TRUE(tracking::RunSynth(o, dir / "rec", p));
-      auto cal = tracking::ReadCalibrationFile(dir / "rec" / "calibration.toml");
+      ASSERT_TRUE(synth::RunSynth(o, dir / "rec", p));
+      auto cal = core::ReadCalibrationFile(dir / "rec" / "calibration.toml");
       ASSERT_TRUE(cal);
       tracking::TrackOptions to;
       to.selection.per_frame = 10;

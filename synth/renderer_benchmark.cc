@@ -1,13 +1,13 @@
 // Benchmark: rendering a 1 Mpx frame (1024 x 1024) with ~300 grains in view, one core
-// (issue 3 target: >= 100 frames/s). Signal only, signal + noise/quantisation, and with PNG
+// (aim: >= 100 frames/s). Signal only, signal + noise/quantisation, and with PNG
 // encoding to memory.
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tracking/renderer.h"
-#include "tracking/saltation_scene.h"
+#include "synth/renderer.h"
+#include "synth/saltation_scene.h"
 
-namespace splash::tracking {
+namespace splash::synth {
 namespace {
 
 struct Fixture {
@@ -85,6 +85,6 @@ void BM_AdvanceScene(benchmark::State& state) {
 BENCHMARK(BM_AdvanceScene)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace splash::tracking
+}  // namespace splash::synth
 
 BENCHMARK_MAIN();

@@ -1,13 +1,14 @@
-// The synth presets of data_samples/ as SceneOptions, for the validation tests (the TOML files
-// are read by tools/ only): "fine" (synth_fine.toml), "fast" (synth_fast.toml) and "disc"
-// (synth_disc.toml: not the detector's model). Header-only, test helpers.
+// Scenes for tests. The synth presets of data_samples/ as SceneOptions, for the validation tests
+// (the TOML files are read by tools/ only): "fine" (synth_fine.toml), "fast" (synth_fast.toml)
+// and "disc" (synth_disc.toml: not the detector's model); and a quiet scene for unit tests.
+// Header-only, test helpers.
 #pragma once
 
 #include <string>
 
-#include "tracking/scene_options.h"
+#include "synth/scene_options.h"
 
-namespace splash::tracking::testing {
+namespace splash::synth::testing {
 
 inline SceneOptions PresetScene(const std::string& name) {
   SceneOptions o;
@@ -66,4 +67,18 @@ inline SceneOptions PresetScene(const std::string& name) {
   return o;
 }
 
-}  // namespace splash::tracking::testing
+// A 200 x 200 px scene without noise, background, bed band or reflections (bed at row 190):
+// a grain's image alone, for the renderer's and the scene's unit tests.
+inline SceneOptions QuietScene() {
+  SceneOptions o;
+  o.noise.enabled = false;
+  o.background.level = 0;
+  o.background.bed_brightness = 0;
+  o.background.reflections = 0;
+  o.camera.width_px = 200;
+  o.camera.height_px = 200;
+  o.camera.bed_row_px = 190;
+  return o;
+}
+
+}  // namespace splash::synth::testing
