@@ -1,7 +1,7 @@
 configure_file(version.cc.in ${CMAKE_BINARY_DIR}/generated/core/version.cc @ONLY)
 add_library(splash_core STATIC
   atomic_file.cc config_file.cc toml_file.cc hdf5_file.cc logging.cc memory.cc output_folder.cc plot.cc
-  progress.cc provenance.cc
+  option_fields.cc progress.cc provenance.cc
   samples.cc table.cc
   ${CMAKE_BINARY_DIR}/generated/core/version.cc ${SPLASH_GIT_REVISION_CC})
 add_dependencies(splash_core splash_git_revision)

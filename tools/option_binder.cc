@@ -1,9 +1,5 @@
 #include "tools/option_binder.h"
 
-#include <map>
-
-#include <fmt/format.h>
-
 #include "core/config_file.h"
 
 namespace splash::tools {
@@ -42,40 +38,9 @@ core::Status OptionBinder::ApplyConfigText(const std::string& text,
 }
 
 std::string OptionBinder::ResolvedToml() const {
-  std::map<std::string, std::vector<std::string>> sections;  // "" = top level
-  for (const Binding& b : bindings_) {
-    size_t dot = b.key.rfind('.');
-    std::string section = dot == std::string::npos ? "" : b.key.substr(0, dot);
-    std::string leaf = dot == std::string::npos ? b.key : b.key.substr(dot + 1);
-    std::string value = std::visit(
-        [](auto* p) -> std::string {
-          using T = std::decay_t<decltype(*p)>;
-          if constexpr (std::is_same_v<T, std::string>) {
-            std::string esc;
-            for (char c : *p) {
-              if (c == '"' || c == '\\') esc.push_back('\\');
-              esc.push_back(c);
-            }
-            return "\"" + esc + "\"";
-          } else if constexpr (std::is_same_v<T, bool>) {
-            return *p ? "true" : "false";
-          } else if constexpr (std::is_same_v<T, double>) {
-            std::string s = fmt::format("{}", *p);
-            if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-            return s;
-          } else {
-            return fmt::format("{}", *p);
-          }
-        },
-        b.target);
-    sections[section].push_back(leaf + " = " + value);
-  }
-  std::string out;
-  for (const auto& [section, lines] : sections) {
-    if (!section.empty()) out += "\n[" + section + "]\n";
-    for (const std::string& l : lines) out += l + "\n";
-  }
-  return out;
+  std::vector<std::pair<std::string, std::string>> fields;
+  for (const Binding& b : bindings_) fields.emplace_back(b.key, core::TomlLiteral(b.target));
+  return core::ToTomlDocument(fields);
 }
 
 }  // namespace splash::tools

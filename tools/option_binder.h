@@ -14,12 +14,13 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/option_fields.h"
 
 namespace splash::tools {
 
 class OptionBinder {
  public:
-  using Target = std::variant<double*, int*, int64_t*, uint64_t*, bool*, std::string*>;
+  using Target = core::OptionTarget;
 
   explicit OptionBinder(CLI::App* app) : app_(app) {}
 
@@ -56,7 +57,8 @@ class OptionBinder {
   // The same for TOML text (`source_name` names it in errors); no flag counts as given.
   core::Status ApplyConfigText(const std::string& text, const std::string& source_name);
 
-  // Every bound key with its final value, as a TOML document (sections from dotted keys).
+  // Every bound key with its final value, as a TOML document (sections from dotted keys; the
+  // format of core::OptionFields::ToToml).
   std::string ResolvedToml() const;
 
   // Every bound key, in binding order.
