@@ -2,7 +2,8 @@
 # contact law and the quasi-steady fluid column, each pinned by analytic tests.
 add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc contact_batch.cc dem_system.cc drag.cc
   dem_figures.cc dem_output.cc energy_balance.cc fluid_column.cc fluid_coupling.cc plane_stress.cc run_case.cc
-  steady_state.cc sweep.cc threshold.cc transport_run.cc)
+  steady_state.cc sweep.cc threshold.cc transport_checkpoint.cc transport_options.cc transport_run.cc
+  transport_summary.cc)
 target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
   tomlplusplus::tomlplusplus)
 splash_add_module_test(sim contact_test.cc contact_batch_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc

@@ -8,8 +8,9 @@
 namespace splash::sim {
 namespace {
 constexpr char kMagic[8] = {'S', 'P', 'L', 'A', 'S', 'H', 'C', 'K'};
-constexpr uint32_t kVersion = 3;  // 2: output.contact_every, the planes' contact samples; 3:
-                                  // contact.nu_t_ratio, contact.restitution, drag.law
+// 2: output.contact_every, the planes' contact samples; 3: contact.nu_t_ratio,
+// contact.restitution, drag.law; 4: the options as TOML, the run's state part by part.
+constexpr uint32_t kVersion = 4;
 constexpr size_t kHeader = 8 + 4 + 8 + 8;
 }  // namespace
 
@@ -135,6 +136,36 @@ core::Result<std::vector<double>> CheckpointReader::GetDoubles(const char* field
 }
 core::Result<std::vector<int64_t>> CheckpointReader::GetInts(const char* field) {
   return GetArray<int64_t>(field);
+}
+
+namespace {
+template <typename T>
+core::Status Assign(core::Result<T> r, T* out) {
+  if (!r) return tl::unexpected(r.error());
+  *out = std::move(*r);
+  return core::Ok();
+}
+}  // namespace
+
+core::Status CheckpointReader::Read(const char* field, double* out) {
+  return Assign(GetDouble(field), out);
+}
+core::Status CheckpointReader::Read(const char* field, int64_t* out) {
+  return Assign(GetInt(field), out);
+}
+core::Status CheckpointReader::Read(const char* field, std::string* out) {
+  return Assign(GetString(field), out);
+}
+core::Status CheckpointReader::Read(const char* field, std::vector<double>* out) {
+  return Assign(GetDoubles(field), out);
+}
+core::Status CheckpointReader::Read(const char* field, std::vector<int64_t>* out) {
+  return Assign(GetInts(field), out);
+}
+
+core::Error CheckpointReader::Corrupt(const std::string& why) const {
+  return {core::ErrorCode::kData,
+          fmt::format("{}: corrupted checkpoint ({}); not loaded", file_, why)};
 }
 
 }  // namespace splash::sim

@@ -42,7 +42,15 @@ class CheckpointReader {
   core::Result<std::vector<double>> GetDoubles(const char* field);
   core::Result<std::vector<int64_t>> GetInts(const char* field);
   core::Status GetRaw(void* out, size_t bytes, const char* field);
+  // The getters into an existing variable (unchanged on failure).
+  core::Status Read(const char* field, double* out);
+  core::Status Read(const char* field, int64_t* out);
+  core::Status Read(const char* field, std::string* out);
+  core::Status Read(const char* field, std::vector<double>* out);
+  core::Status Read(const char* field, std::vector<int64_t>* out);
   bool at_end() const { return pos_ == buf_.size(); }
+  // kData "FILE: corrupted checkpoint (why); not loaded".
+  core::Error Corrupt(const std::string& why) const;
 
  private:
   template <typename T>

@@ -16,7 +16,7 @@
 #include <cstdint>
 
 #include "sim/contact.h"
-#include "sim/dem_system.h"
+#include "sim/particle.h"
 
 namespace splash::sim {
 

@@ -36,20 +36,9 @@
 #include "core/error.h"
 #include "sim/contact.h"
 #include "sim/drag.h"
+#include "sim/particle.h"
 
 namespace splash::sim {
-
-struct Particle {
-  double x = 0, z = 0;    // centre, d (x in [0, L_x))
-  double vx = 0, vz = 0;  // U
-  double omega = 0;       // clockwise positive, U/d
-  double d = 1;           // diameter, d
-  bool fixed = false;     // glued: never moves, never integrated
-  // Explicit, zeroed padding: checkpoints hold particles as raw bytes, which are then the same
-  // for the same state (implicit padding carried whatever the heap held).
-  char padding[7] = {};
-};
-static_assert(sizeof(Particle) == 56, "Particle is written raw to checkpoints");
 
 // Mass and inertia of the bodies: spheres of density 1 (the model) or disks of areal density 1
 // with I = m r^2/2 (the DEM2D-BED-4k benchmark only).
@@ -147,7 +136,20 @@ class DemSystem {
  private:
   DemSystem(std::vector<Particle> p, const DemOptions& o);
   core::Status ComputeForces(const std::function<double(double)>& fluid_u);
+  // The neighbour-list rebuild in its stages (dem_system.cc).
   void BuildNeighbourList();
+  struct Columns {
+    double reach = 0;  // the largest reach: dmax + skin
+    long count = 0;    // columns across L_x
+    double width = 0;  // L_x / count >= reach
+  };
+  Columns SortIntoColumns();
+  double GrowHalfSkins();
+  void ConsiderPair(int32_t i, int32_t j);
+  void SweepColumns(const Columns& g);
+  void SearchWide(const Columns& g, double h_wide);
+  void AdoptSortedPairs();
+  void IndexPairs();
   DemOptions o_;
   std::vector<Particle> p_;
   std::vector<double> m_, inertia_, inv_m_, inv_i_;

@@ -21,6 +21,7 @@
 // extrapolation possible; the rungs are still returned through `on_rung`).
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -49,7 +50,7 @@ struct ThresholdOptions {
   int fit_rungs = 3;
   double dead_fraction = 0.02;
   // Rungs with fewer grains in flight are left out of the fit (the run summary's own rule).
-  double min_flying = TransportRun::kMinFlying;
+  double min_flying = kMinFlying;
   bool stop_at_first_dead = true;
 
   core::Status Validate() const;
@@ -97,5 +98,38 @@ core::Status FitThreshold(const ThresholdOptions& options, ThresholdResult* res)
 
 core::Result<ThresholdResult> FindThreshold(
     const ThresholdOptions& options, const std::function<void(const ThresholdRung&)>& on_rung);
+
+// `splash dem threshold`: a ladder run (or a finished one refitted) into its folder.
+struct ThresholdStudyOptions {
+  ThresholdOptions ladder;
+  std::filesystem::path output_dir;
+  // Refit the rungs of output_dir/threshold_rungs.csv with ladder.fit and ladder.fit_rungs
+  // instead of running the ladder (the table and its provenance are kept).
+  bool refit = false;
+  bool overwrite = false;    // a new ladder in a folder that holds an earlier one's files
+  std::string config_toml;   // the resolved configuration, for the provenance
+  std::string command_line;  // for the provenance
+};
+
+// What the study reports as it goes: `started` once the options and the folder are checked,
+// `rung` for every rung as it finishes (or as it is read back on a refit). Both may be null.
+struct ThresholdProgress {
+  std::function<void()> started;
+  std::function<void(const ThresholdRung&)> rung;
+};
+
+// Validates, prepares the folder (core/output_folder.h), runs FindThreshold (or reads the rungs
+// back and FitThreshold), then writes threshold_rungs.csv (not on a refit; also when the fit
+// fails), threshold.json and threshold.png/.svg (docs/formats/dem.md). Failures: the options'
+// (kInvalidArgument), a folder holding an earlier ladder, --refit without a finished ladder
+// (kInvalidArgument), the run's and the fit's (above), I/O naming the file.
+core::Result<ThresholdResult> RunThresholdStudy(const ThresholdStudyOptions& options,
+                                                const ThresholdProgress& progress);
+
+// The rung table's header line, one rung's line, and the closing paragraph, as the command
+// prints them (each ends with a newline).
+std::string ThresholdRungHeader();
+std::string FormatThresholdRung(const ThresholdRung& r, double min_flying);
+std::string FormatThresholdResult(const ThresholdResult& res, const ThresholdStudyOptions& options);
 
 }  // namespace splash::sim
