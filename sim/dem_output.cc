@@ -130,6 +130,142 @@ core::Status WriteSummaryGroup(H5Group& root, const TransportSummary& s) {
       "units", "Q: rho_p d U; M: rho_p d; heights: d in DEM coordinates (glued row at 0)");
 }
 
+// /h5md: the H5MD 1.1 header (version, author, creator).
+core::Status WriteH5mdHeader(H5Group& root) {
+  auto h5md = root.CreateGroup("h5md");
+  if (!h5md) return tl::unexpected(h5md.error());
+  SPLASH_RETURN_IF_ERROR(h5md->SetAttribute("version", std::vector<int64_t>{1, 1}));
+  auto author = h5md->CreateGroup("author");
+  if (!author) return tl::unexpected(author.error());
+  SPLASH_RETURN_IF_ERROR(author->SetAttribute("name", "splash user"));
+  auto creator = h5md->CreateGroup("creator");
+  if (!creator) return tl::unexpected(creator.error());
+  SPLASH_RETURN_IF_ERROR(creator->SetAttribute("name", "splash dem run"));
+  return creator->SetAttribute("version", core::Version());
+}
+
+// /particles/all: the box and the particle snapshots.
+core::Status WriteParticles(H5Group& root, const TransportRun& run) {
+  const TransportOptions& o = run.options();
+  auto particles = root.CreateGroup("particles");
+  if (!particles) return tl::unexpected(particles.error());
+  auto all = particles->CreateGroup("all");
+  if (!all) return tl::unexpected(all.error());
+  auto box = all->CreateGroup("box");
+  if (!box) return tl::unexpected(box.error());
+  SPLASH_RETURN_IF_ERROR(box->SetAttribute("dimension", static_cast<int64_t>(2)));
+  SPLASH_RETURN_IF_ERROR(
+      box->SetAttribute("boundary", std::vector<std::string>{"periodic", "none"}));
+  const std::vector<double> edges = {o.length_x, o.fluid_height};
+  SPLASH_RETURN_IF_ERROR(box->WriteColumn("edges", edges, "d"));
+  return WriteSnapshots(*all, run);
+}
+
+// /observables: the run's time series.
+core::Status WriteObservables(H5Group& obs, const TransportRun& run) {
+  const auto& s = run.series();
+  SPLASH_RETURN_IF_ERROR(WriteTimeSeries(obs, "Q", s.step, s.time, s.Q, "rho_p d U"));
+  SPLASH_RETURN_IF_ERROR(WriteTimeSeries(obs, "M", s.step, s.time, s.M, "rho_p d"));
+  SPLASH_RETURN_IF_ERROR(WriteTimeSeries(obs, "M_moving", s.step, s.time, s.M_moving, "rho_p d"));
+  SPLASH_RETURN_IF_ERROR(
+      WriteTimeSeries(obs, "kinetic_energy", s.step, s.time, s.kinetic_energy, "rho_p d U^2"));
+  SPLASH_RETURN_IF_ERROR(
+      WriteTimeSeries(obs, "fluid_stress_bed", s.step, s.time, s.tau_f_bed, "rho_p U^2"));
+  return WriteTimeSeries(obs, "bed_height", s.step, s.time, s.bed_height, "d");
+}
+
+// /fluid: the instantaneous fluid profile.
+core::Status WriteFluid(H5Group& root, const TransportRun& run) {
+  auto fluid = root.CreateGroup("fluid");
+  if (!fluid) return tl::unexpected(fluid.error());
+  SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("z", run.fluid().z(), "d"));
+  SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("u", run.fluid().u(), "U"));
+  SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("mixing_length", run.fluid().mixing_length(), "d"));
+  return fluid->WriteColumn("tau_f", run.fluid().tau_f(), "rho_p U^2");
+}
+
+// /profiles: the averaged profiles and, once the planes have data, the method-of-planes stresses.
+core::Status WriteProfiles(H5Group& root, const TransportRun& run) {
+  auto prof = root.CreateGroup("profiles");
+  if (!prof) return tl::unexpected(prof.error());
+  const auto p = run.AveragedProfiles();
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("z", p.z, "d"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("density", p.density, "rho_p"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("velocity_x", p.velocity_x, "U"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_cell_z", p.fluid_z, "d"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("solid_fraction", p.solid_fraction, "1"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_node_z", p.fluid_node_z, "d"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_u", p.fluid_u, "U"));
+  const PlaneStress& pl = run.planes();
+  if (pl.steps() == 0) return core::Ok();
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("plane_z", pl.heights(), "d"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx", pl.P(0), "rho_p U^2"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zz", pl.P(1), "rho_p U^2"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_contact", pl.contact(0), "rho_p U^2"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_kinetic", pl.kinetic(0), "rho_p U^2"));
+  SPLASH_RETURN_IF_ERROR(prof->WriteColumn("external_force_above_x", pl.external(0), "rho_p U^2"));
+  return prof->WriteColumn("tau_f_planes", pl.tau_f(), "rho_p U^2");
+}
+
+// /observables/energy_balance_plot_units: the energy-balance profiles in the plot units of
+// model.md 6.6, heights above the bed surface z0 of the summary.
+core::Status WriteEnergyPlotUnits(H5Group& obs, const TransportRun& run,
+                                  const TransportSummary& summary) {
+  auto pg = obs.CreateGroup("energy_balance_plot_units");
+  if (!pg) return tl::unexpected(pg.error());
+  const ProfileCurve c = RunProfileCurve(run, summary, "");
+  SPLASH_RETURN_IF_ERROR(pg->WriteColumn("z_above_bed", c.columns.at("z_above_bed"), "d"));
+  for (const ProfileColumn& col : ProfileColumns()) {
+    SPLASH_RETURN_IF_ERROR(pg->WriteColumn(col.name, c.columns.at(col.name), col.plot_unit));
+    const std::string se_name = std::string(col.name) + "_se";
+    SPLASH_RETURN_IF_ERROR(pg->WriteColumn(se_name, c.columns.at(se_name), col.plot_unit));
+  }
+  return pg->SetAttribute("units",
+                          "g~ = (s-1) g / s; U = sqrt((s-1) g d); value = code value * s^k");
+}
+
+// /observables/energy_balance: the fluctuation-energy balance profiles (model.md 6; code units,
+// DEM coordinates) with their block standard errors; with a summary, also in plot units.
+core::Status WriteEnergyBalance(H5Group& obs, const TransportRun& run,
+                                const std::optional<TransportSummary>& summary) {
+  const TransportOptions& o = run.options();
+  auto eg = obs.CreateGroup("energy_balance");
+  if (!eg) return tl::unexpected(eg.error());
+  const auto e = run.energy().Compute(1.0 / o.s, run.exclusion_top());
+  std::vector<EnergyBalance::Profiles> blocks;
+  for (const EnergyBalance& b : run.EnergyBlocks()) {
+    blocks.push_back(b.Compute(1.0 / o.s, run.exclusion_top()));
+  }
+  const EnergyBalance::Profiles se = BlockStandardErrors(blocks);
+  SPLASH_RETURN_IF_ERROR(eg->WriteColumn("z", e.z, "d"));
+  for (const ProfileColumn& c : ProfileColumns()) {
+    SPLASH_RETURN_IF_ERROR(eg->WriteColumn(c.name, e.*c.member, c.unit));
+    if (!blocks.empty()) {
+      SPLASH_RETURN_IF_ERROR(eg->WriteColumn(std::string(c.name) + "_se", se.*c.member, c.unit));
+    }
+  }
+  SPLASH_RETURN_IF_ERROR(eg->SetAttribute("error_blocks", static_cast<int64_t>(blocks.size())));
+  SPLASH_RETURN_IF_ERROR(eg->SetAttribute(
+      "se", "<name>_se: standard error from the spread of the block profiles (sd/sqrt(n))"));
+  if (summary) SPLASH_RETURN_IF_ERROR(WriteEnergyPlotUnits(obs, run, *summary));
+  SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e1_residual_over_peak", e.e1_residual));
+  return eg->SetAttribute("e2_residual_over_peak", e.e2_residual);
+}
+
+// /parameters: the resolved configuration and where the run stands; then the provenance.
+core::Status WriteParameters(H5Group& root, const TransportRun& run,
+                             const core::Provenance& provenance) {
+  auto params = root.CreateGroup("parameters");
+  if (!params) return tl::unexpected(params.error());
+  SPLASH_RETURN_IF_ERROR(params->SetAttribute("resolved_config", provenance.config_toml));
+  SPLASH_RETURN_IF_ERROR(params->SetAttribute("progress_step", static_cast<int64_t>(run.step())));
+  SPLASH_RETURN_IF_ERROR(
+      params->SetAttribute("total_steps", static_cast<int64_t>(run.total_steps())));
+  SPLASH_RETURN_IF_ERROR(params->SetAttribute("phase", run.phase()));
+  SPLASH_RETURN_IF_ERROR(params->SetAttribute("dt", run.system().dt()));
+  return core::WriteProvenance(root, provenance);
+}
+
 }  // namespace
 
 core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& run,
@@ -139,120 +275,18 @@ core::Status WriteH5md(const std::filesystem::path& path, const TransportRun& ru
     auto f = core::H5File::Create(tmp);
     if (!f) return tl::unexpected(f.error());
     H5Group& root = f->root();
-    const TransportOptions& o = run.options();
-    auto h5md = root.CreateGroup("h5md");
-    if (!h5md) return tl::unexpected(h5md.error());
-    SPLASH_RETURN_IF_ERROR(h5md->SetAttribute("version", std::vector<int64_t>{1, 1}));
-    auto author = h5md->CreateGroup("author");
-    if (!author) return tl::unexpected(author.error());
-    SPLASH_RETURN_IF_ERROR(author->SetAttribute("name", "splash user"));
-    auto creator = h5md->CreateGroup("creator");
-    if (!creator) return tl::unexpected(creator.error());
-    SPLASH_RETURN_IF_ERROR(creator->SetAttribute("name", "splash dem run"));
-    SPLASH_RETURN_IF_ERROR(creator->SetAttribute("version", core::Version()));
-    // Particles.
-    auto particles = root.CreateGroup("particles");
-    if (!particles) return tl::unexpected(particles.error());
-    auto all = particles->CreateGroup("all");
-    if (!all) return tl::unexpected(all.error());
-    auto box = all->CreateGroup("box");
-    if (!box) return tl::unexpected(box.error());
-    SPLASH_RETURN_IF_ERROR(box->SetAttribute("dimension", static_cast<int64_t>(2)));
-    SPLASH_RETURN_IF_ERROR(
-        box->SetAttribute("boundary", std::vector<std::string>{"periodic", "none"}));
-    const std::vector<double> edges = {o.length_x, o.fluid_height};
-    SPLASH_RETURN_IF_ERROR(box->WriteColumn("edges", edges, "d"));
-    SPLASH_RETURN_IF_ERROR(WriteSnapshots(*all, run));
-    // Observables.
+    SPLASH_RETURN_IF_ERROR(WriteH5mdHeader(root));
+    SPLASH_RETURN_IF_ERROR(WriteParticles(root, run));
     auto obs = root.CreateGroup("observables");
     if (!obs) return tl::unexpected(obs.error());
-    const auto& s = run.series();
-    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "Q", s.step, s.time, s.Q, "rho_p d U"));
-    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "M", s.step, s.time, s.M, "rho_p d"));
-    SPLASH_RETURN_IF_ERROR(
-        WriteTimeSeries(*obs, "M_moving", s.step, s.time, s.M_moving, "rho_p d"));
-    SPLASH_RETURN_IF_ERROR(
-        WriteTimeSeries(*obs, "kinetic_energy", s.step, s.time, s.kinetic_energy, "rho_p d U^2"));
-    SPLASH_RETURN_IF_ERROR(
-        WriteTimeSeries(*obs, "fluid_stress_bed", s.step, s.time, s.tau_f_bed, "rho_p U^2"));
-    SPLASH_RETURN_IF_ERROR(WriteTimeSeries(*obs, "bed_height", s.step, s.time, s.bed_height, "d"));
-    // Instantaneous fluid profile.
-    auto fluid = root.CreateGroup("fluid");
-    if (!fluid) return tl::unexpected(fluid.error());
-    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("z", run.fluid().z(), "d"));
-    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("u", run.fluid().u(), "U"));
-    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("mixing_length", run.fluid().mixing_length(), "d"));
-    SPLASH_RETURN_IF_ERROR(fluid->WriteColumn("tau_f", run.fluid().tau_f(), "rho_p U^2"));
-    // Averaged profiles and planes.
-    auto prof = root.CreateGroup("profiles");
-    if (!prof) return tl::unexpected(prof.error());
-    const auto p = run.AveragedProfiles();
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("z", p.z, "d"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("density", p.density, "rho_p"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("velocity_x", p.velocity_x, "U"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_cell_z", p.fluid_z, "d"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("solid_fraction", p.solid_fraction, "1"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_node_z", p.fluid_node_z, "d"));
-    SPLASH_RETURN_IF_ERROR(prof->WriteColumn("fluid_u", p.fluid_u, "U"));
-    const PlaneStress& pl = run.planes();
-    if (pl.steps() > 0) {
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("plane_z", pl.heights(), "d"));
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx", pl.P(0), "rho_p U^2"));
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zz", pl.P(1), "rho_p U^2"));
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_contact", pl.contact(0), "rho_p U^2"));
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("P_zx_kinetic", pl.kinetic(0), "rho_p U^2"));
-      SPLASH_RETURN_IF_ERROR(
-          prof->WriteColumn("external_force_above_x", pl.external(0), "rho_p U^2"));
-      SPLASH_RETURN_IF_ERROR(prof->WriteColumn("tau_f_planes", pl.tau_f(), "rho_p U^2"));
-    }
+    SPLASH_RETURN_IF_ERROR(WriteObservables(*obs, run));
+    SPLASH_RETURN_IF_ERROR(WriteFluid(root, run));
+    SPLASH_RETURN_IF_ERROR(WriteProfiles(root, run));
     if (run.energy().kinetic_samples() > 0 && run.energy().contact_steps() > 0) {
-      // Fluctuation-energy balance profiles (model.md 6; code units, DEM coordinates).
-      auto eg = obs->CreateGroup("energy_balance");
-      if (!eg) return tl::unexpected(eg.error());
-      const auto e = run.energy().Compute(1.0 / o.s, run.exclusion_top());
-      std::vector<EnergyBalance::Profiles> blocks;
-      for (const EnergyBalance& b : run.EnergyBlocks()) {
-        blocks.push_back(b.Compute(1.0 / o.s, run.exclusion_top()));
-      }
-      const EnergyBalance::Profiles se = BlockStandardErrors(blocks);
-      SPLASH_RETURN_IF_ERROR(eg->WriteColumn("z", e.z, "d"));
-      for (const ProfileColumn& c : ProfileColumns()) {
-        SPLASH_RETURN_IF_ERROR(eg->WriteColumn(c.name, e.*c.member, c.unit));
-        if (!blocks.empty()) {
-          SPLASH_RETURN_IF_ERROR(
-              eg->WriteColumn(std::string(c.name) + "_se", se.*c.member, c.unit));
-        }
-      }
-      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("error_blocks", static_cast<int64_t>(blocks.size())));
-      SPLASH_RETURN_IF_ERROR(eg->SetAttribute(
-          "se", "<name>_se: standard error from the spread of the block profiles (sd/sqrt(n))"));
-      if (summary) {
-        // The same in the plot units of model.md 6.6, heights above the bed surface z0.
-        auto pg = obs->CreateGroup("energy_balance_plot_units");
-        if (!pg) return tl::unexpected(pg.error());
-        const ProfileCurve c = RunProfileCurve(run, *summary, "");
-        SPLASH_RETURN_IF_ERROR(pg->WriteColumn("z_above_bed", c.columns.at("z_above_bed"), "d"));
-        for (const ProfileColumn& col : ProfileColumns()) {
-          SPLASH_RETURN_IF_ERROR(pg->WriteColumn(col.name, c.columns.at(col.name), col.plot_unit));
-          const std::string se_name = std::string(col.name) + "_se";
-          SPLASH_RETURN_IF_ERROR(pg->WriteColumn(se_name, c.columns.at(se_name), col.plot_unit));
-        }
-        SPLASH_RETURN_IF_ERROR(pg->SetAttribute(
-            "units", "g~ = (s-1) g / s; U = sqrt((s-1) g d); value = code value * s^k"));
-      }
-      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e1_residual_over_peak", e.e1_residual));
-      SPLASH_RETURN_IF_ERROR(eg->SetAttribute("e2_residual_over_peak", e.e2_residual));
+      SPLASH_RETURN_IF_ERROR(WriteEnergyBalance(*obs, run, summary));
     }
     if (summary) SPLASH_RETURN_IF_ERROR(WriteSummaryGroup(root, *summary));
-    auto params = root.CreateGroup("parameters");
-    if (!params) return tl::unexpected(params.error());
-    SPLASH_RETURN_IF_ERROR(params->SetAttribute("resolved_config", provenance.config_toml));
-    SPLASH_RETURN_IF_ERROR(params->SetAttribute("progress_step", static_cast<int64_t>(run.step())));
-    SPLASH_RETURN_IF_ERROR(
-        params->SetAttribute("total_steps", static_cast<int64_t>(run.total_steps())));
-    SPLASH_RETURN_IF_ERROR(params->SetAttribute("phase", run.phase()));
-    SPLASH_RETURN_IF_ERROR(params->SetAttribute("dt", run.system().dt()));
-    SPLASH_RETURN_IF_ERROR(core::WriteProvenance(root, provenance));
+    SPLASH_RETURN_IF_ERROR(WriteParameters(root, run, provenance));
     return f->Close();
   });
 }

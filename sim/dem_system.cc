@@ -165,18 +165,19 @@ double DemSystem::KineticEnergy() const {
   return e;
 }
 
-void DemSystem::BuildNeighbourList() {
+// Columns of width >= the largest reach by a counting sort (stable in the index), each sorted by
+// z; a sweep over every column and its right neighbour then finds all pairs in O(N) per rebuild.
+DemSystem::Columns DemSystem::SortIntoColumns() {
   const size_t n = p_.size();
-  const double L = o_.length_x;
-  const double cs = dmax_ + o_.skin;  // the largest reach: every pair is in one or two columns
-  const long ncx = std::max(3L, static_cast<long>(std::floor(L / cs)));
-  const double cw = L / ncx;
-  // Columns of width >= cs by a counting sort (stable in the index), each sorted by z; a
-  // sweep over every column and its right neighbour then finds all pairs in O(N) per rebuild.
+  Columns g;
+  g.reach = dmax_ + o_.skin;  // the largest reach: every pair is in one or two columns
+  g.count = std::max(3L, static_cast<long>(std::floor(o_.length_x / g.reach)));
+  g.width = o_.length_x / g.count;
+  const long ncx = g.count;
   col_start_.assign(ncx + 2, 0);
   col_of_.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    col_of_[i] = static_cast<int32_t>(std::min(ncx - 1, static_cast<long>(p_[i].x / cw)));
+    col_of_[i] = static_cast<int32_t>(std::min(ncx - 1, static_cast<long>(p_[i].x / g.width)));
     ++col_start_[col_of_[i] + 2];
   }
   for (long c = 0; c < ncx; ++c) col_start_[c + 2] += col_start_[c + 1];
@@ -187,11 +188,17 @@ void DemSystem::BuildNeighbourList() {
         col_order_.begin() + col_start_[c], col_order_.begin() + col_start_[c + 1],
         [&](int32_t u, int32_t v) { return p_[u].z < p_[v].z || (p_[u].z == p_[v].z && u < v); });
   }
-  // Half-skins: skin/2, or grown for fast mobile particles (the wide ones, h > skin/2).
+  return g;
+}
+
+// Half-skins: skin/2, or grown for fast mobile particles (the wide ones, h > skin/2). Returns
+// the largest half-skin.
+double DemSystem::GrowHalfSkins() {
+  const size_t n = p_.size();
   const double h0 = 0.5 * o_.skin;
   half_skin_.assign(n, h0);
   wide_.clear();
-  double h_wide = h0;  // the largest half-skin
+  double h_wide = h0;
   if (o_.skin_horizon > 0) {
     for (size_t i = 0; i < n; ++i) {
       if (p_[i].fixed) continue;
@@ -206,21 +213,29 @@ void DemSystem::BuildNeighbourList() {
   }
   inv_half_skin2_.resize(n);
   for (size_t i = 0; i < n; ++i) inv_half_skin2_[i] = 1 / (half_skin_[i] * half_skin_[i]);
-  auto is_wide = [&](int32_t i) { return half_skin_[i] > h0; };
-  pair_buf_.clear();
-  auto consider = [&](int32_t i, int32_t j) {
-    if (p_[i].fixed && p_[j].fixed) return;
-    double rx = p_[i].x - p_[j].x;
-    if (rx > 0.5 * L) rx -= L;
-    if (rx < -0.5 * L) rx += L;
-    const double rz = p_[i].z - p_[j].z;
-    const double reach = 0.5 * (p_[i].d + p_[j].d) + half_skin_[i] + half_skin_[j];
-    if (rx * rx + rz * rz >= reach * reach) return;
-    pair_buf_.push_back({std::min(i, j), std::max(i, j)});
-  };
-  // The column sweep lists the pairs of two ordinary particles (reach <= cs)...
+  return h_wide;
+}
+
+// Lists (min, max) in pair_buf_ when i and j are within their reach (not both fixed).
+inline void DemSystem::ConsiderPair(int32_t i, int32_t j) {
+  const double L = o_.length_x;
+  if (p_[i].fixed && p_[j].fixed) return;
+  double rx = p_[i].x - p_[j].x;
+  if (rx > 0.5 * L) rx -= L;
+  if (rx < -0.5 * L) rx += L;
+  const double rz = p_[i].z - p_[j].z;
+  const double reach = 0.5 * (p_[i].d + p_[j].d) + half_skin_[i] + half_skin_[j];
+  if (rx * rx + rz * rz >= reach * reach) return;
+  pair_buf_.push_back({std::min(i, j), std::max(i, j)});
+}
+
+// The column sweep lists the pairs of two ordinary particles (reach <= the column width)...
+void DemSystem::SweepColumns(const Columns& g) {
+  const double h0 = 0.5 * o_.skin;
+  const double cs = g.reach;
+  const long ncx = g.count;
   auto ordinary = [&](int32_t i, int32_t j) {
-    if (!is_wide(i) && !is_wide(j)) consider(i, j);
+    if (!(half_skin_[i] > h0) && !(half_skin_[j] > h0)) ConsiderPair(i, j);
   };
   for (long c = 0; c < ncx; ++c) {
     const int32_t* a0 = col_order_.data() + col_start_[c];
@@ -235,11 +250,17 @@ void DemSystem::BuildNeighbourList() {
       for (const int32_t* b = b0; b < b1 && p_[*b].z - za < cs; ++b) ordinary(*a, *b);
     }
   }
-  // ...and each wide particle searches the columns and heights within its own reach (a pair of
-  // two wide ones from the lower index).
+}
+
+// ...and each wide particle searches the columns and heights within its own reach (a pair of
+// two wide ones from the lower index).
+void DemSystem::SearchWide(const Columns& g, double h_wide) {
+  const double h0 = 0.5 * o_.skin;
+  const long ncx = g.count;
+  auto is_wide = [&](int32_t i) { return half_skin_[i] > h0; };
   for (int32_t w : wide_) {
     const double reach = 0.5 * (p_[w].d + dmax_) + half_skin_[w] + h_wide;
-    const long span = static_cast<long>(std::ceil(reach / cw));
+    const long span = static_cast<long>(std::ceil(reach / g.width));
     const long c_lo = 2 * span + 1 >= ncx ? 0 : col_of_[w] - span;
     const long c_hi = 2 * span + 1 >= ncx ? ncx - 1 : col_of_[w] + span;
     const double z_lo = p_[w].z - reach, z_hi = p_[w].z + reach;
@@ -249,11 +270,16 @@ void DemSystem::BuildNeighbourList() {
                                               col_order_.data() + col_start_[c + 1],
                                               [&](int32_t u) { return p_[u].z < z_lo; });
       for (; b < col_order_.data() + col_start_[c + 1] && p_[*b].z <= z_hi; ++b) {
-        if (*b != w && !(is_wide(*b) && *b < w)) consider(w, *b);
+        if (*b != w && !(is_wide(*b) && *b < w)) ConsiderPair(w, *b);
       }
     }
   }
-  // Pairs sorted by (i, j): a counting sort by i, then each i's (short) list by j.
+}
+
+// The listed pairs sorted by (i, j) into pi_, pj_ (a counting sort by i, then each i's short
+// list by j), with the tangential springs of the pairs that were listed before.
+void DemSystem::AdoptSortedPairs() {
+  const size_t n = p_.size();
   pair_start_.assign(n + 1, 0);
   for (const auto& q : pair_buf_) ++pair_start_[q.first + 1];
   for (size_t i = 0; i < n; ++i) pair_start_[i + 1] += pair_start_[i];
@@ -283,6 +309,12 @@ void DemSystem::BuildNeighbourList() {
   pi_.swap(new_i);
   pj_.swap(new_j);
   spring_.swap(new_spring);
+}
+
+// Per-pair results zeroed, per-pair damping, the reference positions, and each particle's list
+// of its pairs in pair order (CSR) for the gather of the forces.
+void DemSystem::IndexPairs() {
+  const size_t n = p_.size();
   for (auto* v : {&pair_fx_, &pair_fz_, &pair_ti_, &pair_tj_, &pair_overlap_, &pair_rx_, &pair_rz_})
     v->assign(pi_.size(), 0.0);
   if (o_.contact.damping_alpha > 0) {  // per-pair damping alpha sqrt(m_eff k_n), fixed per pair
@@ -299,7 +331,6 @@ void DemSystem::BuildNeighbourList() {
     x_ref_[i] = p_[i].x;
     z_ref_[i] = p_[i].z;
   }
-  // Per-particle lists of its pairs in pair order (CSR), for the gather of the forces.
   csr_start_.assign(n + 1, 0);
   for (size_t k = 0; k < pi_.size(); ++k) {
     ++csr_start_[pi_[k] + 1];
@@ -312,6 +343,16 @@ void DemSystem::BuildNeighbourList() {
     csr_pair_[fill[pi_[k]]++] = static_cast<int32_t>(2 * k);
     csr_pair_[fill[pj_[k]]++] = static_cast<int32_t>(2 * k + 1);
   }
+}
+
+void DemSystem::BuildNeighbourList() {
+  const Columns columns = SortIntoColumns();
+  const double h_wide = GrowHalfSkins();
+  pair_buf_.clear();
+  SweepColumns(columns);
+  SearchWide(columns, h_wide);
+  AdoptSortedPairs();
+  IndexPairs();
   list_valid_ = true;
   ++rebuilds_;
 }
