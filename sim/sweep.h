@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "sim/transport_options.h"
 
 namespace splash::sim {
 
@@ -46,5 +47,30 @@ struct SweepSpec {
 };
 
 core::Result<SweepSpec> LoadSweep(const std::filesystem::path& path);
+
+// How a sweep's cases are run (`splash dem sweep`).
+struct SweepRunOptions {
+  std::filesystem::path output_dir;  // the case folders go here, one per case name
+  int jobs = 0;                      // cases at once; 0: the file's jobs, else one per core
+  int task_index = -1;               // >= 0: only this case (a Slurm array task)
+  long max_steps = 0;                // per case: stop (with a checkpoint) after this many steps
+  bool paraview = false;             // ParaView snapshots for every case
+  bool run_cases = true;             // false: log the finished cases, run nothing
+  std::string command_line;          // for the provenance
+};
+
+// One case's resolved options (TransportOptions::Resolved) and their TOML (its config.toml).
+struct SweepCaseConfig {
+  TransportOptions options;
+  std::string toml;
+};
+
+// Runs every unfinished case of `spec` (a finished one has its summary.json; one with a
+// checkpoint is resumed), `jobs` at once on threads of their own, with `configs[i]` for case i.
+// Returns the number of cases that failed (each logged with its error; the others still run).
+// kInvalidArgument when `configs` does not hold one entry per case or the task index is out of
+// range. Thread-safe for different output folders.
+core::Result<int> RunSweep(const SweepSpec& spec, const std::vector<SweepCaseConfig>& configs,
+                           const SweepRunOptions& options);
 
 }  // namespace splash::sim

@@ -10,19 +10,13 @@
 // Exit codes: 0 ok, 1 runtime failure (physics guard, I/O, a failed case), 2 bad parameters.
 #include <spdlog/spdlog.h>
 
-#include <atomic>
 #include <filesystem>
 #include <functional>
-#include <mutex>
-#include <nlohmann/json.hpp>
-#include <thread>
+#include <map>
 
 #include "compare/dem_cases.h"
 #include "core/atomic_file.h"
-#include "core/output_folder.h"
-#include "core/plot.h"
 #include "core/provenance.h"
-#include "core/table.h"
 #include "sim/dem_output.h"
 #include "sim/run_case.h"
 #include "sim/sweep.h"
@@ -36,66 +30,33 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Binds every TransportOptions field to its TOML key and, when `flags`, to its command-line flag.
+// Binds every TransportOptions field to its TOML key and, when `flags`, the main ones to their
+// command-line flags.
 void BindTransport(OptionBinder& b, sim::TransportOptions& o, bool flags) {
-  auto f = [flags](const char* flag) { return flags ? std::string(flag) : std::string(); };
-  b.Add("flow.s", f("--s"), &o.s, "density ratio rho_p/rho_f");
-  b.Add("flow.Re", f("--Re"), &o.Re, "particle Reynolds number sqrt((s-1)gd) d/nu");
-  b.Add("flow.theta", f("--theta"), &o.theta, "Shields number (0: theta_ratio x Theta_t)");
-  b.Add("flow.theta_ratio", f("--theta-ratio"), &o.theta_ratio, "Theta/Theta_t");
-  b.Add("flow.theta_t", f("--theta-t"), &o.theta_t,
-        "threshold Theta_t (0: the paper's reference, 0.12 at s=2 and 0.004 at s=2000)");
-  b.Add("domain.length_x", f("--length-x"), &o.length_x, "periodic length, d (0: auto)");
-  b.Add("domain.bed_depth", f("--bed-depth"), &o.bed_depth, "mobile bed depth, d");
-  b.Add("domain.fluid_height", f("--fluid-height"), &o.fluid_height,
-        "fluid column height H, d (0: auto)");
-  b.Add("domain.d_min", "", &o.d_min, "smallest diameter, d");
-  b.Add("domain.d_max", "", &o.d_max, "largest diameter, d");
-  b.Add("contact.stiffness_multiplier", f("--stiffness"), &o.stiffness_multiplier,
-        "k_n multiplier (restitution kept)");
-  b.Add("contact.tangential", f("--tangential"), &o.tangential,
-        "coulomb (regularised) or cundall-strack");
-  b.Add("contact.mu", "", &o.mu, "friction coefficient");
-  b.Add("contact.nu_t_ratio", "", &o.nu_t_ratio,
-        "tangential damping nu_t / nu_n (both laws; Cundall-Strack's dashpot; 0: spring only)");
-  b.Add("contact.restitution", "", &o.restitution,
-        "normal restitution: 0 = the cited constants (e = 0.82-0.90 by pair), or one e in (0, 1) "
-        "for every pair");
-  b.Add("drag.law", "", &o.drag_law,
-        "drag law: sphere (model.md 4.2) or natural (Ferguson & Church 2004, C1 = 18, C2 = 1)");
-  b.Add("contact.neighbour_skin", "", &o.neighbour_skin,
-        "Verlet-list skin of the neighbour search, d (0: 0.5 saltation, 0.2 bedload; speed "
-        "only: the results do not depend on it)");
-  b.Add("contact.neighbour_horizon", "", &o.neighbour_horizon,
-        "growth of a fast grain's half-skin per unit speed, d/U (negative: automatic, 0: off; "
-        "speed only)");
-  b.Add("time.dt", f("--dt"), &o.dt, "time step, d/U (0: t_c,min/20)");
-  b.Add("time.settle_time", "", &o.settle_time, "settling without flow, d/U (0: auto)");
-  b.Add("time.spinup_time", f("--spinup"), &o.spinup_time, "spin-up, d/U (0: auto)");
-  b.Add("time.averaging_time", f("--averaging"), &o.averaging_time,
-        "averaging window, d/U (0: auto)");
-  b.Add("fluid.solver", f("--fluid-solver"), &o.fluid_solver,
-        "quasi-steady (implicit drag, default), quasi-steady-explicit, or transient "
-        "(model.md 3.5)");
-  b.Add("fluid.fluid_every", "", &o.fluid_every, "DEM steps per fluid update");
-  b.Add("fluid.drag_average_time", "", &o.drag_average_time,
-        "averaging time of the drag fed to the fluid, d/U");
-  b.Add("fluid.seed_kick", "", &o.seed_kick, "upward kick of top grains, U (-1: auto)");
-  b.Add("output.series_interval", "", &o.series_interval, "observables, d/U (0: auto)");
-  b.Add("output.snapshot_interval", "", &o.snapshot_interval, "particle snapshots, d/U (0: auto)");
-  b.Add("output.checkpoint_interval", f("--checkpoint-interval"), &o.checkpoint_interval,
-        "checkpoints, d/U (0: auto)");
-  b.Add("output.sample_every", "", &o.sample_every, "steps between profile samples");
-  b.Add("output.contact_every", "", &o.contact_every,
-        "steps between samples of the contact terms (energy balance, plane stresses)");
-  b.Add("output.profile_dz", "", &o.profile_dz, "profile bin height, d");
-  b.Add("output.balance_refine", "", &o.balance_refine,
-        "energy-balance sub-bins per profile bin (model.md 6.9; 0: 4 bedload, 1 saltation)");
-  b.Add("output.profile_height", "", &o.profile_height, "profile top, d (0: auto)");
-  b.Add("output.plane_dz", "", &o.plane_dz, "method-of-planes spacing, d");
-  b.Add("seed", f("--seed"), &o.seed, "random seed (placement, diameters)");
-  b.Add("threads", f("--threads"), &o.threads,
-        "OpenMP threads (0: automatic, one per 2 500 grains up to all cores)");
+  static const std::map<std::string, std::string> kFlags = {
+      {"flow.s", "--s"},
+      {"flow.Re", "--Re"},
+      {"flow.theta", "--theta"},
+      {"flow.theta_ratio", "--theta-ratio"},
+      {"flow.theta_t", "--theta-t"},
+      {"domain.length_x", "--length-x"},
+      {"domain.bed_depth", "--bed-depth"},
+      {"domain.fluid_height", "--fluid-height"},
+      {"contact.stiffness_multiplier", "--stiffness"},
+      {"contact.tangential", "--tangential"},
+      {"time.dt", "--dt"},
+      {"time.spinup_time", "--spinup"},
+      {"time.averaging_time", "--averaging"},
+      {"fluid.solver", "--fluid-solver"},
+      {"output.checkpoint_interval", "--checkpoint-interval"},
+      {"seed", "--seed"},
+      {"threads", "--threads"},
+  };
+  for (const sim::TransportOptions::Field& f : o.Fields()) {
+    const auto it = kFlags.find(f.key);
+    const std::string flag = flags && it != kFlags.end() ? it->second : std::string();
+    std::visit([&](auto* target) { b.Add(f.key, flag, target, f.help); }, f.target);
+  }
 }
 
 class DemCommand : public Command {
@@ -288,8 +249,8 @@ class DemCommand : public Command {
   }
 
   // Options of one sweep case: base file, then the case overlay; one thread per case.
-  core::Result<std::pair<sim::TransportOptions, std::string>> CaseOptionsFor(
-      const sim::SweepSpec& spec, const sim::SweepCase& c) {
+  core::Result<sim::SweepCaseConfig> CaseOptionsFor(const sim::SweepSpec& spec,
+                                                    const sim::SweepCase& c) {
     BoundCase init;
     init.options.threads = 1;
     init.paraview = sweep_paraview_;
@@ -302,7 +263,7 @@ class DemCommand : public Command {
         },
         [&](const core::Error& e) { return e.WithContext(where); });
     if (!bound) return tl::unexpected(bound.error());
-    return std::make_pair(bound->options, bound->toml);
+    return sim::SweepCaseConfig{bound->options, bound->toml};
   }
 
   int Sweep() {
@@ -332,62 +293,34 @@ class DemCommand : public Command {
                                       task_index_, sweep_file_, n, n - 1)});
     }
     // Check every case's options before running any.
-    std::vector<std::pair<sim::TransportOptions, std::string>> opts;
+    std::vector<sim::SweepCaseConfig> configs;
     for (const auto& c : spec->cases) {
       auto o = CaseOptionsFor(*spec, c);
       if (!o) return ReportError(o.error());
-      opts.push_back(std::move(*o));
+      configs.push_back(std::move(*o));
     }
-    std::vector<int> todo;
-    for (int i = 0; i < n; ++i) {
-      if (task_index_ >= 0 && i != task_index_) continue;
-      if (fs::exists(sim::SummaryPath(out / spec->cases[i].name))) {
-        spdlog::info("sweep: {} finished already, skipped", spec->cases[i].name);
-        continue;
-      }
-      todo.push_back(i);
-    }
-    int failed = 0;
-    if (!summary_only_ && !todo.empty()) {
-      int jobs = jobs_ > 0        ? jobs_
-                 : spec->jobs > 0 ? spec->jobs
-                                  : static_cast<int>(std::thread::hardware_concurrency());
-      jobs = std::max(1, std::min(jobs, static_cast<int>(todo.size())));
-      spdlog::info("sweep: {} case(s) to run in {}, {} at once", todo.size(), out.string(), jobs);
-      std::atomic<size_t> next{0};
-      std::atomic<int> nfail{0};
-      std::mutex log_mu;
-      auto worker = [&] {
-        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
-          const sim::SweepCase& c = spec->cases[todo[k]];
-          sim::CaseOptions co;
-          co.dir = out / c.name;
-          co.config_toml = opts[todo[k]].second;
-          co.command_line = global_.command_line;
-          co.max_steps = max_steps_;
-          co.paraview = sweep_paraview_;
-          co.log_name = c.name;
-          auto r = fs::exists(sim::CheckpointPath(co.dir)) ? sim::ResumeCase(co)
-                                                           : sim::RunCase(opts[todo[k]].first, co);
-          if (!r) {
-            std::lock_guard<std::mutex> lock(log_mu);
-            spdlog::error("sweep: case {} failed: {}", c.name, r.error().message);
-            ++nfail;
-          }
-        }
-      };
-      std::vector<std::thread> pool;
-      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
-      failed = nfail.load();
-    }
-    // Summary of every finished case.
+    sim::SweepRunOptions ro;
+    ro.output_dir = out;
+    ro.jobs = jobs_;
+    ro.task_index = task_index_;
+    ro.max_steps = max_steps_;
+    ro.paraview = sweep_paraview_;
+    ro.run_cases = !summary_only_;
+    ro.command_line = global_.command_line;
+    auto failed = sim::RunSweep(*spec, configs, ro);
+    if (!failed) return ReportError(failed.error());
+    return SweepSummary(*spec, out, *failed);
+  }
+
+  // The summary of every finished case of a sweep (compare/dem_cases.h: tables and figures),
+  // printed; exit 1 when `failed` cases (or a summary) failed.
+  int SweepSummary(const sim::SweepSpec& spec, const fs::path& out, int failed) {
     compare::GammaOptions g;
     g.resamples = resamples_;
     g.threads = 0;
     std::vector<compare::DemCaseRow> rows;
     std::vector<std::string> pending;
-    for (const auto& c : spec->cases) {
+    for (const auto& c : spec.cases) {
       const fs::path dir = out / c.name;
       if (!fs::exists(sim::SummaryPath(dir))) {
         pending.push_back(c.name);
@@ -405,7 +338,7 @@ class DemCommand : public Command {
       std::error_code ec;
       fs::create_directories(out, ec);
       core::Provenance prov = core::Provenance::Current(
-          global_.command_line, core::ReadWholeFile(spec->source).value_or(""));
+          global_.command_line, core::ReadWholeFile(spec.source).value_or(""));
       if (auto st = compare::WriteDemCaseTables(rows, out / "sweep_summary.csv",
                                                 out / "sweep_summary.h5", prov);
           !st) {
@@ -446,217 +379,24 @@ class DemCommand : public Command {
     if (auto st = thr_binder_->ApplyConfig(thr_config_); !st) return ReportError(st.error());
     if (auto st = ApplyKeywordConfig(thr_binder_.get(), global_); !st)
       return ReportError(st.error());
-    thr_o_.base = thr_base_;
-    if (thr_o_.base.threads == 0) thr_o_.base.threads = 1;
-    if (auto st = thr_o_.Validate(); !st) return ReportError(st.error());
-    const fs::path dir(output_dir_);
-    if (!thr_refit_) {  // a new ladder never mixes with an earlier one's files
-      core::OutputFolderOptions folder;
-      folder.overwrite = thr_overwrite_;
-      if (auto st = core::PrepareOutputFolder(
-              dir, {"threshold_rungs.csv", "threshold.json", "threshold.png", "threshold.svg"},
-              folder);
-          !st) {
-        return ReportError(st.error());
-      }
-    }
-    if (thr_refit_ && !fs::exists(dir / "threshold_rungs.csv")) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          fmt::format("--refit: {} not found (no finished ladder in this folder)",
-                                      (dir / "threshold_rungs.csv").string())});
-    }
-    fmt::print(Out(), "{:>10s} {:>8s} {:>10s} {:>10s} {:>12s} {:>8s} {:>6s}\n", "Theta",
-               "Th/Tt_ref", "Q", "M_moving", "Q(last 1/4)", "N_fly", "alive");
-    std::vector<sim::ThresholdRung> rungs;
-    auto print_rung = [&](const sim::ThresholdRung& r) {
-      fmt::print(
-          Out(), "{:>10.4g} {:>8.3g} {:>10.4g} {:>10.4g} {:>12.4g} {:>8.3g} {:>6s}{}\n", r.theta,
-          r.theta_ratio, r.Q, r.M_moving, r.Q_last_quarter, r.n_fly, r.alive ? "yes" : "DEAD",
-          r.alive && r.n_fly < thr_o_.min_flying ? "  (few grains in flight: not fitted)" : "");
+    sim::ThresholdStudyOptions so;
+    so.ladder = thr_o_;
+    so.ladder.base = thr_base_;
+    if (so.ladder.base.threads == 0) so.ladder.base.threads = 1;
+    so.output_dir = output_dir_;
+    so.refit = thr_refit_;
+    so.overwrite = thr_overwrite_;
+    so.config_toml = thr_binder_->ResolvedToml();
+    so.command_line = global_.command_line;
+    sim::ThresholdProgress progress;
+    progress.started = [] { fmt::print(Out(), "{}", sim::ThresholdRungHeader()); };
+    progress.rung = [&](const sim::ThresholdRung& r) {
+      fmt::print(Out(), "{}", sim::FormatThresholdRung(r, so.ladder.min_flying));
       std::fflush(stdout);
     };
-    core::Result<sim::ThresholdResult> res;
-    if (thr_refit_) {
-      // The rungs of a finished ladder, refitted.
-      const fs::path csv = dir / "threshold_rungs.csv";
-      auto t = core::ReadCsv(csv);
-      if (!t) return ReportError(t.error());
-      sim::ThresholdResult r0;
-      for (const char* c :
-           {"theta", "Q", "Q_se", "M_moving", "M_moving_se", "Q_last_quarter", "alive"}) {
-        if (auto col = t->Require(c, csv.string()); !col) return ReportError(col.error());
-      }
-      const double tt = sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re);
-      // Ladders written before N_fly was recorded: from M_moving, this base's L_x and the mean
-      // mass of its uniform diameters.
-      const sim::TransportOptions base = thr_o_.base.Resolved();
-      const double d4 = std::pow(base.d_max, 4) - std::pow(base.d_min, 4);
-      const double m_mean = base.d_max > base.d_min
-                                ? M_PI / 6 * d4 / (4 * (base.d_max - base.d_min))
-                                : sim::SphereMass(base.d_min);
-      const bool has_n_fly = t->Find("N_fly") != nullptr && t->Find("length_x") != nullptr;
-      for (size_t i = 0; i < t->num_rows(); ++i) {
-        sim::ThresholdRung r;
-        r.theta = t->Get("theta").values[i];
-        r.theta_ratio = tt > 0 ? r.theta / tt : 0;
-        r.Q = t->Get("Q").values[i];
-        r.Q_se = t->Get("Q_se").values[i];
-        r.M_moving = t->Get("M_moving").values[i];
-        r.M_moving_se = t->Get("M_moving_se").values[i];
-        r.Q_last_quarter = t->Get("Q_last_quarter").values[i];
-        r.alive = t->Get("alive").values[i] > 0.5;
-        r.length_x = has_n_fly ? t->Get("length_x").values[i] : base.length_x;
-        r.n_fly = has_n_fly ? t->Get("N_fly").values[i] : r.M_moving * r.length_x / m_mean;
-        r0.rungs.push_back(r);
-        rungs.push_back(r);
-        print_rung(r);
-      }
-      if (auto st = sim::FitThreshold(thr_o_, &r0); !st) {
-        res = tl::unexpected(st.error());
-      } else {
-        res = std::move(r0);
-      }
-    } else {
-      res = sim::FindThreshold(thr_o_, [&](const sim::ThresholdRung& r) {
-        rungs.push_back(r);
-        print_rung(r);
-      });
-    }
-    core::Provenance prov =
-        core::Provenance::Current(global_.command_line, thr_binder_->ResolvedToml());
-    prov.seeds["placement"] = thr_o_.base.seed;
-    core::Table t;
-    auto add = [&](const char* name, const char* unit, auto get) {
-      auto& c = t.AddColumn(name, unit);
-      for (const auto& r : rungs) c.values.push_back(get(r));
-    };
-    add("theta", "1", [](const auto& r) { return r.theta; });
-    add("Q", "rho_p d U", [](const auto& r) { return r.Q; });
-    add("Q_se", "rho_p d U", [](const auto& r) { return r.Q_se; });
-    add("M_moving", "rho_p d", [](const auto& r) { return r.M_moving; });
-    add("M_moving_se", "rho_p d", [](const auto& r) { return r.M_moving_se; });
-    add("Q_last_quarter", "rho_p d U", [](const auto& r) { return r.Q_last_quarter; });
-    add("alive", "1", [](const auto& r) { return r.alive ? 1.0 : 0.0; });
-    add("N_fly", "grains", [](const auto& r) { return r.n_fly; });
-    add("length_x", "d", [](const auto& r) { return r.length_x; });
-    if (!thr_refit_) {  // a refit keeps the ladder's own table and its provenance
-      if (auto st = core::WriteCsv(t, dir / "threshold_rungs.csv", prov.ToCsvComments()); !st) {
-        return ReportError(st.error());
-      }
-    }
+    auto res = sim::RunThresholdStudy(so, progress);
     if (!res) return ReportError(res.error());
-    nlohmann::json j;
-    j["theta_t"] = res->theta_t;
-    j["theta_t_se"] = res->theta_t_se;
-    j["theta_t_reference_paper"] = sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re);
-    j["fit"] = {{"load", res->fit},
-                {"intercept", res->intercept},
-                {"slope", res->slope},
-                {"rungs", res->fitted_rungs},
-                {"lowest_rungs_option", thr_o_.fit_rungs},
-                {"refit_of_a_finished_ladder", thr_refit_}};
-    auto load_json = [](const sim::LoadFit& f) {
-      nlohmann::json l = {{"ok", f.ok}, {"rungs", f.rungs}};
-      if (f.ok) {
-        l["theta_t"] = f.theta_t;
-        l["theta_t_se"] = f.theta_t_se;
-        l["intercept"] = f.intercept;
-        l["slope"] = f.slope;
-      } else {
-        l["error"] = f.error;
-      }
-      return l;
-    };
-    j["theta_t_Q"] = load_json(res->q);
-    j["theta_t_M_moving"] = load_json(res->m_moving);
-    j["theta_t_systematic"] = std::isfinite(res->theta_t_systematic)
-                                  ? nlohmann::json(res->theta_t_systematic)
-                                  : nlohmann::json();
-    j["min_flying"] = thr_o_.min_flying;
-    j["small_box_rungs"] = res->small_box_rungs;
-    j["length_x_for_min_flying"] = res->length_x_for_min_flying;
-    j["lowest_sustained_theta"] = res->lowest_alive;
-    j["highest_dead_theta"] = res->highest_dead;
-    j["died_on_a_small_box"] = res->died_on_small_box;
-    j["confirmed_by_a_dead_rung"] = res->confirmed;
-    j["s"] = thr_o_.base.s;
-    j["Re"] = thr_o_.base.Re;
-    j["provenance"] = nlohmann::json::parse(prov.ToJson());
-    if (auto st = core::WriteTextAtomically(dir / "threshold.json", j.dump(2) + "\n"); !st) {
-      return ReportError(st.error());
-    }
-    // Figure: the load against Theta with the fit and the extrapolated threshold.
-    core::PlotPanel p;
-    p.title = fmt::format("s = {:g}, Re = {:g}: #gH#dt#u = {:.4g} ± {:.2g}", thr_o_.base.s,
-                          thr_o_.base.Re, res->theta_t, 2 * res->theta_t_se);
-    p.x_label = "#gH";
-    p.y_label = res->fit == "Q" ? "Q (#gr#dp#u d U)" : "M#dmoving#u (#gr#dp#u d)";
-    p.y_zero_lines = {0};
-    p.x_zero_lines = {res->theta_t};
-    core::PlotSeries pts;
-    pts.label = "rungs (hollow: died out)";
-    pts.style = core::PlotSeries::Style::kPoints;
-    for (const auto& r : rungs) {
-      const double v = res->fit == "Q" ? r.Q : r.M_moving;
-      const double e = res->fit == "Q" ? r.Q_se : r.M_moving_se;
-      pts.x.push_back(r.theta);
-      pts.y.push_back(v);
-      pts.y_lo.push_back(v - 2 * e);
-      pts.y_hi.push_back(v + 2 * e);
-      pts.hollow.push_back(!r.alive);
-    }
-    core::PlotSeries line;
-    line.label = "weighted linear fit";
-    line.style = core::PlotSeries::Style::kLine;
-    line.line_style = 2;
-    double fit_top = res->theta_t;  // the highest fitted rung
-    {
-      size_t end = 0;
-      while (end < rungs.size() && rungs[end].alive) ++end;
-      if (end >= static_cast<size_t>(res->fitted_rungs) && res->fitted_rungs > 0) {
-        fit_top = rungs[end - static_cast<size_t>(res->fitted_rungs)].theta;
-      }
-    }
-    for (double x : {res->theta_t, fit_top}) {
-      line.x.push_back(x);
-      line.y.push_back(res->intercept + res->slope * x);
-    }
-    p.series = {pts, line};
-    p.legend_position = core::LegendPosition::kTopLeft;
-    core::FigureOptions fo;
-    if (auto st = core::WriteFigure(dir / "threshold", fo, std::span(&p, 1)); !st) {
-      return ReportError(st.error());
-    }
-    const sim::LoadFit& other = res->fit == "Q" ? res->m_moving : res->q;
-    fmt::print(
-        Out(),
-        "Theta_t = {:.4g} +- {:.2g} (2 se; linear extrapolation of {} over the lowest {} sustained "
-        "rungs with N_fly >= {:g}); {}; lowest sustained rung {:.4g}, {} (paper: {:g})\n{}"
-        "wrote {}/threshold.json, threshold_rungs.csv, threshold.png\n",
-        res->theta_t, 2 * res->theta_t_se, res->fit, res->fitted_rungs, thr_o_.min_flying,
-        other.ok ? fmt::format("{} gives {:.4g} +- {:.2g}: systematic error {:.2g}",
-                               res->fit == "Q" ? "M_moving" : "Q", other.theta_t,
-                               2 * other.theta_t_se, res->theta_t_systematic)
-                 : fmt::format("{} does not extrapolate ({})", res->fit == "Q" ? "M_moving" : "Q",
-                               other.error),
-        res->lowest_alive,
-        res->highest_dead > 0
-            ? (res->died_on_small_box
-                   ? fmt::format("first dead rung {:.4g} died after a rung with few grains in "
-                                 "flight: evidence of nothing",
-                                 res->highest_dead)
-                   : fmt::format("first dead rung {:.4g}{}", res->highest_dead,
-                                 res->confirmed ? " (consistent with it within 2 se)"
-                                                : " (far ABOVE the extrapolation: check)"))
-            : std::string("NO rung died out: not confirmed, extend the ladder down"),
-        sim::ReferenceThetaT(thr_o_.base.s, thr_o_.base.Re),
-        res->small_box_rungs > 0
-            ? fmt::format("{} sustained rung(s) had N_fly < {:g} and were left out: L_x >= {:.0f} "
-                          "d would give {:g}\n",
-                          res->small_box_rungs, thr_o_.min_flying, res->length_x_for_min_flying,
-                          thr_o_.min_flying)
-            : std::string(),
-        dir.string());
+    fmt::print(Out(), "{}", sim::FormatThresholdResult(*res, so));
     return 0;
   }
 
