@@ -7,6 +7,6 @@ target_include_directories(splash_compare SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 
 splash_add_module_test(compare
   block_length_test.cc comparison_test.cc gamma_estimator_test.cc profiles_test.cc ratio_bootstrap_test.cc
-  selection_weights_test.cc synthetic_samples_test.cc LIBS GSL::gsl splash_sim splash_tracking)
+  selection_weights_test.cc synthetic_samples_test.cc dem_cases_test.cc LIBS GSL::gsl splash_sim splash_tracking)
 splash_add_validation_test(compare gamma_coverage_study coverage_study_validation.cc)
 splash_add_validation_test(compare tracking_selection selection_validation.cc splash_tracking)

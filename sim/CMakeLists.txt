@@ -8,5 +8,5 @@ target_link_libraries(splash_sim PUBLIC splash_core PRIVATE GSL::gsl OpenMP::Ope
   tomlplusplus::tomlplusplus)
 splash_add_module_test(sim contact_test.cc contact_batch_test.cc dem_system_test.cc drag_test.cc fluid_column_test.cc
   energy_balance_test.cc fluid_coupling_test.cc steady_state_test.cc sweep_test.cc threshold_test.cc
-  transport_run_test.cc)
+  transport_run_test.cc bed_surface_test.cc checkpoint_test.cc plane_stress_test.cc transport_summary_test.cc)
 splash_add_validation_test(sim energy_closure_study sim_validation.cc)

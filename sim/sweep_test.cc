@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
+
+#include "sim/run_case.h"
+#include "sim/test_cases.h"
 
 namespace splash::sim {
 namespace {
@@ -54,6 +59,62 @@ TEST(SweepTest, BadSpecsNameTheFileAndKey) {
   expect_error("jobz = 2\n[grid]\nseed = [1]\n", "jobz");
   expect_error("[grid]\nseed = [1, 1]\n", "seed1");
   expect_error("[grid\nseed = [1]\n", ":1:");
+}
+
+// RunSweep: finished cases are skipped, checkpointed ones resumed, failures counted, the pool
+// runs the rest (here each for a few steps, stopping with a checkpoint).
+TEST(SweepTest, RunSweepRunsSkipsResumesAndCountsFailures) {
+  const fs::path out = fs::temp_directory_path() / fmt::format("splash_run_sweep_{}", getpid());
+  fs::remove_all(out);
+  SweepSpec spec;
+  for (const char* name : {"a", "b", "done", "broken"}) {
+    SweepCase c;
+    c.index = static_cast<int>(spec.cases.size());
+    c.name = name;
+    spec.cases.push_back(c);
+  }
+  TransportOptions o = SmallBedload();
+  o.length_x = 12;
+  o.bed_depth = 3;
+  std::vector<SweepCaseConfig> configs(4, SweepCaseConfig{o.Resolved(), "seed = 7\n"});
+  fs::create_directories(out / "done");
+  std::ofstream(SummaryPath(out / "done")) << "{}";
+  fs::create_directories(out / "broken");
+  std::ofstream(CheckpointPath(out / "broken")) << "not a checkpoint";
+  SweepRunOptions ro;
+  ro.output_dir = out;
+  ro.jobs = 2;
+  ro.max_steps = 5;
+  ro.run_cases = false;
+  auto failed = RunSweep(spec, configs, ro);
+  ASSERT_TRUE(failed) << failed.error().message;
+  EXPECT_EQ(*failed, 0);
+  EXPECT_FALSE(fs::exists(out / "a")) << "--summary-only runs nothing";
+  ro.run_cases = true;
+  failed = RunSweep(spec, configs, ro);
+  ASSERT_TRUE(failed) << failed.error().message;
+  EXPECT_EQ(*failed, 1) << "the broken checkpoint";
+  for (const char* name : {"a", "b"}) {
+    EXPECT_TRUE(fs::exists(CheckpointPath(out / name))) << name;
+    EXPECT_FALSE(fs::exists(SummaryPath(out / name))) << name;
+  }
+  EXPECT_FALSE(fs::exists(CheckpointPath(out / "done")));
+  // One task of a Slurm array: only that case.
+  fs::remove_all(out / "a");
+  fs::remove_all(out / "b");
+  ro.task_index = 1;
+  failed = RunSweep(spec, configs, ro);
+  ASSERT_TRUE(failed);
+  EXPECT_EQ(*failed, 0);
+  EXPECT_FALSE(fs::exists(out / "a"));
+  EXPECT_TRUE(fs::exists(CheckpointPath(out / "b")));
+  // Inconsistent arguments.
+  ro.task_index = 4;
+  EXPECT_EQ(RunSweep(spec, configs, ro).error().code, core::ErrorCode::kInvalidArgument);
+  ro.task_index = -1;
+  configs.pop_back();
+  EXPECT_EQ(RunSweep(spec, configs, ro).error().code, core::ErrorCode::kInvalidArgument);
+  fs::remove_all(out);
 }
 
 }  // namespace

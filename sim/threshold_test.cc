@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
+
+#include "core/table.h"
 
 namespace splash::sim {
 namespace {
@@ -156,6 +159,74 @@ TEST(ThresholdTest, SmallBoxRungsAreLeftOutAndBothLoadsExtrapolated) {
   auto st = FitThreshold(o, &r);
   ASSERT_FALSE(st);
   EXPECT_NE(st.error().message.find("L_x >= 250 d"), std::string::npos) << st.error().message;
+}
+
+// The study on a finished ladder's table (a refit): rungs with Q = 2 (Theta - 0.1) exactly give
+// Theta_t = 0.1, and the folder gets threshold.json and the figure.
+TEST(ThresholdTest, StudyRefitsAFinishedLadderIntoItsFolder) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / fmt::format("splash_threshold_study_{}", getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  core::Table t;
+  const std::vector<double> theta = {0.3, 0.26, 0.22, 0.18, 0.09};
+  auto col = [&](const char* name, auto value) {
+    auto& c = t.AddColumn(name, "1");
+    for (double th : theta) c.values.push_back(value(th));
+  };
+  col("theta", [](double th) { return th; });
+  col("Q", [](double th) { return th > 0.1 ? 2 * (th - 0.1) : 0.0; });
+  col("Q_se", [](double) { return 0.01; });
+  col("M_moving", [](double th) { return th > 0.1 ? 3 * (th - 0.1) : 0.0; });
+  col("M_moving_se", [](double) { return 0.01; });
+  col("Q_last_quarter", [](double th) { return th > 0.1 ? 2 * (th - 0.1) : 0.0; });
+  col("alive", [](double th) { return th > 0.1 ? 1.0 : 0.0; });
+  col("N_fly", [](double) { return 50.0; });
+  col("length_x", [](double) { return 24.0; });
+  ASSERT_TRUE(core::WriteCsv(t, dir / "threshold_rungs.csv"));
+  ThresholdStudyOptions so;
+  so.ladder.base = SmallBed();
+  so.ladder.thetas = theta;
+  so.output_dir = dir;
+  so.refit = true;
+  int started = 0;
+  std::vector<double> seen;
+  ThresholdProgress progress;
+  progress.started = [&] { ++started; };
+  progress.rung = [&](const ThresholdRung& r) { seen.push_back(r.theta); };
+  auto res = RunThresholdStudy(so, progress);
+  ASSERT_TRUE(res) << res.error().message;
+  EXPECT_EQ(started, 1);
+  EXPECT_EQ(seen, theta);
+  EXPECT_NEAR(res->theta_t, 0.1, 1e-12);
+  EXPECT_NEAR(res->m_moving.theta_t, 0.1, 1e-12);
+  EXPECT_EQ(res->fitted_rungs, 3);
+  EXPECT_DOUBLE_EQ(res->highest_dead, 0.09);
+  EXPECT_TRUE(res->confirmed);
+  EXPECT_TRUE(std::filesystem::exists(dir / "threshold.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "threshold.png"));
+  const std::string text = FormatThresholdResult(*res, so);
+  EXPECT_NE(text.find("Theta_t = 0.1 +- "), std::string::npos) << text;
+  EXPECT_NE(text.find("first dead rung 0.09 (consistent with it within 2 se)"), std::string::npos)
+      << text;
+  EXPECT_EQ(FormatThresholdRung(res->rungs.front(), 10).substr(0, 11), "       0.3 ");
+  EXPECT_EQ(ThresholdRungHeader().substr(0, 10), "     Theta");
+
+  // A new ladder never mixes with this one's files; a refit needs a finished ladder.
+  so.refit = false;
+  auto refused = RunThresholdStudy(so, progress);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(started, 1) << "nothing started";
+  std::filesystem::remove(dir / "threshold_rungs.csv");
+  so.refit = true;
+  refused = RunThresholdStudy(so, progress);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("--refit"), std::string::npos);
+  // Invalid options are refused before the folder is touched.
+  so.ladder.thetas = {0.1, 0.2, 0.3};
+  EXPECT_EQ(RunThresholdStudy(so, progress).error().code, core::ErrorCode::kInvalidArgument);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

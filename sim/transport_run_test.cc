@@ -314,54 +314,40 @@ TEST(TransportRunTest, AutomaticSnapshotIntervalIsBounded) {
 }
 
 TEST(TransportRunTest, ImpossibleParametersNameTheField) {
-  auto expect_field = [](TransportOptions o, const char* field) {
-    auto st = o.Validate();
-    ASSERT_FALSE(st) << field;
-    EXPECT_EQ(st.error().code, core::ErrorCode::kInvalidArgument);
-    EXPECT_NE(st.error().message.find(field), std::string::npos) << st.error().message;
+  struct Case {
+    void (*spoil)(TransportOptions&);
+    const char* field;
   };
-  TransportOptions o = SmallBedload();
-  o.s = 1.0;
-  expect_field(o, "flow.s");
-  o = SmallBedload();
-  o.theta = -0.1;
-  expect_field(o, "flow.theta");
-  o = SmallBedload();
-  o.theta_ratio = 0;
-  expect_field(o, "flow.theta_ratio");
-  o = SmallBedload();
-  o.length_x = 2;
-  expect_field(o, "domain.length_x");
-  o = SmallBedload();
-  o.dt = 0.01;  // t_c,min/5 is ~0.004 at s = 2
-  expect_field(o, "time.dt");
-  o = SmallBedload();
-  o.s = 3;  // no reference threshold
-  expect_field(o, "flow.theta_t");
-  o = SmallBedload();
-  o.tangential = "spring";
-  expect_field(o, "contact.tangential");
-  o = SmallBedload();
-  o.contact_every = 0;
-  expect_field(o, "output.contact_every");
-  o = SmallBedload();
-  o.neighbour_skin = -0.1;
-  expect_field(o, "contact.neighbour_skin");
-  o.neighbour_skin = 0;
-  o.neighbour_horizon = 1e3;
-  expect_field(o, "contact.neighbour_horizon");
-  o = SmallBedload();
-  o.nu_t_ratio = -1;
-  expect_field(o, "contact.nu_t_ratio");
-  o = SmallBedload();
-  o.restitution = 1.0;
-  expect_field(o, "contact.restitution");
-  o = SmallBedload();
-  o.drag_law = "stokes";
-  expect_field(o, "drag.law");
+  const Case cases[] = {
+      {[](TransportOptions& o) { o.s = 1.0; }, "flow.s"},
+      {[](TransportOptions& o) { o.theta = -0.1; }, "flow.theta"},
+      {[](TransportOptions& o) { o.theta_ratio = 0; }, "flow.theta_ratio"},
+      {[](TransportOptions& o) { o.length_x = 2; }, "domain.length_x"},
+      {[](TransportOptions& o) { o.dt = 0.01; }, "time.dt"},   // t_c,min/5 is ~0.004 at s = 2
+      {[](TransportOptions& o) { o.s = 3; }, "flow.theta_t"},  // no reference threshold
+      {[](TransportOptions& o) { o.tangential = "spring"; }, "contact.tangential"},
+      {[](TransportOptions& o) { o.contact_every = 0; }, "output.contact_every"},
+      {[](TransportOptions& o) { o.neighbour_skin = -0.1; }, "contact.neighbour_skin"},
+      {[](TransportOptions& o) {
+         o.neighbour_skin = 0;
+         o.neighbour_horizon = 1e3;
+       },
+       "contact.neighbour_horizon"},
+      {[](TransportOptions& o) { o.nu_t_ratio = -1; }, "contact.nu_t_ratio"},
+      {[](TransportOptions& o) { o.restitution = 1.0; }, "contact.restitution"},
+      {[](TransportOptions& o) { o.drag_law = "stokes"; }, "drag.law"},
+  };
+  for (const Case& c : cases) {
+    TransportOptions o = SmallBedload();
+    c.spoil(o);
+    auto st = o.Validate();
+    ASSERT_FALSE(st) << c.field;
+    EXPECT_EQ(st.error().code, core::ErrorCode::kInvalidArgument);
+    EXPECT_NE(st.error().message.find(c.field), std::string::npos) << st.error().message;
+  }
 }
 
-// The open-choice options reach the contact and drag laws the run uses (issue 25 item 5).
+// The open-choice options reach the contact and drag laws the run uses.
 TEST(TransportRunTest, OptionsSetTheContactAndDragLaws) {
   TransportOptions o = SmallBedload();
   const ContactOptions c0 = o.Contact();
