@@ -22,23 +22,22 @@ Profile Ramp(double phi_b) {
   return p;
 }
 
-TEST(BedSurfaceTest, HalfTheBedValueOnALinearRamp) {
-  const Profile p = Ramp(0.6);
+// The ramp's surface: z0 = 11 d, phi_b = 0.6 (to rounding).
+void ExpectRampSurface(const Profile& p) {
   auto s = FindBedSurface(p.z, p.phi, kGlueTop);
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_NEAR(s->z0, 11, 1e-12);
   EXPECT_NEAR(s->phi_b, 0.6, 1e-15);
 }
 
+TEST(BedSurfaceTest, HalfTheBedValueOnALinearRamp) { ExpectRampSurface(Ramp(0.6)); }
+
 // A dense layer over the glued row raises the first guess (from the maximum) above phi_b; the
 // window 2 d above the glued row to 2 d below the surface leaves it out.
 TEST(BedSurfaceTest, TheWindowLeavesADenseLayerAtTheGluedRowOut) {
   Profile p = Ramp(0.6);
   p.phi[1] = 0.9;  // z = 0.75
-  auto s = FindBedSurface(p.z, p.phi, kGlueTop);
-  ASSERT_TRUE(s) << s.error().message;
-  EXPECT_NEAR(s->phi_b, 0.6, 1e-15);
-  EXPECT_NEAR(s->z0, 11, 1e-12);
+  ExpectRampSurface(p);
 }
 
 // The highest crossing counts: a second, lower dip in the bed does not move the surface.

@@ -331,18 +331,18 @@ core::Status WriteParaView(const std::filesystem::path& dir, const TransportRun&
 
 core::Status WriteSummaryJson(const std::filesystem::path& path, const TransportSummary& s,
                               const core::Provenance& provenance) {
-  nlohmann::json j;
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-  j["theta"] = s.theta;
-  j["theta_t"] = s.theta_t;
-  j["theta_over_theta_t"] = s.theta_t > 0 ? num(s.theta / s.theta_t) : nlohmann::json();
-  j["s"] = s.s;
-  j["Re"] = s.Re;
-  j["particles"] = s.particles;
-  j["steps"] = s.steps;
-  j["time"] = s.time;
-  j["bed_surface_z0"] = s.z0;
-  j["bed_solid_fraction"] = s.phi_b;
+  nlohmann::json j = {
+      {"theta", s.theta},
+      {"theta_t", s.theta_t},
+      {"theta_over_theta_t", s.theta_t > 0 ? num(s.theta / s.theta_t) : nlohmann::json()},
+      {"s", s.s},
+      {"Re", s.Re},
+      {"particles", s.particles},
+      {"steps", s.steps},
+      {"time", s.time},
+      {"bed_surface_z0", s.z0},
+      {"bed_solid_fraction", s.phi_b}};
   j["Q"] = {{"value", s.Q},
             {"se", s.Q_se},
             {"sd", s.Q_sd},

@@ -315,32 +315,32 @@ nlohmann::json LoadFitJson(const LoadFit& f) {
 nlohmann::json ThresholdJson(const ThresholdResult& res, const ThresholdStudyOptions& so,
                              const core::Provenance& prov) {
   const ThresholdOptions& o = so.ladder;
-  nlohmann::json j;
-  j["theta_t"] = res.theta_t;
-  j["theta_t_se"] = res.theta_t_se;
-  j["theta_t_reference_paper"] = ReferenceThetaT(o.base.s, o.base.Re);
-  j["fit"] = {{"load", res.fit},
-              {"intercept", res.intercept},
-              {"slope", res.slope},
-              {"rungs", res.fitted_rungs},
-              {"lowest_rungs_option", o.fit_rungs},
-              {"refit_of_a_finished_ladder", so.refit}};
-  j["theta_t_Q"] = LoadFitJson(res.q);
-  j["theta_t_M_moving"] = LoadFitJson(res.m_moving);
-  j["theta_t_systematic"] = std::isfinite(res.theta_t_systematic)
-                                ? nlohmann::json(res.theta_t_systematic)
-                                : nlohmann::json();
-  j["min_flying"] = o.min_flying;
-  j["small_box_rungs"] = res.small_box_rungs;
-  j["length_x_for_min_flying"] = res.length_x_for_min_flying;
-  j["lowest_sustained_theta"] = res.lowest_alive;
-  j["highest_dead_theta"] = res.highest_dead;
-  j["died_on_a_small_box"] = res.died_on_small_box;
-  j["confirmed_by_a_dead_rung"] = res.confirmed;
-  j["s"] = o.base.s;
-  j["Re"] = o.base.Re;
-  j["provenance"] = nlohmann::json::parse(prov.ToJson());
-  return j;
+  auto finite_or_null = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
+  return nlohmann::json{{"theta_t", res.theta_t},
+                        {"theta_t_se", res.theta_t_se},
+                        {"theta_t_reference_paper", ReferenceThetaT(o.base.s, o.base.Re)},
+                        {"fit",
+                         {{"load", res.fit},
+                          {"intercept", res.intercept},
+                          {"slope", res.slope},
+                          {"rungs", res.fitted_rungs},
+                          {"lowest_rungs_option", o.fit_rungs},
+                          {"refit_of_a_finished_ladder", so.refit}}},
+                        {"theta_t_Q", LoadFitJson(res.q)},
+                        {"theta_t_M_moving", LoadFitJson(res.m_moving)},
+                        {"theta_t_systematic", finite_or_null(res.theta_t_systematic)},
+                        {"min_flying", o.min_flying},
+                        {"small_box_rungs", res.small_box_rungs},
+                        {"length_x_for_min_flying", res.length_x_for_min_flying},
+                        {"lowest_sustained_theta", res.lowest_alive},
+                        {"highest_dead_theta", res.highest_dead},
+                        {"died_on_a_small_box", res.died_on_small_box},
+                        {"confirmed_by_a_dead_rung", res.confirmed},
+                        {"s", o.base.s},
+                        {"Re", o.base.Re},
+                        {"provenance", nlohmann::json::parse(prov.ToJson())}};
 }
 
 // The figure: the fitted load against Theta (2 se bars, hollow where the rung died) with the
