@@ -4,6 +4,9 @@ add_library(splash_tracking STATIC
   background.cc calibration_file.cc dem_render.cc detector.cc frame_source.cc oriented_filter.cc grain_flight.cc linker.cc renderer.cc
   saltation_scene.cc scene_options.cc synth.cc synth_io.cc track_evaluation.cc track_pipeline.cc
   trackpy_comparison.cc trackpy_locate.cc selection.cc velocity_fit.cc)
+# The detector's stages (tracking/detector_stages.h).
+target_sources(splash_tracking PRIVATE detector_candidates.cc detector_refine.cc detector_split.cc
+  detector_suppress.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_test.cc linker_test.cc
