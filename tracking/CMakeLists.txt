@@ -14,3 +14,6 @@ splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_t
   oriented_filter_test.cc track_evaluation_test.cc track_pipeline_test.cc
   LIBS GSL::gsl Eigen3::Eigen)
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)
+if(TARGET tracking_test)
+  target_sources(tracking_test PRIVATE detector_stages_test.cc)
+endif()
