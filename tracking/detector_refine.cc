@@ -93,18 +93,16 @@ int CandidateRefiner::Refine(int k, Detection* result, bool voronoi, bool force_
 }
 
 void CandidateRefiner::Centroid(State* st) const {
-  const cv::Mat& sub = sub_;
-  const int radius = radius_;
   double& x = st->x;
   double& y = st->y;
   for (int it = 0; it < o_.centroid_iterations; ++it) {
     const int cx = static_cast<int>(std::lround(x)), cy = static_cast<int>(std::lround(y));
     if (!Inside(cx, cy)) break;
     double m = 0, mx = 0, my = 0;
-    for (int rr = std::max(-radius, -cy); rr <= std::min(radius, sub.rows - 1 - cy); ++rr) {
-      const float* row = sub.ptr<float>(cy + rr);
-      for (int cc = std::max(-radius, -cx); cc <= std::min(radius, sub.cols - 1 - cx); ++cc) {
-        if (rr * rr + cc * cc > radius * radius || !Mine(*st, cy + rr, cx + cc)) continue;
+    for (int rr = std::max(-radius_, -cy); rr <= std::min(radius_, sub_.rows - 1 - cy); ++rr) {
+      const float* row = sub_.ptr<float>(cy + rr);
+      for (int cc = std::max(-radius_, -cx); cc <= std::min(radius_, sub_.cols - 1 - cx); ++cc) {
+        if (rr * rr + cc * cc > radius_ * radius_ || !Mine(*st, cy + rr, cx + cc)) continue;
         const double v = std::max(0.0f, row[cx + cc]);
         m += v;
         mx += v * (cx + cc);
@@ -121,20 +119,19 @@ void CandidateRefiner::Centroid(State* st) const {
 }
 
 bool CandidateRefiner::WindowMoments(State* st) const {
-  const cv::Mat& sub = sub_;
-  const int radius = radius_, cx = st->cx, cy = st->cy;
+  const int cx = st->cx, cy = st->cy;
   const double x = st->x, y = st->y;
   // The window around the refined centre, clipped to the image.
-  st->wr0 = std::max(-radius, -cy);
-  st->wr1 = std::min(radius, sub.rows - 1 - cy);
-  st->wc0 = std::max(-radius, -cx);
-  st->wc1 = std::min(radius, sub.cols - 1 - cx);
+  st->wr0 = std::max(-radius_, -cy);
+  st->wr1 = std::min(radius_, sub_.rows - 1 - cy);
+  st->wc0 = std::max(-radius_, -cx);
+  st->wc1 = std::min(radius_, sub_.cols - 1 - cx);
   double m = 0, raw = 0, sxx = 0, syy = 0, sxy = 0, sr4 = 0;
   for (int rr = st->wr0; rr <= st->wr1; ++rr) {
-    const float* row = sub.ptr<float>(cy + rr);
+    const float* row = sub_.ptr<float>(cy + rr);
     const float* rawrow = frame_.ptr<float>(cy + rr);
     for (int cc = st->wc0; cc <= st->wc1; ++cc) {
-      if (rr * rr + cc * cc > radius * radius || !Mine(*st, cy + rr, cx + cc)) continue;
+      if (rr * rr + cc * cc > radius_ * radius_ || !Mine(*st, cy + rr, cx + cc)) continue;
       const double v = row[cx + cc];
       const double dx = cx + cc - x, dy = cy + rr - y;
       m += v;
@@ -174,30 +171,26 @@ bool CandidateRefiner::WindowMoments(State* st) const {
 // sigmas found 0.4 points less of the fast preset's in-sheet grain-frames, seed 12). A streak when
 // it is at least min_streak_sigmas spot sigmas long; otherwise the round-window values stand.
 void CandidateRefiner::StreakMoments(State* st) const {
-  const cv::Mat& sub = sub_;
-  const cv::Mat& smooth = smooth_;
-  const DetectorOptions& o = o_;
-  const int radius = radius_;
   double& x = st->x;
   double& y = st->y;
   Detection& det = st->det;
   const double x_round = x, y_round = y, ecc_round = det.ecc, size_round = det.size;
   // (A weak candidate's peak may lie below 5 sigmas: its floor is the weak threshold.)
   const double floor_v =
-      (c_.is_weak[st->k] ? std::min(5.0, o.weak_threshold_sigma) : 5.0) * noise_.sigma;
+      (c_.is_weak[st->k] ? std::min(5.0, o_.weak_threshold_sigma) : 5.0) * noise_.sigma;
   double len = std::sqrt(std::max(0.0, 12 * 0.5 * st->dif));
   for (int it = 0; it < 6; ++it) {
-    const int rr_max = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
+    const int rr_max = radius_ + static_cast<int>(std::ceil(0.5 * len)) + 1;
     const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
     // Raw moments of the pixels above the floor in the window, in one pass.
     double sm = 0, smx = 0, smy = 0, smxx = 0, smyy = 0, smxy = 0;
     for (int rr = -rr_max; rr <= rr_max; ++rr) {
       const int row_i = ccy + rr;
-      if (row_i < 0 || row_i >= sub.rows) continue;
-      const float* row = smooth.ptr<float>(row_i);
+      if (row_i < 0 || row_i >= sub_.rows) continue;
+      const float* row = smooth_.ptr<float>(row_i);
       for (int cc = -rr_max; cc <= rr_max; ++cc) {
         const int col_i = ccx + cc;
-        if (col_i < 0 || col_i >= sub.cols || rr * rr + cc * cc > rr_max * rr_max ||
+        if (col_i < 0 || col_i >= sub_.cols || rr * rr + cc * cc > rr_max * rr_max ||
             !Mine(*st, row_i, col_i)) {
           continue;
         }
@@ -224,13 +217,13 @@ void CandidateRefiner::StreakMoments(State* st) const {
     const double new_len = std::sqrt(std::max(0.0, 12 * d2));  // 12 (l1 - l2)
     det.ecc = t2 > 0 ? d2 / t2 : 0;
     // Across the streak, less the smoothing's sigma^2.
-    det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2) - o.spot_sigma_px * o.spot_sigma_px));
+    det.size = std::sqrt(std::max(0.0, 0.5 * (t2 - d2) - o_.spot_sigma_px * o_.spot_sigma_px));
     det.streak_angle = 0.5 * std::atan2(2 * qxy, qxx - qyy) * 180 / M_PI;
     const bool converged = std::fabs(new_len - len) < 0.05;
     len = new_len;
     if (converged) break;
   }
-  if (len >= o.min_streak_sigmas * o.spot_sigma_px) {
+  if (len >= o_.min_streak_sigmas * o_.spot_sigma_px) {
     det.streak_length = len;
   } else {
     x = x_round;
@@ -242,14 +235,11 @@ void CandidateRefiner::StreakMoments(State* st) const {
 }
 
 void CandidateRefiner::FitSpot(State* st, bool* poor) const {
-  const cv::Mat& sub = sub_;
-  const DetectorOptions& o = o_;
-  const int radius = radius_;
   double& x = st->x;
   double& y = st->y;
   Detection& det = st->det;
   const float signal = smooth_.ptr<float>(st->r)[st->c];
-  double p[5] = {x, y, std::max<double>(signal, 1e-6) * 2, o.spot_sigma_px, 0.0};
+  double p[5] = {x, y, std::max<double>(signal, 1e-6) * 2, o_.spot_sigma_px, 0.0};
   const int w = st->wc1 - st->wc0 + 1, h = st->wr1 - st->wr0 + 1;
   const int c0 = st->cx + st->wc0, r0 = st->cy + st->wr0;
   const bool all_mine = st->others->empty();
@@ -258,7 +248,7 @@ void CandidateRefiner::FitSpot(State* st, bool* poor) const {
   double data2 = 0;  // scale of the cost, for a relative stopping rule
   int used = 0;
   for (int rr = 0; rr < h; ++rr) {
-    const float* row = sub.ptr<float>(r0 + rr);
+    const float* row = sub_.ptr<float>(r0 + rr);
     for (int cc = 0; cc < w; ++cc) {
       if (!all_mine && !Mine(*st, r0 + rr, c0 + cc)) {
         use[rr * w + cc] = 0;
@@ -273,13 +263,13 @@ void CandidateRefiner::FitSpot(State* st, bool* poor) const {
   lm.function_tolerance = 1e-5 * std::max(data2, 1e-30);
   lm.gradient_tolerance = 1e-14 * std::max(data2, 1e-30);
   const double final_cost =
-      SolveSmallLm(GaussianSpotCost(&sub, c0, r0, w, h, all_mine ? nullptr : &use), lm, p);
+      SolveSmallLm(GaussianSpotCost(&sub_, c0, r0, w, h, all_mine ? nullptr : &use), lm, p);
   const bool sane = std::isfinite(final_cost) && std::fabs(p[0] - x) < 1.5 &&
-                    std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius;
+                    std::fabs(p[1] - y) < 1.5 && p[2] > 0 && p[3] > 0.2 && p[3] < 3 * radius_;
   // Poor: the fit failed, is much wider than a grain, or leaves more than split_streak_chi2
   // x the noise (as for streaks): perhaps a piece of two streaks side by side.
-  if (poor && (!sane || p[3] > 1.5 * o.spot_sigma_px ||
-               2 * final_cost > o.split_streak_chi2 * used * FitNoise2(noise_.raw_sigma, p[2]))) {
+  if (poor && (!sane || p[3] > 1.5 * o_.spot_sigma_px ||
+               2 * final_cost > o_.split_streak_chi2 * used * FitNoise2(noise_.raw_sigma, p[2]))) {
     *poor = true;
   }
   if (sane) {
@@ -295,25 +285,22 @@ void CandidateRefiner::FitSpot(State* st, bool* poor) const {
 // within 3 spot sigmas (+1 px) of the segment; where it fits badly, the flat-topped streak
 // (FitFlatStreak) and the split into two streaks (SplitInTwo).
 int CandidateRefiner::FitStreak(State* state, bool voronoi, bool* poor, Detection* result) const {
-  const cv::Mat& sub = sub_;
-  const DetectorOptions& o = o_;
-  const int radius = radius_;
   double& x = state->x;
   double& y = state->y;
   Detection& det = state->det;
   const double len = det.streak_length, th = det.streak_angle * M_PI / 180;
   const double ct = std::cos(th), st = std::sin(th);
-  const int half = radius + static_cast<int>(std::ceil(0.5 * len)) + 1;
+  const int half = radius_ + static_cast<int>(std::ceil(0.5 * len)) + 1;
   const int ccx = static_cast<int>(std::lround(x)), ccy = static_cast<int>(std::lround(y));
-  const int c0 = std::max(0, ccx - half), c1 = std::min(sub.cols - 1, ccx + half);
-  const int r0 = std::max(0, ccy - half), r1 = std::min(sub.rows - 1, ccy + half);
+  const int c0 = std::max(0, ccx - half), c1 = std::min(sub_.cols - 1, ccx + half);
+  const int r0 = std::max(0, ccy - half), r1 = std::min(sub_.rows - 1, ccy + half);
   // (Measured over the whole image, as wide as the moments found it: two streaks side by side.)
-  const double reach = 3 * (voronoi ? o.spot_sigma_px : std::max(o.spot_sigma_px, det.size)) + 1;
+  const double reach = 3 * (voronoi ? o_.spot_sigma_px : std::max(o_.spot_sigma_px, det.size)) + 1;
   thread_local std::vector<StreakPixel> pixels;
   pixels.clear();
   double data2 = 0, peak = 0;
   for (int rr = r0; rr <= r1; ++rr) {
-    const float* row = sub.ptr<float>(rr);
+    const float* row = sub_.ptr<float>(rr);
     for (int cc = c0; cc <= c1; ++cc) {
       const double dx = cc - x, dy = rr - y;
       const double l = std::clamp(dx * ct + dy * st, -0.5 * len, 0.5 * len);
@@ -324,10 +311,10 @@ int CandidateRefiner::FitStreak(State* state, bool voronoi, bool* poor, Detectio
     }
   }
   const int used = static_cast<int>(pixels.size());
-  double q[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+  double q[7] = {x, y, std::max(peak, 1e-6), o_.spot_sigma_px, len, th, 0.0};
   const double final_cost = Fit(GaussianStreakCost(&pixels), data2, 1e-5, 30, q);
   const bool sane = std::isfinite(final_cost) && std::hypot(q[0] - x, q[1] - y) < 0.5 * len + 1.5 &&
-                    q[2] > 0 && q[3] > 0.2 && q[3] < 3 * radius &&
+                    q[2] > 0 && q[3] > 0.2 && q[3] < 3 * radius_ &&
                     std::fabs(q[4]) < 2 * len + 2 * half;
   if (sane) {
     x = q[0];
@@ -345,13 +332,13 @@ int CandidateRefiner::FitStreak(State* state, bool voronoi, bool* poor, Detectio
   bool bad_fit = !sane || PoorFit(final_cost, floor2, used);
   // The best one-grain model: where the Gaussian streak fits badly, a flat-topped streak.
   double cost_one = sane ? final_cost : 0.5 * data2;
-  double q_one[7] = {x, y, std::max(peak, 1e-6), o.spot_sigma_px, len, th, 0.0};
+  double q_one[7] = {x, y, std::max(peak, 1e-6), o_.spot_sigma_px, len, th, 0.0};
   if (sane) std::copy(q, q + 7, q_one);
-  if (bad_fit && o.flat_grains && used > 8) {
+  if (bad_fit && o_.flat_grains && used > 8) {
     FitFlatStreak(state, pixels, data2, len, half, q_one, &cost_one, &bad_fit);
   }
   if (poor && bad_fit) *poor = true;
-  if (o.split_evidence > 0 && used > 24 && bad_fit) {
+  if (o_.split_evidence > 0 && used > 24 && bad_fit) {
     return SplitInTwo(*state, pixels, q_one, cost_one, floor2, result);
   }
   return 0;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include "tracking/segment_geometry.h"
@@ -26,6 +27,16 @@ void AddSpot(cv::Mat* img, double x, double y, double amp, double sig) {
 }
 
 cv::Mat Blank(int rows = 80, int cols = 100) { return cv::Mat(rows, cols, CV_32F, cv::Scalar(0)); }
+
+// One strong candidate at pixel (row, col), without hints or neighbours.
+Candidates OneCandidate(int row, int col) {
+  Candidates c;
+  c.pos = {{row, col}};
+  c.hint_len = c.hint_angle = {0};
+  c.is_weak = {0};
+  c.separate.assign(1, {});
+  return c;
+}
 
 TEST(DetectorStagesTest, MadNoiseOfGaussianNoiseIsItsSigma) {
   cv::Mat img = Blank(256, 256);
@@ -121,11 +132,7 @@ TEST(DetectorStagesTest, RefinerFitsANoiseFreeSpotExactly) {
   DetectorOptions o;
   o.spot_sigma_px = 1.3;
   cv::GaussianBlur(img, smooth, cv::Size(0, 0), o.spot_sigma_px);
-  Candidates c;
-  c.pos = {{31, 50}};
-  c.hint_len = c.hint_angle = {0};
-  c.is_weak = {0};
-  c.separate.assign(1, {});
+  const Candidates c = OneCandidate(31, 50);
   FrameNoise noise{0, 1e-3, 1e-3};
   const int radius = FitRadius(o);
   EXPECT_EQ(radius, 4);  // round(2.5 x 1.3) + 1
@@ -154,11 +161,7 @@ TEST(DetectorStagesTest, RefinerMeasuresAStreaksLengthAndAngle) {
   DetectorOptions o;
   o.spot_sigma_px = 1.2;
   cv::GaussianBlur(img, smooth, cv::Size(0, 0), o.spot_sigma_px);
-  Candidates c;
-  c.pos = {{40, 50}};
-  c.hint_len = c.hint_angle = {0};
-  c.is_weak = {0};
-  c.separate.assign(1, {});
+  const Candidates c = OneCandidate(40, 50);
   const int radius = FitRadius(o);
   const CandidateRefiner refiner(img, img, smooth, FrameNoise{0, 1e-4, 1e-4}, c, o, 0, radius,
                                  radius);
@@ -172,11 +175,8 @@ TEST(DetectorStagesTest, RefinerMeasuresAStreaksLengthAndAngle) {
 
 Detection At(double x, double y, double len = 0, double angle_deg = 0, double signal = 1) {
   Detection d;
-  d.x = x;
-  d.y = y;
-  d.streak_length = len;
-  d.streak_angle = angle_deg;
-  d.signal = signal;
+  std::tie(d.x, d.y, d.streak_length, d.streak_angle, d.signal) =
+      std::make_tuple(x, y, len, angle_deg, signal);
   return d;
 }
 
