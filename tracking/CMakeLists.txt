@@ -4,9 +4,12 @@ add_library(splash_tracking STATIC
   background.cc calibration_file.cc dem_render.cc detector.cc frame_source.cc oriented_filter.cc grain_flight.cc linker.cc renderer.cc
   saltation_scene.cc scene_options.cc synth.cc synth_io.cc track_evaluation.cc track_pipeline.cc
   trackpy_comparison.cc trackpy_locate.cc selection.cc velocity_fit.cc)
-# The detector's stages (tracking/detector_stages.h).
+# The stages of the detector (tracking/detector_stages.h) and of the pipeline
+# (tracking/track_stages.h).
 target_sources(splash_tracking PRIVATE detector_candidates.cc detector_refine.cc detector_split.cc
-  detector_suppress.cc)
+  detector_suppress.cc track_output.cc track_run.cc track_setup.cc)
+# The linker's grid and assignment (tracking/detection_grid.h, tracking/linker.h).
+target_sources(splash_tracking PRIVATE detection_grid.cc linker_assignment.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_test.cc linker_test.cc
@@ -15,5 +18,5 @@ splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_t
   LIBS GSL::gsl Eigen3::Eigen)
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)
 if(TARGET tracking_test)
-  target_sources(tracking_test PRIVATE detector_stages_test.cc)
+  target_sources(tracking_test PRIVATE detection_grid_test.cc detector_stages_test.cc)
 endif()

@@ -3,17 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 namespace splash::tracking {
 namespace {
-
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int Find(int x) { return p[x] == x ? x : p[x] = Find(p[x]); }
-  void Unite(int a, int b) { p[Find(a)] = Find(b); }
-};
 
 double MedianOf(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -175,57 +167,6 @@ core::Status LinkerOptions::Validate() const {
   return core::Ok();
 }
 
-std::vector<int> SolveAssignment(const std::vector<double>& cost, int n, int m) {
-  // Hungarian algorithm with potentials (e-maxx formulation), 1-based internally.
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> u(n + 1, 0), v(m + 1, 0), minv(m + 1);
-  std::vector<int> p(m + 1, 0), way(m + 1, 0);
-  std::vector<char> used(m + 1);
-  for (int i = 1; i <= n; ++i) {
-    p[0] = i;
-    int j0 = 0;
-    std::fill(minv.begin(), minv.end(), inf);
-    std::fill(used.begin(), used.end(), 0);
-    do {
-      used[j0] = 1;
-      const int i0 = p[j0];
-      double delta = inf;
-      int j1 = 0;
-      for (int j = 1; j <= m; ++j) {
-        if (used[j]) continue;
-        const double cur = cost[(i0 - 1) * m + (j - 1)] - u[i0] - v[j];
-        if (cur < minv[j]) {
-          minv[j] = cur;
-          way[j] = j0;
-        }
-        if (minv[j] < delta) {
-          delta = minv[j];
-          j1 = j;
-        }
-      }
-      for (int j = 0; j <= m; ++j) {
-        if (used[j]) {
-          u[p[j]] += delta;
-          v[j] -= delta;
-        } else {
-          minv[j] -= delta;
-        }
-      }
-      j0 = j1;
-    } while (p[j0] != 0);
-    do {
-      const int j1 = way[j0];
-      p[j0] = p[j1];
-      j0 = j1;
-    } while (j0);
-  }
-  std::vector<int> row_to_col(n, -1);
-  for (int j = 1; j <= m; ++j) {
-    if (p[j] != 0) row_to_col[p[j] - 1] = j - 1;
-  }
-  return row_to_col;
-}
-
 void Linker::Predict(const Live& t, int frame, double* px, double* py, double* gate) const {
   const auto& pts = t.track.points;
   const int k = frame - t.last_frame;
@@ -279,75 +220,22 @@ void Linker::Predict(const Live& t, int frame, double* px, double* py, double* g
 }
 
 void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
-  const int nt = static_cast<int>(live_.size());
   const int nd = static_cast<int>(dets.size());
-  // Uniform grid of the detections in compressed rows (counting sort by cell): cells of at
-  // least the track gate, and about one detection per cell over their bounding box.
-  Workspace& w = ws_;
-  // Detections with non-finite coordinates take no cell (they can only start tracks).
-  auto finite = [&](int j) { return std::isfinite(dets[j].x) && std::isfinite(dets[j].y); };
-  double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
-  bool any = false;
-  for (int j = 0; j < nd; ++j) {
-    if (!finite(j)) continue;
-    xmin = any ? std::min(xmin, dets[j].x) : dets[j].x;
-    xmax = any ? std::max(xmax, dets[j].x) : dets[j].x;
-    ymin = any ? std::min(ymin, dets[j].y) : dets[j].y;
-    ymax = any ? std::max(ymax, dets[j].y) : dets[j].y;
-    any = true;
-  }
-  const double area = std::max((xmax - xmin) * (ymax - ymin), 1.0);
-  double cell = std::max({o_.search_radius_px, 4.0, std::sqrt(area / std::max(nd, 1))});
-  // At most ~4 cells per detection, also for a long thin bounding box.
-  const double max_cells = 4.0 * nd + 1024;
-  while ((std::floor((xmax - xmin) / cell) + 1) * (std::floor((ymax - ymin) / cell) + 1) >
-         max_cells) {
-    cell *= 2;
-  }
-  const long gnx = static_cast<long>((xmax - xmin) / cell) + 1;
-  const long gny = static_cast<long>((ymax - ymin) / cell) + 1;
-  // Cell indices, clamped to [-1, n] before the integer conversion (far or NaN predictions).
-  auto clamp_cell = [](double v, long n) {
-    if (!(v > -1)) return -1L;  // also NaN
-    return v >= static_cast<double>(n) ? n : static_cast<long>(std::floor(v));
-  };
-  auto cell_x = [&](double x) { return clamp_cell((x - xmin) / cell, gnx); };
-  auto cell_y = [&](double y) { return clamp_cell((y - ymin) / cell, gny); };
-  w.cell_start.assign(static_cast<size_t>(gnx * gny) + 1, 0);
-  w.cell_of.resize(nd);
-  for (int j = 0; j < nd; ++j) {
-    if (!finite(j)) {
-      w.cell_of[j] = -1;
-      continue;
-    }
-    w.cell_of[j] = static_cast<int>(cell_y(dets[j].y) * gnx + cell_x(dets[j].x));
-    ++w.cell_start[w.cell_of[j] + 1];
-  }
-  for (size_t c = 1; c < w.cell_start.size(); ++c) w.cell_start[c] += w.cell_start[c - 1];
-  w.cell_items.resize(nd);
-  w.fill.assign(w.cell_start.begin(), w.cell_start.end() - 1);
-  for (int j = 0; j < nd; ++j) {
-    if (w.cell_of[j] >= 0) w.cell_items[w.fill[w.cell_of[j]]++] = j;
-  }
-  // Calls f(j, d2) for each detection j in the grid cells that the square of half-side r around
-  // (px, py) touches, d2 its squared distance from there, until f returns false.
-  auto ForEachNear = [&](double px, double py, double r, auto&& f) {
-    const long x0 = std::max(0L, cell_x(px - r)), x1 = std::min(gnx - 1, cell_x(px + r));
-    const long y0 = std::max(0L, cell_y(py - r)), y1 = std::min(gny - 1, cell_y(py + r));
-    for (long gy = y0; gy <= y1; ++gy) {
-      for (long gx = x0; gx <= x1; ++gx) {
-        const long c = gy * gnx + gx;
-        for (int q = w.cell_start[c]; q < w.cell_start[c + 1]; ++q) {
-          const int j = w.cell_items[q];
-          const double dx = dets[j].x - px, dy = dets[j].y - py;
-          if (!f(j, dx * dx + dy * dy)) return;
-        }
-      }
-    }
-  };
+  // Cells of at least the track gate (DetectionGrid).
+  ws_.grid.Build(dets, o_.search_radius_px);
   // The mean-flow prior of one-point tracks, once per frame.
   prior_dx_ = recent_dx_.empty() ? o_.prior_dx_px : MedianOf(recent_dx_);
   prior_dy_ = recent_dy_.empty() ? o_.prior_dy_px : MedianOf(recent_dy_);
+  GateLinks(frame, dets);
+  CountMotionHits(frame);
+  std::vector<int> det_to_track(nd, -1), track_to_det(live_.size(), -1);
+  Assign(nd, &det_to_track, &track_to_det);
+  ApplyLinks(frame, dets, det_to_track, track_to_det);
+}
+
+void Linker::GateLinks(int frame, const std::vector<Detection>& dets) {
+  Workspace& w = ws_;
+  const int nt = static_cast<int>(live_.size());
   // Link costs: the squared distance to the prediction over the track's squared gate, and 1 for
   // a track left unlinked or a detection starting a track (normalised_cost), or the squared
   // distance and the squared gates (the alternative).
@@ -378,7 +266,7 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       // A weak streak must also be as long as the speed implies (the test of a track's ends).
       weak_min_len = MinStreakLength(speed);
     }
-    ForEachNear(px, py, gate, [&](int j, double d2) {
+    w.grid.ForEachNear(px, py, gate, [&](int j, double d2) {
       if (d2 > gate2[i] || dets[j].streak_length > max_len) return true;
       // Weak detections: established tracks only, with a streak of the expected length.
       if (dets[j].weak && (tp.size() < 2 || dets[j].streak_length < weak_min_len)) return true;
@@ -386,18 +274,15 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
       return true;
     });
   }
-  // The motion check (LinkStats::hits_*): would each model's prediction have found a detection?
-  auto any_within = [&](double px, double py, double r) {
-    bool hit = false;
-    ForEachNear(px, py, r, [&](int, double d2) {
-      hit = d2 <= r * r;
-      return !hit;
-    });
-    return hit;
-  };
+}
+
+// The motion check (LinkStats::hits_*): would each model's prediction have found a detection?
+void Linker::CountMotionHits(int frame) {
+  const DetectionGrid& grid = ws_.grid;
+  const int nt = static_cast<int>(live_.size());
   for (int i = 0; i < nt; ++i) {
     const auto& tp = live_[i].track.points;
-    if (tp.size() < 2 || !any) continue;
+    if (tp.size() < 2 || !grid.any()) continue;
     const int k = frame - live_[i].last_frame;
     const double r = o_.search_radius_px + o_.gap_radius_growth_px * (k - 1);
     const TrackPoint* c = tp.size() >= 3 ? &tp[tp.size() - 3] : nullptr;
@@ -405,111 +290,18 @@ void Linker::AddFrame(int frame, const std::vector<Detection>& dets) {
     Extrapolate(tp.back(), tp[tp.size() - 2], c, o_.gravity_px, k, &bx, &by);
     Extrapolate(tp.back(), tp[tp.size() - 2], nullptr, 0, k, &vx, &vy);
     ++stats_.predictions;
-    stats_.hits_ballistic += any_within(bx, by, r);
-    stats_.hits_constant_velocity += any_within(vx, vy, r);
-    stats_.hits_nearest += any_within(tp.back().x, tp.back().y, r);
+    stats_.hits_ballistic += grid.AnyWithin(bx, by, r);
+    stats_.hits_constant_velocity += grid.AnyWithin(vx, vy, r);
+    stats_.hits_nearest += grid.AnyWithin(tp.back().x, tp.back().y, r);
   }
-  // The assignment in two stages (a matching cascade): tracks with >= 2 points first, then
-  // one-point tracks for the detections left, so that a new track's wide gate cannot take a
-  // detection from an established track (with one stage, leaving the established track unlinked
-  // costs only its small gate^2).
-  std::vector<int> det_to_track(nd, -1), track_to_det(nt, -1);
-  w.tpos.assign(nt, -1);
-  w.dpos.assign(nd, -1);
-  for (int stage = 0; stage < (o_.established_first ? 2 : 1); ++stage) {
-    std::vector<Edge>& edges = w.stage_edges;
-    edges.clear();
-    for (const Edge& e : gated) {
-      const bool established = live_[e.t].track.points.size() >= 2;
-      if (o_.established_first && (stage == 0) != established) continue;
-      if (det_to_track[e.d] >= 0) continue;
-      edges.push_back(e);
-    }
-    // Components of the bipartite graph (tracks 0..nt-1, detections nt..nt+nd-1), their edges
-    // grouped by component root (counting sort).
-    UnionFind uf(nt + nd);
-    for (const Edge& e : edges) uf.Unite(e.t, nt + e.d);
-    w.comp_start.assign(static_cast<size_t>(nt + nd) + 1, 0);
-    for (const Edge& e : edges) ++w.comp_start[uf.Find(e.t) + 1];
-    for (size_t c = 1; c < w.comp_start.size(); ++c) w.comp_start[c] += w.comp_start[c - 1];
-    w.comp_edges.resize(edges.size());
-    w.fill.assign(w.comp_start.begin(), w.comp_start.end() - 1);
-    for (size_t k = 0; k < edges.size(); ++k) {
-      w.comp_edges[w.fill[uf.Find(edges[k].t)]++] = static_cast<int>(k);
-    }
-    for (int root = 0; root < nt + nd; ++root) {
-      const int e0 = w.comp_start[root], e1 = w.comp_start[root + 1];
-      if (e0 == e1) continue;
-      if (e1 - e0 == 1) {
-        // One track, one detection: the link (d2 <= the gate) always beats leaving both unlinked.
-        const Edge& e = edges[w.comp_edges[e0]];
-        track_to_det[e.t] = e.d;
-        det_to_track[e.d] = e.t;
-        stats_.largest_component = std::max<long>(stats_.largest_component, 2);
-        continue;
-      }
-      std::vector<int>& ts = w.ts;
-      std::vector<int>& ds = w.ds;
-      ts.clear();
-      ds.clear();
-      for (int q = e0; q < e1; ++q) {
-        const Edge& e = edges[w.comp_edges[q]];
-        if (w.tpos[e.t] < 0) {
-          w.tpos[e.t] = static_cast<int>(ts.size());
-          ts.push_back(e.t);
-        }
-        if (w.dpos[e.d] < 0) {
-          w.dpos[e.d] = static_cast<int>(ds.size());
-          ds.push_back(e.d);
-        }
-      }
-      const int a = static_cast<int>(ts.size()), b = static_cast<int>(ds.size());
-      stats_.largest_component = std::max<long>(stats_.largest_component, a + b);
-      if (a + b > o_.max_component) {
-        ++stats_.greedy_components;
-        std::vector<int> order(w.comp_edges.begin() + e0, w.comp_edges.begin() + e1);
-        std::sort(order.begin(), order.end(),
-                  [&](int x, int y) { return edges[x].cost < edges[y].cost; });
-        for (int k : order) {
-          if (track_to_det[edges[k].t] < 0 && det_to_track[edges[k].d] < 0) {
-            track_to_det[edges[k].t] = edges[k].d;
-            det_to_track[edges[k].d] = edges[k].t;
-          }
-        }
-      } else {
-        // Square (a + b) problem: real links, "track unlinked" and "detection unlinked" dummies.
-        const int n = a + b;
-        const double big = 1e18;
-        std::vector<double>& cost = w.cost;
-        cost.assign(static_cast<size_t>(n) * n, big);
-        std::vector<double>& det_gate = w.det_gate;  // detection j unlinked: its largest gate
-        det_gate.assign(b, 0);
-        for (int q = e0; q < e1; ++q) {
-          const Edge& e = edges[w.comp_edges[q]];
-          cost[w.tpos[e.t] * n + w.dpos[e.d]] = e.cost;
-          det_gate[w.dpos[e.d]] = std::max(det_gate[w.dpos[e.d]], norm ? 1.0 : gate2[e.t]);
-        }
-        for (int i = 0; i < a; ++i) {
-          cost[i * n + b + i] = norm ? 1.0 : gate2[ts[i]];  // track i ends or gaps
-        }
-        for (int j = 0; j < b; ++j) {
-          // Detection j starts a new track: dummy row a + j, real column j.
-          cost[(a + j) * n + j] = det_gate[j];
-          for (int i = 0; i < a; ++i) cost[(a + j) * n + b + i] = 0;  // dummy-dummy
-        }
-        const std::vector<int> sol = SolveAssignment(cost, n, n);
-        for (int i = 0; i < a; ++i) {
-          const int j = sol[i];
-          if (j >= 0 && j < b && cost[i * n + j] < big) {
-            track_to_det[ts[i]] = ds[j];
-            det_to_track[ds[j]] = ts[i];
-          }
-        }
-      }
-      for (int t : ts) w.tpos[t] = -1;
-      for (int d : ds) w.dpos[d] = -1;
-    }
-  }
+}
+
+void Linker::ApplyLinks(int frame, const std::vector<Detection>& dets,
+                        const std::vector<int>& det_to_track,
+                        const std::vector<int>& track_to_det) {
+  Workspace& w = ws_;
+  const int nt = static_cast<int>(track_to_det.size());
+  const int nd = static_cast<int>(dets.size());
   // Apply links, collect displacement statistics.
   std::vector<double>& dxs = w.dxs;
   std::vector<double>& dys = w.dys;

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "tracking/detection_grid.h"
 #include "tracking/detector.h"
 
 namespace splash::tracking {
@@ -176,12 +177,26 @@ class Linker {
     double cost;
   };
   struct Workspace {  // per-frame buffers, kept to avoid reallocation
-    std::vector<int> cell_start, cell_of, cell_items, fill, comp_start, comp_edges, tpos, dpos, ts,
-        ds;
+    DetectionGrid grid;
+    std::vector<int> fill, comp_start, comp_edges, tpos, dpos, ts, ds;
     std::vector<Edge> edges, stage_edges;
     std::vector<double> gate2, cost, det_gate, dxs, dys, pred_x, pred_y;
   };
   void Predict(const Live& t, int frame, double* px, double* py, double* gate) const;
+  // The stages of AddFrame, in order. GateLinks: the live tracks' predictions (pred_x, pred_y),
+  // squared gates (gate2) and the candidate links within them (edges) with their costs.
+  void GateLinks(int frame, const std::vector<Detection>& dets);
+  void CountMotionHits(int frame);  // LinkStats::predictions and hits_*
+  // The links of `edges`: the matching cascade (established tracks first) over the components
+  // of the bipartite graph (linker_assignment.cc).
+  void Assign(int nd, std::vector<int>* det_to_track, std::vector<int>* track_to_det);
+  // One component's links (edges e0..e1 of comp_edges): exact, or greedy beyond max_component.
+  void AssignComponent(const std::vector<Edge>& edges, int e0, int e1,
+                       std::vector<int>* det_to_track, std::vector<int>* track_to_det);
+  // Linked tracks extended, unlinked ones ended beyond max_gap (Emit), new tracks from the
+  // unlinked strong detections, young tracks stitched, the mean-flow displacements kept.
+  void ApplyLinks(int frame, const std::vector<Detection>& dets,
+                  const std::vector<int>& det_to_track, const std::vector<int>& track_to_det);
   // The longest streak a grain moving `speed` px/frame may draw (LinkerOptions::exposure_frames).
   double MaxStreakLength(double speed) const;
   // The shortest streak a grain moving `speed` px/frame lit for the whole exposure draws: a
