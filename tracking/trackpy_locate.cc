@@ -117,10 +117,8 @@ double PercentileOfNonZero(const cv::Mat& img, double percentile) {
   return a + (b - a) * (pos - lo);
 }
 
-}  // namespace
-
-std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLocateOptions& o) {
-  const bool integer = o.full_scale > 1;
+// The frame as trackpy reads it: in counts (rounded) for integer formats, else as given.
+cv::Mat RawImage(const cv::Mat& frame, const TrackpyLocateOptions& o, bool integer) {
   cv::Mat raw;
   frame.convertTo(raw, CV_64F, integer ? o.full_scale : 1.0);
   if (integer) {
@@ -130,11 +128,13 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
         p[c] = static_cast<double>(static_cast<int64_t>(p[c] + 0.5));
     }
   }
-  const int diameter = o.diameter;
-  const int radius = diameter / 2;
-  const double separation = o.separation > 0 ? o.separation : diameter + 1;
-  const int smoothing = o.smoothing_size > 0 ? o.smoothing_size : diameter;
-  // 1. Band-pass.
+  return raw;
+}
+
+// 1. Band-pass, clipped below one count (1/255 for float frames); 2. to 0-255 integers
+// (truncated: the values are >= 0), scaled by *scale = 255 / the band-passed maximum.
+cv::Mat BandpassTo8Bit(const cv::Mat& raw, const TrackpyLocateOptions& o, bool integer,
+                       int smoothing, double* scale_out) {
   cv::Mat band = Lowpass(raw, o.noise_size) - Boxcar(raw, smoothing, integer);
   const double clip = integer ? 1.0 : 1.0 / 255;
   double image_max = 0;
@@ -145,7 +145,6 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
       image_max = std::max(image_max, p[c]);
     }
   }
-  // 2. To 0-255 integers (truncated: the values are >= 0).
   const double scale = image_max == 0 ? 1.0 : 255.0 / image_max;
   cv::Mat img(band.size(), CV_8U);
   for (int r = 0; r < band.rows; ++r) {
@@ -153,17 +152,18 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
     uint8_t* q = img.ptr<uint8_t>(r);
     for (int c = 0; c < band.cols; ++c) q[c] = static_cast<uint8_t>(scale * p[c]);
   }
-  // 3. Maxima of a grey dilation over a box.
-  const int box = static_cast<int>(2 * separation / std::sqrt(2.0));
-  const double threshold = PercentileOfNonZero(img, o.percentile);
-  std::vector<TrackpyFeature> out;
-  if (std::isnan(threshold)) return out;
+  *scale_out = scale;
+  return img;
+}
+
+// 3. Maxima of a grey dilation over a box of side `box`, above `threshold`, at least `margin`
+// from the edge, in raster order, as (col, row).
+std::vector<cv::Point> DilationMaxima(const cv::Mat& img, int box, double threshold, int margin) {
   cv::Mat dil;
   // scipy's grey_dilation reflects the box: for an even size k the window is -(k/2 - 1) .. k/2.
   cv::dilate(img, dil, cv::Mat::ones(box, box, CV_8U), cv::Point((box - 1) / 2, (box - 1) / 2), 1,
              cv::BORDER_CONSTANT, cv::Scalar(0));
-  const int margin = std::max({radius, static_cast<int>(separation) / 2 - 1, smoothing / 2});
-  std::vector<cv::Point> coords;  // (col, row)
+  std::vector<cv::Point> coords;
   for (int r = 0; r < img.rows; ++r) {
     for (int c = 0; c < img.cols; ++c) {
       const uint8_t v = img.at<uint8_t>(r, c);
@@ -174,16 +174,22 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
       coords.emplace_back(c, r);
     }
   }
-  // 4. Centre of mass over the disc, walking by whole pixels.
+  return coords;
+}
+
+struct Refined {
+  double x, y, mass, signal;
+};
+
+// 4. Centre of mass over the disc of `radius`, walking by whole pixels (at most 10 steps).
+std::vector<Refined> RefineByCentroid(const cv::Mat& img, const std::vector<cv::Point>& coords,
+                                      int radius) {
   std::vector<std::pair<int, int>> disc;
   for (int dy = -radius; dy <= radius; ++dy) {
     for (int dx = -radius; dx <= radius; ++dx) {
       if (dy * dy + dx * dx <= radius * radius) disc.emplace_back(dy, dx);
     }
   }
-  struct Refined {
-    double x, y, mass, signal;
-  };
   std::vector<Refined> refined;
   refined.reserve(coords.size());
   for (cv::Point p : coords) {
@@ -216,8 +222,12 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
     }
     refined.push_back({fx, fy, mass, signal});
   }
-  // 5. Of pairs closer than the separation, the one of lower mass dropped (equal masses: the
-  // one whose rescaled coordinates sum to more is kept), as trackpy's where_close.
+  return refined;
+}
+
+// 5. Of pairs closer than the separation, the one of lower mass dropped (equal masses: the
+// one whose rescaled coordinates sum to more is kept), as trackpy's where_close.
+std::vector<char> DropClose(const std::vector<Refined>& refined, double separation) {
   std::vector<char> drop(refined.size(), 0);
   const double reach2 = (1 - 1e-7) * (1 - 1e-7);
   std::vector<size_t> order(refined.size());
@@ -243,6 +253,28 @@ std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLoc
       drop[loser] = 1;
     }
   }
+  return drop;
+}
+
+}  // namespace
+
+std::vector<TrackpyFeature> TrackpyLocate(const cv::Mat& frame, const TrackpyLocateOptions& o) {
+  const bool integer = o.full_scale > 1;
+  const cv::Mat raw = RawImage(frame, o, integer);
+  const int diameter = o.diameter;
+  const int radius = diameter / 2;
+  const double separation = o.separation > 0 ? o.separation : diameter + 1;
+  const int smoothing = o.smoothing_size > 0 ? o.smoothing_size : diameter;
+  double scale = 1;
+  const cv::Mat img = BandpassTo8Bit(raw, o, integer, smoothing, &scale);
+  const int box = static_cast<int>(2 * separation / std::sqrt(2.0));
+  const double threshold = PercentileOfNonZero(img, o.percentile);
+  std::vector<TrackpyFeature> out;
+  if (std::isnan(threshold)) return out;
+  const int margin = std::max({radius, static_cast<int>(separation) / 2 - 1, smoothing / 2});
+  const std::vector<Refined> refined =
+      RefineByCentroid(img, DilationMaxima(img, box, threshold, margin), radius);
+  const std::vector<char> drop = DropClose(refined, separation);
   // 6. The mass cut, in the input's units.
   for (size_t i = 0; i < refined.size(); ++i) {
     if (drop[i]) continue;
