@@ -78,6 +78,14 @@ class TrackCommand : public Command {
     binder_->Add("selection.match_px", "", &o.selection.match_px,
                  "an injected grain-frame is found with a sample this close, px");
     binder_->Add("selection.seed", "", &o.selection.seed, "seed of the injected grains");
+    RegisterDetector();
+    RegisterLinker();
+    RegisterSamplesAndOutputs();
+  }
+
+  // Detection: the grain image, the background's window, and every detect.* option.
+  void RegisterDetector() {
+    auto& o = o_;
     binder_->Add("detect.grain_image", "--grain-image", &o.grain_image,
                  "one grain's image: gaussian, flat (large grains imaged as discs), auto (flat "
                  "where most strong round images fit a Gaussian poorly)");
@@ -135,6 +143,11 @@ class TrackCommand : public Command {
                  "minimum mass, in the camera's counts (trackpy's minmass)");
     binder_->Add("detect.max_size_px", "", &o.detect.max_size_px,
                  "maximum size (per-axis width), px (0: max(6, 3 spot sigmas))");
+  }
+
+  // Linking and the velocity fits (link.*, velocity.*).
+  void RegisterLinker() {
+    auto& o = o_;
     binder_->Add("link.search_radius_px", "--search-radius", &o.link.search_radius_px,
                  "gate around the prediction, px");
     binder_->Add("link.new_track_radius_px", "--new-track-radius", &o.link.new_track_radius_px,
@@ -175,6 +188,11 @@ class TrackCommand : public Command {
                  "points per quadratic fit");
     binder_->Add("velocity.end_window", "--velocity-end-window", &o.velocity.end_window,
                  "points per fit at the track ends, where the window is shifted");
+  }
+
+  // What gives samples (masks, track lengths, flags) and what is written.
+  void RegisterSamplesAndOutputs() {
+    auto& o = o_;
     binder_->Add("roi", "--roi", &o.roi,
                  "region of interest x0,y0,x1,y1, px (x1, y1 < 0: to the edge; \"\": all)");
     binder_->Add("bed_mask_px", "--bed-mask", &o.bed_mask_px,
@@ -212,52 +230,11 @@ class TrackCommand : public Command {
   int Run(const GlobalFlags& global) override {
     if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
     if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
-    std::optional<tracking::CameraCalibration> cal;
-    if (!calib_.empty()) {
-      auto c = tracking::ReadCalibrationFile(calib_);
-      if (!c) {
-        core::Error e = c.error();
-        if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
-        return ReportError(e);
-      }
-      cal = *c;
-    }
-    if (!truth_.empty() && !cal) {
-      return ReportError({core::ErrorCode::kInvalidArgument, "--truth needs --calib"});
-    }
-    if (auto st = o_.Validate(); !st) return ReportError(st.error());
+    auto cal = ReadCalibration();
+    if (!cal) return ReportError(cal.error());
     const bool link_only = !detections_.empty() || global.detections != nullptr;
-    if (link_only == (!input_.empty() || global.frames != nullptr)) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          link_only ? "give FRAMES or --detections, not both"
-                                    : "give FRAMES (a folder, pattern, TIFF or video) or "
-                                      "--detections"});
-    }
-    if (link_only && (suggest_ || !truth_.empty())) {
-      return ReportError({core::ErrorCode::kInvalidArgument,
-                          "--suggest and --truth need frames, not --detections"});
-    }
-    // The files read after tracking are checked before it: no hour of tracking lost to a typo.
-    if (!truth_.empty()) {
-      auto f = core::H5File::Open(truth_);
-      if (!f) return ReportError(f.error().WithContext("--truth"));
-      if (!f->root().Has("truth")) {
-        return ReportError({core::ErrorCode::kData,
-                            fmt::format("--truth {}: no /truth table (the truth.h5 of a `splash "
-                                        "synth` recording)",
-                                        truth_)});
-      }
-    }
-    if (!reference_.empty()) {
-      auto ref = core::ReadCsv(reference_);
-      if (!ref) return ReportError(ref.error().WithContext("--reference"));
-      if (auto st = tracking::CheckTrackpyTable(*ref, "--reference " + reference_); !st) {
-        return ReportError(st.error());
-      }
-      reference_table_ = std::move(*ref);  // compared after tracking
-    }
-    if (threads_ < 0) {
-      return ReportError({core::ErrorCode::kInvalidArgument, "--threads must be >= 0"});
+    if (auto st = CheckInputs(global, cal->has_value(), link_only); !st) {
+      return ReportError(st.error());
     }
     if (threads_ > 0) omp_set_num_threads(threads_);
     const tracking::FrameInput frames =
@@ -265,48 +242,16 @@ class TrackCommand : public Command {
             ? tracking::FrameInput::InMemory(global.frames, input_.empty() ? "<array>" : input_)
             : tracking::FrameInput(input_);
     if (suggest_) {
-      auto sg = tracking::SuggestDetector(frames, o_, cal.has_value());
+      auto sg = tracking::SuggestDetector(frames, o_, cal->has_value());
       if (!sg) return ReportError(sg.error());
-      // (The polarity of the frames as the detector sees them: inverted with --dark.)
-      const bool dark_look = sg->polarity < tracking::kWrongPolarity;
-      const bool bright_look = sg->polarity > -tracking::kWrongPolarity;
-      fmt::print(
-          Out(),
-          "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
-          "suggestion, {:.0f} % of the strong ones streaks ({:.0f} % elongated beyond noise): "
-          "{}\n"
-          "grain images: {}\n"
-          "polarity {:.2f}: {}\n"
-          "suggested: --spot-sigma {:.2f} --threshold {:.1f}{}\n"
-          "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
-          "{:.2f}, streaks = \"{}\")\n",
-          sg->frames, sg->background, sg->noise, sg->detections, 100 * sg->streak_fraction,
-          100 * sg->elongated_fraction,
-          sg->streaks ? "streaked images (streak fits on)" : "round images (streak fits off)",
-          sg->poor_round_fraction < 0
-              ? std::string("no round image fitted")
-              : fmt::format("{:.0f} % of the strong round ones fit a Gaussian spot poorly: {}",
-                            100 * sg->poor_round_fraction,
-                            sg->flat ? "flat-topped (--grain-image flat)"
-                                     : "Gaussian (--grain-image gaussian)"),
-          sg->polarity,
-          dark_look ? (o_.input.dark_particles
-                           ? "with --dark these look like bright particles on a dark "
-                             "background: drop --dark"
-                           : "these look like dark particles on a bright background: use --dark")
-                    : (bright_look ? (o_.input.dark_particles
-                                          ? "dark particles on a bright background (--dark: right)"
-                                          : "bright particles on a dark background")
-                                   : "unclear (as many dark as bright outliers)"),
-          sg->spot_sigma_px, sg->threshold_sigma, sg->streaks ? "" : " --streaks off",
-          sg->spot_sigma_px, sg->threshold_sigma, sg->streak_ecc, sg->streaks ? "on" : "off");
+      PrintSuggestion(*sg);
       return 0;
     }
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
-    if (cal) {
-      for (const std::string& d : cal->defaulted) spdlog::info("default used: {}", d);
+    if (*cal) {
+      for (const std::string& d : (*cal)->defaulted) spdlog::info("default used: {}", d);
     }
     core::Provenance prov = core::Provenance::Current(global.command_line, binder_->ResolvedToml());
     core::Result<tracking::TrackSummary> s;
@@ -316,37 +261,130 @@ class TrackCommand : public Command {
                                    : detections_;
       core::Result<core::Table> read = ReadDetections(global);
       if (!read) return ReportError(read.error());
-      s = tracking::LinkDetections(*read, name, cal, o_, output_dir_, prov, !global.quiet);
+      s = tracking::LinkDetections(*read, name, *cal, o_, output_dir_, prov, !global.quiet);
     } else {
-      s = tracking::RunTracking(frames, cal, o_, output_dir_, prov, !global.quiet);
+      s = tracking::RunTracking(frames, *cal, o_, output_dir_, prov, !global.quiet);
     }
     if (!s) return ReportError(s.error());
-    for (const std::string& w : s->warnings) spdlog::warn("{}", w);
+    PrintSummary(*s);
+    if (!reference_.empty()) {
+      if (const int rc = CompareReference(); rc != 0) return rc;
+    }
+    if (!truth_.empty()) return Score(**cal);
+    return 0;
+  }
+
+  // --calib's calibration (none without it); a bad file is a configuration error.
+  core::Result<std::optional<tracking::CameraCalibration>> ReadCalibration() const {
+    if (calib_.empty()) return std::optional<tracking::CameraCalibration>();
+    auto c = tracking::ReadCalibrationFile(calib_);
+    if (!c) {
+      core::Error e = c.error();
+      if (e.code == core::ErrorCode::kData) e.code = core::ErrorCode::kConfig;
+      return tl::unexpected(e);
+    }
+    return std::optional<tracking::CameraCalibration>(*c);
+  }
+
+  // The options and inputs, and the files read after tracking (checked before it: no hour of
+  // tracking lost to a typo); --reference is read here into reference_table_.
+  core::Status CheckInputs(const GlobalFlags& global, bool calibrated, bool link_only) {
+    if (!truth_.empty() && !calibrated) {
+      return core::Fail(core::ErrorCode::kInvalidArgument, "--truth needs --calib");
+    }
+    SPLASH_RETURN_IF_ERROR(o_.Validate());
+    if (link_only == (!input_.empty() || global.frames != nullptr)) {
+      return core::Fail(core::ErrorCode::kInvalidArgument, "{}",
+                        link_only ? "give FRAMES or --detections, not both"
+                                  : "give FRAMES (a folder, pattern, TIFF or video) or "
+                                    "--detections");
+    }
+    if (link_only && (suggest_ || !truth_.empty())) {
+      return core::Fail(core::ErrorCode::kInvalidArgument,
+                        "--suggest and --truth need frames, not --detections");
+    }
+    if (!truth_.empty()) {
+      auto f = core::H5File::Open(truth_);
+      if (!f) return tl::unexpected(f.error().WithContext("--truth"));
+      if (!f->root().Has("truth")) {
+        return core::Fail(core::ErrorCode::kData,
+                          "--truth {}: no /truth table (the truth.h5 of a `splash synth` "
+                          "recording)",
+                          truth_);
+      }
+    }
+    if (!reference_.empty()) {
+      auto ref = core::ReadCsv(reference_);
+      if (!ref) return tl::unexpected(ref.error().WithContext("--reference"));
+      SPLASH_RETURN_IF_ERROR(tracking::CheckTrackpyTable(*ref, "--reference " + reference_));
+      reference_table_ = std::move(*ref);  // compared after tracking
+    }
+    if (threads_ < 0) {
+      return core::Fail(core::ErrorCode::kInvalidArgument, "--threads must be >= 0");
+    }
+    return core::Ok();
+  }
+
+  // --suggest's report.
+  void PrintSuggestion(const tracking::DetectorSuggestion& sg) const {
+    // (The polarity of the frames as the detector sees them: inverted with --dark.)
+    const bool dark_look = sg.polarity < tracking::kWrongPolarity;
+    const bool bright_look = sg.polarity > -tracking::kWrongPolarity;
+    fmt::print(Out(),
+               "looked at {} frames ({} background): noise {:.3g} (smoothed), {} detections at the "
+               "suggestion, {:.0f} % of the strong ones streaks ({:.0f} % elongated beyond noise): "
+               "{}\n"
+               "grain images: {}\n"
+               "polarity {:.2f}: {}\n"
+               "suggested: --spot-sigma {:.2f} --threshold {:.1f}{}\n"
+               "(config: [detect] spot_sigma_px = {:.2f}, threshold_sigma = {:.1f}, streak_ecc = "
+               "{:.2f}, streaks = \"{}\")\n",
+               sg.frames, sg.background, sg.noise, sg.detections, 100 * sg.streak_fraction,
+               100 * sg.elongated_fraction,
+               sg.streaks ? "streaked images (streak fits on)" : "round images (streak fits off)",
+               sg.poor_round_fraction < 0
+                   ? std::string("no round image fitted")
+                   : fmt::format("{:.0f} % of the strong round ones fit a Gaussian spot poorly: {}",
+                                 100 * sg.poor_round_fraction,
+                                 sg.flat ? "flat-topped (--grain-image flat)"
+                                         : "Gaussian (--grain-image gaussian)"),
+               sg.polarity,
+               dark_look
+                   ? (o_.input.dark_particles
+                          ? "with --dark these look like bright particles on a dark "
+                            "background: drop --dark"
+                          : "these look like dark particles on a bright background: use --dark")
+                   : (bright_look ? (o_.input.dark_particles
+                                         ? "dark particles on a bright background (--dark: right)"
+                                         : "bright particles on a dark background")
+                                  : "unclear (as many dark as bright outliers)"),
+               sg.spot_sigma_px, sg.threshold_sigma, sg.streaks ? "" : " --streaks off",
+               sg.spot_sigma_px, sg.threshold_sigma, sg.streak_ecc, sg.streaks ? "on" : "off");
+  }
+
+  // The run's report (the summary's counts and decisions).
+  void PrintSummary(const tracking::TrackSummary& s) const {
+    for (const std::string& w : s.warnings) spdlog::warn("{}", w);
     fmt::print(
         Out(),
         "{} frames ({} skipped), {} detections ({:.1f}/frame), {} tracks ({} of >= {} frames)\n"
         "{}: background {}, motion model {}, streak fits {} ({}); spot sigma {:.2f} px{}; "
         "grain image {} ({})\n",
-        s->frames, s->skipped_frames, s->detections,
-        s->frames > 0 ? static_cast<double>(s->detections) / s->frames : 0.0, s->tracks,
-        s->tracks_kept, o_.min_track_length,
-        s->pixel_mode ? "pixel mode (px, px/frame; no heights, no samples)" : "calibrated",
-        s->background, s->motion, s->streaks ? "on" : "off", s->streaks_reason, s->spot_sigma_px,
-        s->spot_sigma_estimated ? " (measured)" : "", s->flat_grains ? "flat" : "gaussian",
-        s->grain_image_reason);
-    if (!s->pixel_mode) {
+        s.frames, s.skipped_frames, s.detections,
+        s.frames > 0 ? static_cast<double>(s.detections) / s.frames : 0.0, s.tracks, s.tracks_kept,
+        o_.min_track_length,
+        s.pixel_mode ? "pixel mode (px, px/frame; no heights, no samples)" : "calibrated",
+        s.background, s.motion, s.streaks ? "on" : "off", s.streaks_reason, s.spot_sigma_px,
+        s.spot_sigma_estimated ? " (measured)" : "", s.flat_grains ? "flat" : "gaussian",
+        s.grain_image_reason);
+    if (!s.pixel_mode) {
       fmt::print(Out(),
                  "{} samples ({} flagged); bed line: row {:.2f} + {:.5f} x{}; median sigma_vz = "
                  "{:.3g} m/s\n",
-                 s->samples, s->flagged, s->bed_row_px, s->bed_tilt,
-                 s->bed_estimated ? " (estimated)" : "", s->median_sigma_vz);
+                 s.samples, s.flagged, s.bed_row_px, s.bed_tilt,
+                 s.bed_estimated ? " (estimated)" : "", s.median_sigma_vz);
     }
     fmt::print(Out(), "wrote {}/track.h5 and {}/summary.json\n", output_dir_, output_dir_);
-    if (!reference_.empty()) {
-      if (const int rc = CompareReference(); rc != 0) return rc;
-    }
-    if (!truth_.empty()) return Score(*cal);
-    return 0;
   }
 
   // The --detections table: the caller's (in-process), a CSV, or a track.h5's /detections.

@@ -20,6 +20,7 @@
 #include "core/output_folder.h"
 #include "core/progress.h"
 #include "core/samples.h"
+#include "tracking/segment_geometry.h"
 #include "tracking/track_stages.h"
 
 namespace splash::tracking {
@@ -352,9 +353,7 @@ bool StreaksConfirmMotion(const Track& t, const std::vector<FittedPoint>& fit,
     }
     // Axis against the velocity's direction, modulo 180 degrees.
     const double v_deg = std::atan2(fit[k].vy, fit[k].vx) * 180 / M_PI;
-    double diff = std::fmod(std::fabs(p.streak_angle - v_deg), 180.0);
-    diff = std::min(diff, 180 - diff);
-    if (diff > o.streak_confirm_deg) return false;
+    if (AxisDifference(p.streak_angle, v_deg, 180.0) > o.streak_confirm_deg) return false;
   }
   return true;
 }
