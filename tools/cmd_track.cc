@@ -451,8 +451,16 @@ class TrackCommand : public Command {
     if (!tracks) return ReportError(tracks.error());
     auto samples = out->root().ReadTable("samples");
     if (!samples) return ReportError(samples.error());
+    // One matching of the track points to the truth for both scores.
+    tracking::SelectionScoreOptions so;
+    so.d_m = d_m;
+    so.exposure_s = cal.exposure_s;
+    so.pixel_size_m = cal.pixel_size_m;
+    so.min_length = o_.min_track_length;
+    const tracking::TrackPointMatches matches =
+        tracking::MatchTrackPoints(*tracks, *samples, *truth, so.match_px, so.min_length);
     const tracking::TrackScore sc =
-        tracking::ScoreTracking(*tracks, *samples, *truth, 1.5, o_.min_track_length, 0.1, d_m);
+        tracking::ScoreTracking(*tracks, *samples, *truth, matches, 0.1, d_m);
     fmt::print(
         Out(),
         "against {}: link purity {:.2f} % ({:.2f} % >= 2 d above the bed); completeness of the "
@@ -466,12 +474,7 @@ class TrackCommand : public Command {
     // length, and what that selection alone does to gamma.
     auto detections = out->root().ReadTable("detections");
     if (!detections) return ReportError(detections.error());
-    tracking::SelectionScoreOptions so;
-    so.d_m = d_m;
-    so.exposure_s = cal.exposure_s;
-    so.pixel_size_m = cal.pixel_size_m;
-    so.min_length = o_.min_track_length;
-    auto sel = tracking::ScoreSelection(*detections, *tracks, *samples, *truth, so);
+    auto sel = tracking::ScoreSelection(*detections, *tracks, *samples, *truth, &matches, so);
     if (!sel) return ReportError(sel.error());
     auto pct = [](double v) { return std::isfinite(v) ? fmt::format("{:.1f}", 100 * v) : "-"; };
     std::string streak;

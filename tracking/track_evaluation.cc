@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -15,66 +16,10 @@ namespace splash::tracking {
 
 namespace {
 
-// Track points matched to true grains: every grain within match_px (`matches`, one detection of
-// two merged grains matches both) and the nearest (`match`, -1: none), for the scored tracks
-// only: those of >= min_length points and those with rows in /samples (short tracks whose
-// streaks confirm their motion, TrackOptions::min_streak_track_length); the others give no
-// samples and their rows stay unmatched.
-struct PointMatches {
-  std::vector<long> match;
-  std::vector<std::vector<long>> matches;
-  std::unordered_map<long, int> length;  // points per track
-  std::unordered_set<long> with_samples;
-  int min_length = 0;
-  bool Scored(long id) const {
-    auto it = length.find(id);
-    return (it != length.end() && it->second >= min_length) || with_samples.count(id) > 0;
-  }
-  double se = 0;  // sum of the matched points' squared distances, px^2
-  long scored = 0, matched = 0;
-};
-
-PointMatches MatchPoints(const core::Table& tracks, const core::Table& samples,
-                         const core::Table& truth, double match_px, int min_length) {
-  PointMatches pm;
-  pm.min_length = min_length;
-  for (double id : samples.Get("particle").values) pm.with_samples.insert(static_cast<long>(id));
-  std::unordered_map<long, std::vector<size_t>> by_frame;
-  const auto& tf = truth.Get("frame").values;
-  for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
-  const auto& txp = truth.Get("x_px").values;
-  const auto& typ = truth.Get("y_px").values;
-  const auto& pid = tracks.Get("particle").values;
-  const auto& pf = tracks.Get("frame").values;
-  const auto& px = tracks.Get("x").values;
-  const auto& py = tracks.Get("y").values;
-  pm.match.assign(pid.size(), -1);
-  pm.matches.resize(pid.size());
-  for (double id : pid) ++pm.length[static_cast<long>(id)];
-  for (size_t k = 0; k < pid.size(); ++k) {
-    if (!pm.Scored(static_cast<long>(pid[k]))) continue;
-    ++pm.scored;
-    double best = match_px * match_px;
-    for (size_t i : by_frame[static_cast<long>(pf[k])]) {
-      const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
-      if (d2 < match_px * match_px) pm.matches[k].push_back(static_cast<long>(i));
-      if (d2 < best) {
-        best = d2;
-        pm.match[k] = static_cast<long>(i);
-      }
-    }
-    if (pm.match[k] >= 0) {
-      ++pm.matched;
-      pm.se += best;
-    }
-  }
-  return pm;
-}
-
 // The truth row of the grain each track point follows (-1: none): a track follows the grain
 // matched by most of its points (ties: the lowest grain id).
 std::vector<long> FollowedRows(const core::Table& tracks, const core::Table& truth,
-                               const PointMatches& pm) {
+                               const TrackPointMatches& pm) {
   const auto& pid = tracks.Get("particle").values;
   const auto& tid = truth.Get("particle").values;
   std::map<long, std::vector<size_t>> per_track;
@@ -121,8 +66,53 @@ std::map<std::pair<long, long>, size_t> TrackRowIndex(const core::Table& tracks)
 
 }  // namespace
 
+TrackPointMatches MatchTrackPoints(const core::Table& tracks, const core::Table& samples,
+                                   const core::Table& truth, double match_px, int min_length) {
+  TrackPointMatches pm;
+  pm.min_length = min_length;
+  for (double id : samples.Get("particle").values) pm.with_samples.insert(static_cast<long>(id));
+  std::unordered_map<long, std::vector<size_t>> by_frame;
+  const auto& tf = truth.Get("frame").values;
+  for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
+  const auto& txp = truth.Get("x_px").values;
+  const auto& typ = truth.Get("y_px").values;
+  const auto& pid = tracks.Get("particle").values;
+  const auto& pf = tracks.Get("frame").values;
+  const auto& px = tracks.Get("x").values;
+  const auto& py = tracks.Get("y").values;
+  pm.match.assign(pid.size(), -1);
+  pm.matches.resize(pid.size());
+  for (double id : pid) ++pm.length[static_cast<long>(id)];
+  for (size_t k = 0; k < pid.size(); ++k) {
+    if (!pm.Scored(static_cast<long>(pid[k]))) continue;
+    ++pm.scored;
+    double best = match_px * match_px;
+    for (size_t i : by_frame[static_cast<long>(pf[k])]) {
+      const double d2 = std::pow(txp[i] - px[k], 2) + std::pow(typ[i] - py[k], 2);
+      if (d2 < match_px * match_px) pm.matches[k].push_back(static_cast<long>(i));
+      if (d2 < best) {
+        best = d2;
+        pm.match[k] = static_cast<long>(i);
+      }
+    }
+    if (pm.match[k] >= 0) {
+      ++pm.matched;
+      pm.se += best;
+    }
+  }
+  return pm;
+}
+
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px, int min_length,
+                         double min_brightness, double d_m) {
+  return ScoreTracking(tracks, samples, truth,
+                       MatchTrackPoints(tracks, samples, truth, match_px, min_length),
+                       min_brightness, d_m);
+}
+
+TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, const TrackPointMatches& pm,
                          double min_brightness, double d_m) {
   TrackScore s;
   const auto& tf = truth.Get("frame").values;
@@ -133,7 +123,6 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
   const auto& tvz = truth.Get("vz").values;
   const auto& tz = truth.Get("z").values;
   const auto& pid = tracks.Get("particle").values;
-  const PointMatches pm = MatchPoints(tracks, samples, truth, match_px, min_length);
   const std::vector<long>& match = pm.match;
   const std::vector<std::vector<long>>& matches = pm.matches;
   s.track_points = pm.scored;
@@ -233,6 +222,14 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
                                             const core::Table& tracks, const core::Table& samples,
                                             const core::Table& truth,
                                             const SelectionScoreOptions& o) {
+  return ScoreSelection(detections, tracks, samples, truth, nullptr, o);
+}
+
+core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
+                                            const core::Table& tracks, const core::Table& samples,
+                                            const core::Table& truth,
+                                            const TrackPointMatches* matches,
+                                            const SelectionScoreOptions& o) {
   if (!(o.d_m > 0) || !(o.pixel_size_m > 0) || !(o.exposure_s >= 0) || !(o.match_px > 0)) {
     return core::MakeError(core::ErrorCode::kInvalidArgument,
                            "selection score: d_m and pixel_size_m must be > 0, exposure_s >= 0, "
@@ -269,7 +266,9 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
     last_frame = std::max(last_frame, static_cast<long>(df[j]));
   }
   // The truth row each sampled track point follows.
-  const PointMatches pm = MatchPoints(tracks, samples, truth, o.match_px, o.min_length);
+  std::optional<TrackPointMatches> own;
+  if (matches == nullptr) own = MatchTrackPoints(tracks, samples, truth, o.match_px, o.min_length);
+  const TrackPointMatches& pm = matches ? *matches : *own;
   const std::vector<long> followed = FollowedRows(tracks, truth, pm);
   const std::map<std::pair<long, long>, size_t> track_row = TrackRowIndex(tracks);
   std::vector<char> sampled(truth.num_rows(), 0);

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "core/error.h"
@@ -50,6 +52,29 @@ struct TrackScore {
   }
 };
 
+// Track points matched to true grains: every grain within match_px (`matches`, one detection of
+// two merged grains matches both) and the nearest (`match`, -1: none), for the scored tracks
+// only: those of >= min_length points and those with rows in /samples (short tracks whose
+// streaks confirm their motion, TrackOptions::min_streak_track_length); the others give no
+// samples and their rows stay unmatched. Indexed by row of the tracks table; truth rows.
+struct TrackPointMatches {
+  std::vector<long> match;
+  std::vector<std::vector<long>> matches;
+  std::unordered_map<long, int> length;  // points per track
+  std::unordered_set<long> with_samples;
+  int min_length = 0;
+  bool Scored(long id) const {
+    auto it = length.find(id);
+    return (it != length.end() && it->second >= min_length) || with_samples.count(id) > 0;
+  }
+  double se = 0;  // sum of the matched points' squared distances, px^2
+  long scored = 0, matched = 0;
+};
+
+// The matches of ScoreTracking and ScoreSelection (tables as there), made once for both.
+TrackPointMatches MatchTrackPoints(const core::Table& tracks, const core::Table& samples,
+                                   const core::Table& truth, double match_px, int min_length);
+
 // `tracks`: the /tracks table of track.h5 (particle, frame, x, y in px, at_end); `samples`: its
 // /samples table (particle, frame, vz); `truth`: truth.h5's /truth table. A track point matches
 // every true grain within `match_px` of its detected position (one detection of two crossing
@@ -60,6 +85,10 @@ struct TrackScore {
 // are taken against the followed grain where the point matches it, else the nearest grain.
 TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          const core::Table& truth, double match_px = 1.5, int min_length = 5,
+                         double min_brightness = 0.1, double d_m = 0);
+// The same with the matches made (MatchTrackPoints of these tables).
+TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
+                         const core::Table& truth, const TrackPointMatches& matches,
                          double min_brightness = 0.1, double d_m = 0);
 
 // Which of the true grain-frames that decide gamma(13d +- 5d) the run kept, and at which stage
@@ -100,6 +129,13 @@ struct SelectionScoreOptions {
 core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
                                             const core::Table& tracks, const core::Table& samples,
                                             const core::Table& truth,
+                                            const SelectionScoreOptions& o);
+// The same with the matches made (MatchTrackPoints of these tables with o.match_px and
+// o.min_length; null: made here).
+core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
+                                            const core::Table& tracks, const core::Table& samples,
+                                            const core::Table& truth,
+                                            const TrackPointMatches* matches,
                                             const SelectionScoreOptions& o);
 
 // Both scores as one JSON object (`splash track --truth` writes it to truth_score.json): the

@@ -27,48 +27,91 @@ core::Status VelocityFitOptions::Validate() const {
   return core::Ok();
 }
 
-std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& o) {
+namespace {
+
+// (X^T X)^-1 of a design X with kP columns. Each fit inverts its normal matrix as it always has,
+// the line's by LU (the inverse of the dynamic product), the quadratic's in closed form (of the
+// fixed-size 3 x 3), so that the tables stay the same to the last digit.
+template <int kP>
+Eigen::Matrix<double, kP, kP> InverseNormal(const Eigen::MatrixXd& X);
+template <>
+Eigen::Matrix2d InverseNormal<2>(const Eigen::MatrixXd& X) {
+  return (X.transpose() * X).inverse();
+}
+template <>
+Eigen::Matrix3d InverseNormal<3>(const Eigen::MatrixXd& X) {
+  const Eigen::Matrix3d xtx = X.transpose() * X;
+  return xtx.inverse();
+}
+
+// The least-squares fit of x and y on the same design X (rows: the points; columns: the kP
+// powers of time): the coefficients, inv = (X^T X)^-1, the position sigma s (the residuals' rms
+// per degree of freedom, at least `min_sigma`; 0 without degrees of freedom) and the rms
+// residual per coordinate, px.
+template <int kP>
+struct XyFit {
+  Eigen::Matrix<double, kP, kP> inv;
+  Eigen::Matrix<double, kP, 1> cx, cy;
+  double s = 0, rms = 0;
+};
+
+template <int kP>
+XyFit<kP> SolveXy(const Eigen::MatrixXd& X, const Eigen::VectorXd& bx, const Eigen::VectorXd& by,
+                  double min_sigma) {
+  XyFit<kP> f;
+  const int n = static_cast<int>(X.rows());
+  f.inv = InverseNormal<kP>(X);
+  f.cx = f.inv * (X.transpose() * bx);
+  f.cy = f.inv * (X.transpose() * by);
+  const double rss = (X * f.cx - bx).squaredNorm() + (X * f.cy - by).squaredNorm();
+  const int dof = 2 * (n - kP);
+  f.s = std::max(dof > 0 ? std::sqrt(rss / dof) : 0.0, min_sigma);
+  f.rms = std::sqrt(rss / (2.0 * n));
+  return f;
+}
+
+// The whole track, linear in time after the known acceleration is taken off.
+std::vector<FittedPoint> FitShortTrack(const Track& track, const VelocityFitOptions& o) {
   const int n = static_cast<int>(track.points.size());
   std::vector<FittedPoint> out;
-  if (n >= 2 && n < o.short_track_points) {
-    // The whole track, linear in time after the known acceleration is taken off.
-    const double t0 = track.points[0].frame;
-    Eigen::MatrixXd X(n, 2);
-    Eigen::VectorXd bx(n), by(n);
-    for (int k = 0; k < n; ++k) {
-      const TrackPoint& p = track.points[k];
-      const double tau = p.frame - t0;
-      X(k, 0) = 1;
-      X(k, 1) = tau;
-      bx(k) = p.x - 0.5 * o.known_ax_px * tau * tau;
-      by(k) = p.y - 0.5 * o.known_ay_px * tau * tau;
-    }
-    const Eigen::Matrix2d inv = (X.transpose() * X).inverse();
-    const Eigen::Vector2d cx = inv * (X.transpose() * bx);
-    const Eigen::Vector2d cy = inv * (X.transpose() * by);
-    const double rss = (X * cx - bx).squaredNorm() + (X * cy - by).squaredNorm();
-    const int dof = 2 * (n - 2);
-    const double s = std::max(dof > 0 ? std::sqrt(rss / dof) : 0.0, o.position_sigma_px);
-    const double rms = std::sqrt(rss / (2.0 * n));
-    for (int k = 0; k < n; ++k) {
-      const double tau = track.points[k].frame - t0;
-      FittedPoint f;
-      f.frame = track.points[k].frame;
-      f.detection = track.points[k].detection;
-      f.x = cx(0) + cx(1) * tau + 0.5 * o.known_ax_px * tau * tau;
-      f.y = cy(0) + cy(1) * tau + 0.5 * o.known_ay_px * tau * tau;
-      f.vx = cx(1) + o.known_ax_px * tau;
-      f.vy = cy(1) + o.known_ay_px * tau;
-      f.ax = o.known_ax_px;
-      f.ay = o.known_ay_px;
-      // var(v(tau)) = s^2 [inv00 * 0 + ...]: v = c1 + a tau, so var = s^2 inv(1, 1).
-      f.sigma_vx = f.sigma_vy = s * std::sqrt(inv(1, 1));
-      f.residual_rms = rms;
-      f.at_end = k == 0 || k == n - 1;
-      out.push_back(f);
-    }
-    return out;
+  const double t0 = track.points[0].frame;
+  Eigen::MatrixXd X(n, 2);
+  Eigen::VectorXd bx(n), by(n);
+  for (int k = 0; k < n; ++k) {
+    const TrackPoint& p = track.points[k];
+    const double tau = p.frame - t0;
+    X(k, 0) = 1;
+    X(k, 1) = tau;
+    bx(k) = p.x - 0.5 * o.known_ax_px * tau * tau;
+    by(k) = p.y - 0.5 * o.known_ay_px * tau * tau;
   }
+  const XyFit<2> fit = SolveXy<2>(X, bx, by, o.position_sigma_px);
+  for (int k = 0; k < n; ++k) {
+    const double tau = track.points[k].frame - t0;
+    FittedPoint f;
+    f.frame = track.points[k].frame;
+    f.detection = track.points[k].detection;
+    f.x = fit.cx(0) + fit.cx(1) * tau + 0.5 * o.known_ax_px * tau * tau;
+    f.y = fit.cy(0) + fit.cy(1) * tau + 0.5 * o.known_ay_px * tau * tau;
+    f.vx = fit.cx(1) + o.known_ax_px * tau;
+    f.vy = fit.cy(1) + o.known_ay_px * tau;
+    f.ax = o.known_ax_px;
+    f.ay = o.known_ay_px;
+    // v = c1 + a tau with a known: var(v) = s^2 inv(1, 1) at every point.
+    f.sigma_vx = f.sigma_vy = fit.s * std::sqrt(fit.inv(1, 1));
+    f.residual_rms = fit.rms;
+    f.at_end = k == 0 || k == n - 1;
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& o) {
+  const int n = static_cast<int>(track.points.size());
+  if (n >= 2 && n < o.short_track_points) return FitShortTrack(track, o);
+  std::vector<FittedPoint> out;
   if (n < 3) return out;
   const int wc = std::min(o.window, n);
   out.reserve(n);
@@ -90,26 +133,18 @@ std::vector<FittedPoint> FitTrack(const Track& track, const VelocityFitOptions& 
       bx(k) = p.x;
       by(k) = p.y;
     }
-    const Eigen::Matrix3d xtx = X.transpose() * X;
-    const Eigen::Matrix3d inv = xtx.inverse();
-    const Eigen::Vector3d cx = inv * (X.transpose() * bx);
-    const Eigen::Vector3d cy = inv * (X.transpose() * by);
-    const double rss = (X * cx - bx).squaredNorm() + (X * cy - by).squaredNorm();
-    const int dof = 2 * (w - 3);
-    double s = dof > 0 ? std::sqrt(rss / dof) : 0.0;
-    const double rms = std::sqrt(rss / (2.0 * w));
-    s = std::max(s, o.position_sigma_px);
+    const XyFit<3> fit = SolveXy<3>(X, bx, by, o.position_sigma_px);
     FittedPoint f;
     f.frame = track.points[i].frame;
     f.detection = track.points[i].detection;
-    f.x = cx(0);
-    f.y = cy(0);
-    f.vx = cx(1);
-    f.vy = cy(1);
-    f.ax = 2 * cx(2);
-    f.ay = 2 * cy(2);
-    f.sigma_vx = f.sigma_vy = s * std::sqrt(inv(1, 1));
-    f.residual_rms = rms;
+    f.x = fit.cx(0);
+    f.y = fit.cy(0);
+    f.vx = fit.cx(1);
+    f.vy = fit.cy(1);
+    f.ax = 2 * fit.cx(2);
+    f.ay = 2 * fit.cy(2);
+    f.sigma_vx = f.sigma_vy = fit.s * std::sqrt(fit.inv(1, 1));
+    f.residual_rms = fit.rms;
     f.at_end = shifted;
     out.push_back(f);
   }
