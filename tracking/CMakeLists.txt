@@ -18,5 +18,6 @@ splash_add_module_test(tracking background_test.cc dem_render_test.cc detector_t
   LIBS GSL::gsl Eigen3::Eigen)
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc)
 if(TARGET tracking_test)
-  target_sources(tracking_test PRIVATE detection_grid_test.cc detector_stages_test.cc)
+  target_sources(tracking_test PRIVATE detection_grid_test.cc detector_stages_test.cc
+    detector_streak_test.cc velocity_fit_test.cc)
 endif()

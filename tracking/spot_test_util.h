@@ -11,7 +11,7 @@
 
 namespace splash::tracking::testing {
 
-SceneOptions SpotScene(double snr, bool noise) {
+inline SceneOptions SpotScene(double snr, bool noise) {
   SceneOptions o;
   o.camera.width_px = 400;
   o.camera.height_px = 400;
@@ -33,7 +33,7 @@ struct SpotResult {
 };
 
 // A grid of isolated static spots at random sub-pixel positions; sigma ~1.2-1.5 px.
-SpotResult RunSpots(double snr, uint64_t seed, int frames) {
+inline SpotResult RunSpots(double snr, uint64_t seed, int frames) {
   SceneOptions o = SpotScene(snr, true);
   o.seed = seed;
   Renderer r(o);

@@ -16,6 +16,14 @@ namespace splash::tracking {
 
 namespace {
 
+// The truth's frame and image-centre columns (frame, x_px, y_px).
+struct TruthImageColumns {
+  const std::vector<double>&frame, &x_px, &y_px;
+};
+TruthImageColumns TruthImages(const core::Table& truth) {
+  return {truth.Get("frame").values, truth.Get("x_px").values, truth.Get("y_px").values};
+}
+
 // The truth row of the grain each track point follows (-1: none): a track follows the grain
 // matched by most of its points (ties: the lowest grain id).
 std::vector<long> FollowedRows(const core::Table& tracks, const core::Table& truth,
@@ -72,10 +80,8 @@ TrackPointMatches MatchTrackPoints(const core::Table& tracks, const core::Table&
   pm.min_length = min_length;
   for (double id : samples.Get("particle").values) pm.with_samples.insert(static_cast<long>(id));
   std::unordered_map<long, std::vector<size_t>> by_frame;
-  const auto& tf = truth.Get("frame").values;
+  const auto& [tf, txp, typ] = TruthImages(truth);
   for (size_t i = 0; i < tf.size(); ++i) by_frame[static_cast<long>(tf[i])].push_back(i);
-  const auto& txp = truth.Get("x_px").values;
-  const auto& typ = truth.Get("y_px").values;
   const auto& pid = tracks.Get("particle").values;
   const auto& pf = tracks.Get("frame").values;
   const auto& px = tracks.Get("x").values;
@@ -278,9 +284,7 @@ core::Result<SelectionScore> ScoreSelection(const core::Table& detections,
     auto it = track_row.find({static_cast<long>(sid[j]), static_cast<long>(sf[j])});
     if (it != track_row.end() && followed[it->second] >= 0) sampled[followed[it->second]] = 1;
   }
-  const auto& tf = truth.Get("frame").values;
-  const auto& txp = truth.Get("x_px").values;
-  const auto& typ = truth.Get("y_px").values;
+  const auto& [tf, txp, typ] = TruthImages(truth);
   const auto& tin = truth.Get("in_sheet").values;
   const auto& tsnr = truth.Get("snr").values;
   const auto& tvx = truth.Get("vx").values;

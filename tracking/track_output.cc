@@ -22,6 +22,25 @@ void AppendRow(const double* vals, int n, std::vector<std::vector<double>>* cols
   for (int c = 0; c < n; ++c) (*cols)[c].push_back(vals[c]);
 }
 
+// One row of /tracks: the measured position of p, the rest from f.
+void AppendTrackRow(long id, const TrackPoint& p, const FittedPoint& f,
+                    std::vector<std::vector<double>>* tc) {
+  const double vals[kTrackColumns] = {static_cast<double>(id),
+                                      static_cast<double>(f.frame),
+                                      p.x,
+                                      p.y,
+                                      f.x,
+                                      f.y,
+                                      f.vx,
+                                      f.vy,
+                                      f.ax,
+                                      f.ay,
+                                      f.sigma_vx,
+                                      f.residual_rms,
+                                      f.at_end ? 1.0 : 0.0};
+  AppendRow(vals, kTrackColumns, tc);
+}
+
 // The median of v (the upper one of an even count); v is reordered.
 double UpperMedian(std::vector<double>* v) {
   std::nth_element(v->begin(), v->begin() + v->size() / 2, v->end());
@@ -94,26 +113,18 @@ void TrackRows::AddShort(const Track& t, std::vector<std::vector<double>>* tc) c
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t k = 0; k < t.points.size(); ++k) {
     const TrackPoint& p = t.points[k];
-    double vx = nan, vy = nan;
+    FittedPoint f;  // the measured position, no fit
+    f.frame = p.frame;
+    f.x = p.x;
+    f.y = p.y;
+    f.vx = f.vy = f.ax = f.ay = f.sigma_vx = f.residual_rms = nan;
     if (t.points.size() == 2) {
       const TrackPoint &a = t.points[0], &b = t.points[1];
-      vx = (b.x - a.x) / (b.frame - a.frame);
-      vy = (b.y - a.y) / (b.frame - a.frame);
+      f.vx = (b.x - a.x) / (b.frame - a.frame);
+      f.vy = (b.y - a.y) / (b.frame - a.frame);
     }
-    const double vals[kTrackColumns] = {static_cast<double>(t.id),
-                                        static_cast<double>(p.frame),
-                                        p.x,
-                                        p.y,
-                                        p.x,
-                                        p.y,
-                                        vx,
-                                        vy,
-                                        nan,
-                                        nan,
-                                        nan,
-                                        nan,
-                                        1.0};
-    AppendRow(vals, kTrackColumns, tc);
+    f.at_end = true;
+    AppendTrackRow(t.id, p, f, tc);
   }
 }
 
@@ -150,20 +161,7 @@ void TrackRows::AddFitted(const Track& t, double full_scale, std::vector<std::ve
   for (size_t k = 0; k < fit.size(); ++k) {
     const FittedPoint& f = fit[k];
     const TrackPoint& p = t.points[k];
-    const double vals[kTrackColumns] = {static_cast<double>(t.id),
-                                        static_cast<double>(f.frame),
-                                        p.x,
-                                        p.y,
-                                        f.x,
-                                        f.y,
-                                        f.vx,
-                                        f.vy,
-                                        f.ax,
-                                        f.ay,
-                                        f.sigma_vx,
-                                        f.residual_rms,
-                                        f.at_end ? 1.0 : 0.0};
-    AppendRow(vals, kTrackColumns, tc);
+    AppendTrackRow(t.id, p, f, tc);
     if (!gives_samples) continue;
     const double z = si.Z(f.x, f.y);
     const double vz = si.Vz(f.vx, f.vy);
