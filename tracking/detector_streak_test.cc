@@ -68,7 +68,7 @@ TEST(DetectorTest, StreakFitIsExactOnANoiseFreeStreak) {
 
 // Streaks at SNR 20 of their own peak: 8-24 px at random angles and sub-pixel centres (a
 // streak's peak is ~3 sigma_spot / L of the round spot's, so the noise is set for SNR 160 of a
-// round spot: 20-60 for these streaks). Length within 5 % and angle within 2 degrees (issue 4)
+// round spot: 20-60 for these streaks). Length within 5 % and angle within 2 degrees
 // for each streak, and the centre's rms error below the moments' (which weigh the noisy tails),
 // 0.1 px at most.
 TEST(DetectorTest, StreakFitAtSnr20GivesLengthAngleAndCentre) {
@@ -391,7 +391,7 @@ DiscSplitResult RunDiscStreaks(double gap_d, double snr, double spot_sigma, bool
   return res;
 }
 
-// One grain's flat-topped streak is one detection (issue 23: fewer than 1 % split) at peak SNRs
+// One grain's flat-topped streak is one detection (the target: fewer than 1 % split) at peak SNRs
 // of 8-40 and both spot sizes `splash track` may work with on discs (2.7 px, their rms radius,
 // and 3.5 px, the Gaussian fit's width): 0-0.8 % measured. Without the flat one-grain model the
 // evidence test, held to a Gaussian's mismatch, splits 20-30 % of them at SNR 40.
@@ -412,7 +412,7 @@ TEST(DetectorTest, OneDiscsStreakIsNotSplit) {
 }
 
 // Two discs' streaks whose images touch (centres one diameter apart across the motion) are two
-// detections (issue 23: at least 90 % split): with the measured spot size 2.7 px, 100 % at peak
+// detections (the target: at least 90 % split): with the measured spot size 2.7 px, 100 % at peak
 // SNR 8-40, both centres within 1.5 px for 80-88 %. (With 3.5 px, 72-86 % split; at 0.75
 // diameters, images overlapping, 26-75 %.)
 TEST(DetectorTest, TouchingDiscsStreaksAreSplit) {

@@ -76,8 +76,8 @@ void RefineCandidates(const CandidateRefiner& refiner, const Candidates& c,
     // with separate neighbours). There the split of two streaks measured over the whole image
     // replaces the detection. (A streak without separate neighbours has had its split tried on
     // the same pixels; round grains touching are split well by their Voronoi cells. Retrying
-    // them, or streaks whose separate neighbours lie beyond their ends, cost the benchmark
-    // frame 1.5x more detector time and found no more streaks in the tests.)
+    // them, or streaks whose separate neighbours lie beyond their ends, found no more streaks in
+    // the tests and cost much detector time.)
     const bool round = count[k] == 0 || refined[k][0].streak_length == 0;
     const bool beside = !round && NeighbourBeside(c, k, refined[k][0]);
     if (((poor && round) || beside) && count[k] <= 1 && o.split_evidence > 0 && o.streaks) {

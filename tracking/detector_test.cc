@@ -24,7 +24,7 @@ using testing::RunSpots;
 using testing::SpotResult;
 using testing::SpotScene;
 
-constexpr double kPositionRmsTolPx = 0.03;  // issue 4: isolated spots at SNR 20
+constexpr double kPositionRmsTolPx = 0.03;  // isolated spots at SNR 20
 constexpr double kLockingTol = 0.03;        // fraction of fractional parts in [0.25, 0.75)
 
 // Cramer-Rao bound of a Gaussian spot's position (per coordinate) with white pixel noise sd

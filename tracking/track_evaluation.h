@@ -92,7 +92,7 @@ TrackScore ScoreTracking(const core::Table& tracks, const core::Table& samples,
                          double min_brightness = 0.1, double d_m = 0);
 
 // Which of the true grain-frames that decide gamma(13d +- 5d) the run kept, and at which stage
-// (issue 23's selection targets): the in-sheet grain-frames 8 < z/d < 18 with ideal SNR >=
+// (the selection targets): the in-sheet grain-frames 8 < z/d < 18 with ideal SNR >=
 // min_snr (truth column `snr`), by direction (rising vz > 0, falling vz < 0) and by the streak
 // length their motion blur draws (|v| exposure / pixel size, px). A grain-frame is `detected`
 // when a detection of its frame lies within match_px + streak length / 4 of its image centre

@@ -169,9 +169,9 @@ DetectorSuggestion SuggestFromFrames(const std::vector<cv::Mat>& kept, const Tra
   loose.min_mass = options.detect.min_mass / std::max(full_scale, 1e-300);  // given in counts
   loose.full_scale = full_scale;
   // The measurement needs widths and elongations of single images, not two grains' streaks
-  // (whose pair fits, tried on every poorly fitting round image, made it 6x slower on round
-  // tracers, and which cut flat-topped images of one grain in two before it is known whether
-  // the grains are flat-topped).
+  // (whose pair fits, tried on every poorly fitting round image, would dominate its time on
+  // round tracers, and which cut flat-topped images of one grain in two before it is known
+  // whether the grains are flat-topped).
   loose.split_evidence = 0;
   // With the spot size given, whether the images are streaks is told by their moments alone
   // (and the spot fits are needed only to tell flat-topped images).
