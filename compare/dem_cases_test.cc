@@ -59,26 +59,35 @@ TEST(ReadDemCaseTest, ReadsEverySummaryField) {
   auto r = ReadDemCase(dir, FewResamples());
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->name, "bedload_2");
-  EXPECT_EQ(r->s, 2);
-  EXPECT_EQ(r->Re, 10);
-  EXPECT_EQ(r->theta_ratio, 0.24 / 0.12);
   EXPECT_EQ(r->particles, 130);
-  EXPECT_EQ(r->time, 120);
-  EXPECT_EQ(r->Q, 0.5);
-  EXPECT_EQ(r->Q_se, 0.05);
-  EXPECT_EQ(r->M, 0.25);
-  EXPECT_EQ(r->M_se, 0.01);
+  // Every number of the summary, as written.
+  struct Field {
+    const char* name;
+    double DemCaseRow::*member;
+    double want;
+  };
+  const Field fields[] = {
+      {"s", &DemCaseRow::s, 2},
+      {"Re", &DemCaseRow::Re, 10},
+      {"time", &DemCaseRow::time, 120},
+      {"Q", &DemCaseRow::Q, 0.5},
+      {"Q_se", &DemCaseRow::Q_se, 0.05},
+      {"M", &DemCaseRow::M, 0.25},
+      {"M_se", &DemCaseRow::M_se, 0.01},
+      {"T1", &DemCaseRow::t1_error, 0.02},
+      {"T2", &DemCaseRow::t2_error, 0.01},
+      {"T3", &DemCaseRow::stress_closure_error, 0.015},
+      {"E2 excess", &DemCaseRow::e2_excess, 0.05},
+      {"P_coll", &DemCaseRow::p_coll_all, 0.4},
+      {"P_coll se", &DemCaseRow::p_coll_all_se, 0.03},
+      {"P_coll -4d", &DemCaseRow::p_coll_above_minus4, 0.3},
+      {"gamma mass", &DemCaseRow::gamma_mass_run, 0.003},
+      {"gamma number", &DemCaseRow::gamma_number_run, 0.002},
+  };
+  for (const Field& f : fields) EXPECT_EQ((*r).*f.member, f.want) << f.name;
+  EXPECT_EQ(r->theta_ratio, 0.24 / 0.12);
   EXPECT_TRUE(r->steady);
   EXPECT_TRUE(r->sustained);
-  EXPECT_EQ(r->t1_error, 0.02);
-  EXPECT_EQ(r->t2_error, 0.01);
-  EXPECT_EQ(r->stress_closure_error, 0.015);
-  EXPECT_EQ(r->e2_excess, 0.05);
-  EXPECT_EQ(r->p_coll_all, 0.4);
-  EXPECT_EQ(r->p_coll_all_se, 0.03);
-  EXPECT_EQ(r->p_coll_above_minus4, 0.3);
-  EXPECT_EQ(r->gamma_mass_run, 0.003);
-  EXPECT_EQ(r->gamma_number_run, 0.002);
   EXPECT_TRUE(std::isnan(r->anisotropy_near_bed)) << "null reads as NaN";
   // The tolerances are inclusive: T1 at 2 % and E2 at 5 % still close.
   EXPECT_TRUE(r->closure_ok);

@@ -12,14 +12,10 @@ TransportSummary Healthy() {
   TransportSummary s;
   s.theta = 0.24;
   s.theta_t = 0.12;
-  s.Q = 1;
+  s.Q = s.Q_reference = 1;
   s.Q_se = 0.01;
-  s.Q_reference = 1;
-  s.Q_trend.no_trend = true;
-  s.M_trend.no_trend = true;
-  s.closure.closed = true;
-  s.Q_acf_min = 0;
-  s.t1_max_error = s.t2_max_error = 0;
+  s.Q_trend.no_trend = s.M_trend.no_trend = s.closure.closed = true;
+  s.Q_acf_min = s.t1_max_error = s.t2_max_error = 0;
   s.e1_excess = s.e2_excess = s.e2c_excess = 0;
   s.n_fly_expected = 100;
   return s;
