@@ -34,7 +34,6 @@ endif()
 
 include(cmake/Dependencies.cmake)
 include(cmake/GitRevision.cmake)
-include(cmake/ModuleDeps.cmake)
 
 if(SPLASH_BUILD_TESTS)
   enable_testing()

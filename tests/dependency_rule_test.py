@@ -7,7 +7,8 @@ includes sim/dem_figures.h and splash_compare links splash_sim PRIVATE, to draw 
 profile figures. tools/ and python/ sit on top and may use every module.
 
 What is read:
-  - each library's sources: the .cc files named in its add_library(...) in MODULE/CMakeLists.txt,
+  - each library's sources: the .cc files named in its add_library(...) and target_sources(...)
+    in MODULE/CMakeLists.txt,
     their .h files, and every header of the module they include (transitively). Test sources
     (foo_test.cc, *_validation.cc and the test helpers only they include) are not library code;
   - every #include "dir/file.h" of those files: dir must be the module itself or core;
@@ -43,7 +44,9 @@ def library_files(root, module):
     cmake = root / module / "CMakeLists.txt"
     text = re.sub(r"#.*", "", cmake.read_text())
     files = set()
-    for _, args in cmake_call(text, "add_library", "splash_" + module):
+    calls = cmake_call(text, "add_library", "splash_" + module)
+    calls += cmake_call(text, "target_sources", "splash_" + module)
+    for _, args in calls:
         for tok in args.split():
             if tok.endswith(".cc") and not tok.startswith("$"):
                 files.add(f"{module}/{tok}")
@@ -111,25 +114,29 @@ def self_test():
         (root / "tracking/CMakeLists.txt").write_text(
             "add_library(splash_tracking STATIC t.cc)\n"
             "target_link_libraries(splash_tracking PUBLIC splash_core PRIVATE splash_sim)\n"
+            "target_sources(splash_tracking PRIVATE u.cc)\n"
             "splash_add_module_test(tracking t_test.cc)\n")
+        (root / "tracking/u.cc").write_text('#include "core/a.h"\n\n#include "sim/s.h"\n')
         (root / "tracking/t.cc").write_text('#include "tracking/t.h"\n')
         (root / "tracking/t.h").write_text('#pragma once\n#include "tracking/inner.h"\n')
         (root / "tracking/inner.h").write_text('#pragma once\n#include "sim/s.h"\n')
         (root / "tracking/t_test.cc").write_text('#include "sim/s.h"\n')  # tests may
         found = check(root)
         expected = ["tracking/inner.h:2: tracking/ includes sim/s.h (allowed: tracking/ and core/)",
+                    "tracking/u.cc:3: tracking/ includes sim/s.h (allowed: tracking/ and core/)",
                     "tracking/CMakeLists.txt:2: splash_tracking links splash_sim"]
         if found != expected:
             print("self-test failed: expected", expected, "got", found)
             return 1
         (root / "tracking/inner.h").write_text("#pragma once\n")
+        (root / "tracking/u.cc").write_text('#include "core/a.h"\n')
         (root / "tracking/CMakeLists.txt").write_text(
             "add_library(splash_tracking STATIC t.cc)\n"
             "target_link_libraries(splash_tracking PUBLIC splash_core)\n")
         if check(root):
             print("self-test failed: a clean tree reported", check(root))
             return 1
-    print("self-test: a header two includes deep and a CMake link are caught; a clean tree passes")
+    print("self-test: a header two includes deep, a target_sources file and a CMake link are caught; a clean tree passes")
     return 0
 
 

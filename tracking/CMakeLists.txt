@@ -1,5 +1,5 @@
 # splash_tracking: the experiment side, frames to tracks to samples (detection, linking, velocity
-# fits, the selection, scores against a truth table). Depends on core/ only (the guard below);
+# fits, the selection, scores against a truth table). Depends on core/ only (ctest dependency_rule);
 # its tests render scenes with splash_synth, linked by the test targets alone.
 add_library(splash_tracking STATIC
   background.cc detector.cc frame_source.cc oriented_filter.cc linker.cc track_evaluation.cc
@@ -12,7 +12,6 @@ target_sources(splash_tracking PRIVATE detector_candidates.cc detector_refine.cc
 target_sources(splash_tracking PRIVATE detection_grid.cc linker_assignment.cc)
 target_link_libraries(splash_tracking PUBLIC splash_core ${OpenCV_LIBS} PRIVATE GSL::gsl Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_include_directories(splash_tracking SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-splash_check_module_deps(splash_tracking ALLOWED splash_core)
 splash_add_module_test(tracking background_test.cc detector_test.cc linker_test.cc
   selection_test.cc spot_models_test.cc trackpy_comparison_test.cc trackpy_locate_test.cc
   oriented_filter_test.cc track_evaluation_test.cc track_pipeline_test.cc
