@@ -15,5 +15,5 @@ target_link_libraries(splash_core PRIVATE PkgConfig::PLPLOT)
 splash_add_module_test(core
   atomic_file_test.cc calibration_file_test.cc config_file_test.cc hdf5_file_test.cc memory_test.cc option_fields_test.cc
   output_folder_test.cc plot_test.cc
-  progress_test.cc
+  drag_law_test.cc progress_test.cc
   provenance_test.cc samples_test.cc table_test.cc window_gamma_test.cc LIBS ${OpenCV_LIBS})

@@ -1,7 +1,5 @@
 #include "sim/drag.h"
 
-#include "core/drag_law.h"
-
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 
@@ -27,10 +25,7 @@ core::Status DragOptions::Validate() const {
 }
 
 double DragMagnitude(double u, double d_p, double rho_f, double nu, const DragOptions& o) {
-  if (o.law == DragLaw::kNatural) {
-    return u > 0 ? DragCoefficients::For(d_p, rho_f, nu, o).PerSpeed(u * u) * u : 0.0;
-  }
-  return core::DragForceMagnitude(u, d_p, rho_f, nu, o.c_inf, o.a);
+  return core::DragForceMagnitude(u, d_p, rho_f, nu, o);
 }
 
 Vec2 DragForce(Vec2 u_rel, double d_p, double rho_f, double nu, const DragOptions& o) {

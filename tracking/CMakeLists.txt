@@ -19,5 +19,5 @@ splash_add_module_test(tracking background_test.cc detector_test.cc linker_test.
 splash_add_validation_test(tracking tracking_accuracy tracking_validation.cc splash_synth)
 if(TARGET tracking_test)
   target_sources(tracking_test PRIVATE detection_grid_test.cc detector_stages_test.cc
-    detector_streak_test.cc velocity_fit_test.cc)
+    detector_streak_test.cc track_pipeline_pixel_test.cc velocity_fit_test.cc)
 endif()
