@@ -41,8 +41,8 @@ if(SPLASH_BUILD_TESTS)
 endif()
 
 # Tests run side by side (ctest -j): OpenMP threads that spin while waiting at a barrier then
-# fight over the cores, and a threaded test can run 100x slower than alone (CI saw two such
-# tests pass 900 s). Passive waiting makes sharing the cores harmless.
+# fight over the cores, and a threaded test can run many times slower than alone. Passive
+# waiting makes sharing the cores harmless.
 set(SPLASH_TEST_ENV "OMP_WAIT_POLICY=PASSIVE")
 
 # splash_add_module_test(<module> <sources...> [LIBS <libs...>]): one test binary per module,

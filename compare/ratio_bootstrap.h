@@ -4,7 +4,7 @@
 // For each resample the clusters are drawn with replacement (G draws out of G) and both R* and
 // its clustered delta-method standard error se* are computed from the resampled sums of X, Y,
 // X^2, XY, Y^2 (docs/statistics.md steps 3 and 5). Random numbers: GSL's taus2 (L'Ecuyer 1996,
-// maximally equidistributed; 2x faster than MT19937 here; indices by Lemire's exact multiply-shift
+// maximally equidistributed, and cheaper than MT19937; indices by Lemire's exact multiply-shift
 // method), one generator per chunk of 64 resamples seeded from (seed, stream, chunk), so the result
 // is bit-identical for any number of OpenMP threads. Thread-safe (no shared state).
 #pragma once

@@ -90,7 +90,7 @@ struct DetectorOptions {
   // also filtered along segments of lengths 4 spot sigmas, 8, ... up to this length at
   // oriented_angles orientations, and maxima of the best noise-normalised response above the
   // threshold (the weak one where set) that no spot candidate lies on become candidates whose
-  // streak fit starts from that filter's length and angle. 0: off (the default; issue 23).
+  // streak fit starts from that filter's length and angle. 0: off (the default).
   double oriented_max_length_px = 0;
   int oriented_angles = 12;
   // Where candidates come from: "maxima" (maxima of the smoothed image above threshold_sigma,

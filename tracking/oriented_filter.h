@@ -1,5 +1,5 @@
-// Streak candidates by integrated signal (issue 23: detection whose efficiency does not depend on
-// a grain's speed). A grain's image smeared into a streak of length L spreads its light over L
+// Streak candidates by integrated signal, for a detection whose efficiency does not depend on a
+// grain's speed. A grain's image smeared into a streak of length L spreads its light over L
 // spot widths, so the peak of the spot-smoothed image falls about as 1 / sqrt(L) of the
 // matched-filter SNR and long faint streaks never pass a spot threshold although their whole
 // signal would. Here the spot-smoothed image is averaged again along line segments of a bank of

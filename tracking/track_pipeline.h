@@ -110,7 +110,7 @@ struct TrackOptions {
   // itself is where a track most often ends on a neighbour's image or a grain leaving the sheet
   // (fine preset, 400 frames, measured when this default became 1, before the linker's streak
   // tests: vz rms error 9.5 % of sd(vz) with every point kept, 1.73 % with one dropped, 1.54 %
-  // with two; issue 4: 2 %), while every point dropped under-samples the short-lived fast
+  // with two; the target is 2 %), while every point dropped under-samples the short-lived fast
   // grains: gamma(13d) from 10 000 tracked fine frames -3.138 m^2/s^3 with one dropped, -3.096
   // with two, truth -3.262 [-3.408, -3.139]. 0: keep every point.
   int end_points_dropped = 1;
