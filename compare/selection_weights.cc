@@ -188,13 +188,13 @@ core::Result<WeightedGamma> EstimateWeightedGamma(const core::SamplesFile& sampl
                                                   const SelectionModel& model,
                                                   const GammaOptions& options) {
   const core::Table& t = samples.table;
-  auto flux_column = core::RequireFlux(t, "the selection weighting");
-  if (!flux_column) return tl::unexpected(flux_column.error());
-  const core::Column* flux = *flux_column;
-  const auto& z = t.Get("z").values;
-  const auto& vx = t.Get("vx").values;
-  const auto& vz = t.Get("vz").values;
-  const double d = samples.calibration.d;
+  auto cols = core::ReadFluxSamples(samples, "the selection weighting");
+  if (!cols) return tl::unexpected(cols.error());
+  const core::Column* flux = cols->flux;
+  const auto& z = *cols->z;
+  const auto& vx = *cols->vx;
+  const auto& vz = *cols->vz;
+  const double d = cols->d;
   constexpr int K = SelectionModel::kTerms;
   WeightedGamma out;
   core::SamplesFile weighted = samples;

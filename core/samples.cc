@@ -123,6 +123,14 @@ Result<const Column*> RequireFlux(const Table& table, const std::string& needed_
   return flux;
 }
 
+Result<FluxSamples> ReadFluxSamples(const SamplesFile& samples, const std::string& needed_by) {
+  const Table& t = samples.table;
+  auto flux = RequireFlux(t, needed_by);
+  if (!flux) return tl::unexpected(flux.error());
+  return FluxSamples{&t.Get("z").values, &t.Get("vx").values, &t.Get("vz").values, *flux,
+                     samples.calibration.d};
+}
+
 Status WriteSamplesHdf5(const std::filesystem::path& path, const SamplesFile& samples,
                         const Provenance& provenance) {
   SPLASH_RETURN_IF_ERROR(ValidateSamples(samples.table, samples.calibration, path.string()));

@@ -60,6 +60,18 @@ struct SamplesFile {
 // correction; samples of `splash track` since 2026-12-21). kData naming `needed_by` when absent.
 Result<const Column*> RequireFlux(const Table& table, const std::string& needed_by);
 
+// What a flux-weighted computation reads from a samples file: z, vx, vz (the file's units), the
+// flux and the grain diameter d. Pointers into `samples`, which must outlive them; kData naming
+// `needed_by` without a flux column (RequireFlux).
+struct FluxSamples {
+  const std::vector<double>* z = nullptr;
+  const std::vector<double>* vx = nullptr;
+  const std::vector<double>* vz = nullptr;
+  const Column* flux = nullptr;
+  double d = 0;
+};
+Result<FluxSamples> ReadFluxSamples(const SamplesFile& samples, const std::string& needed_by);
+
 // Names of the required columns, in file order.
 const std::vector<std::string>& RequiredSampleColumns();
 

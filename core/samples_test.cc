@@ -91,5 +91,23 @@ TEST(SampleColumnSpecs, UnitsAndIntegersFollowTheFormat) {
   EXPECT_EQ(SampleColumnSpecs({"vz"}, dem)[0].unit, "U");
 }
 
+// ReadFluxSamples: without a flux column kData naming who needed it; with one, the table's own
+// columns and the calibration's d.
+TEST(SamplesTest, ReadFluxSamplesNeedsTheFluxColumn) {
+  SamplesFile s = MakeSamples();
+  auto none = ReadFluxSamples(s, "the test");
+  ASSERT_FALSE(none);
+  EXPECT_EQ(none.error().code, ErrorCode::kData);
+  EXPECT_NE(none.error().message.find("the test"), std::string::npos) << none.error().message;
+  s.table.AddColumn("flux", "counts", {10, 12, 30});
+  auto c = ReadFluxSamples(s, "the test");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->z, &s.table.Get("z").values);
+  EXPECT_EQ(c->vx, &s.table.Get("vx").values);
+  EXPECT_EQ(c->vz, &s.table.Get("vz").values);
+  EXPECT_EQ(c->flux, s.table.Find("flux"));
+  EXPECT_EQ(c->d, 2.3e-4);
+}
+
 }  // namespace
 }  // namespace splash::core

@@ -63,7 +63,9 @@ int ReportError(const core::Error& e) {
 
 std::FILE* Out() { return g_out; }
 
-core::Status ApplyKeywordConfig(OptionBinder* binder, const GlobalFlags& global) {
+core::Status ApplyConfigs(OptionBinder* binder, const std::string& config_file,
+                          const GlobalFlags& global) {
+  SPLASH_RETURN_IF_ERROR(binder->ApplyConfig(config_file));
   if (global.keyword_config.empty()) return core::Ok();
   return binder->ApplyConfigText(global.keyword_config, "keyword arguments");
 }

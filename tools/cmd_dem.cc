@@ -173,8 +173,7 @@ class DemCommand : public Command {
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     if (auto st = o_.Validate(); !st) return ReportError(st.error());
     o_ = o_.Resolved();
     sim::CaseOptions co;
@@ -376,8 +375,7 @@ class DemCommand : public Command {
   }
 
   int Threshold() {
-    if (auto st = thr_binder_->ApplyConfig(thr_config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(thr_binder_.get(), global_); !st)
+    if (auto st = ApplyConfigs(thr_binder_.get(), thr_config_, global_); !st)
       return ReportError(st.error());
     sim::ThresholdStudyOptions so;
     so.ladder = thr_o_;

@@ -102,8 +102,7 @@ class GammaCommand : public Command {
   std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
 
   int Run(const GlobalFlags& global) override {
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     if (output_dir_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output-dir is required"});
     }

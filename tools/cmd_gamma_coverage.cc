@@ -31,8 +31,7 @@ class GammaCoverageCommand : public Command {
   }
 
   int Run(const GlobalFlags& global) override {
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     if (o_.replications < 10 || o_.resamples < 1999) {
       return ReportError(
           {core::ErrorCode::kInvalidArgument, "need --replications >= 10 and --resamples >= 1999"});

@@ -23,8 +23,8 @@ class InfoCommand : public Command {
     sub->add_option("--config", config_, "TOML configuration file");
     binder_->Add("json", "--json", &json_, "print as JSON");
   }
-  int Run(const GlobalFlags&) override {
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
+  int Run(const GlobalFlags& global) override {
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     nlohmann::json j;
     j["version"] = core::Version();
     j["git_revision"] = core::GitRevision();

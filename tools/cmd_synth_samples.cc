@@ -32,8 +32,7 @@ class SynthSamplesCommand : public Command {
   }
 
   int Run(const GlobalFlags& global) override {
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     if (output_.empty()) {
       return ReportError({core::ErrorCode::kInvalidArgument, "--output is required"});
     }

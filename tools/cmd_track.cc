@@ -6,12 +6,12 @@
 #include <optional>
 
 #include "core/atomic_file.h"
+#include "core/calibration_file.h"
 #include "core/hdf5_file.h"
 #include "core/provenance.h"
 #include "core/table.h"
 #include "tools/command.h"
 #include "tools/option_binder.h"
-#include "core/calibration_file.h"
 #include "tracking/track_evaluation.h"
 #include "tracking/track_pipeline.h"
 #include "tracking/trackpy_comparison.h"
@@ -228,8 +228,7 @@ class TrackCommand : public Command {
   std::vector<std::string> ConfigKeys() const override { return binder_->Keys(); }
 
   int Run(const GlobalFlags& global) override {
-    if (auto st = binder_->ApplyConfig(config_); !st) return ReportError(st.error());
-    if (auto st = ApplyKeywordConfig(binder_.get(), global); !st) return ReportError(st.error());
+    if (auto st = ApplyConfigs(binder_.get(), config_, global); !st) return ReportError(st.error());
     auto cal = ReadCalibration();
     if (!cal) return ReportError(cal.error());
     const bool link_only = !detections_.empty() || global.detections != nullptr;

@@ -49,9 +49,11 @@ int ReportError(const core::Error& e);
 // caller gave RunCli (tools/cli.h).
 std::FILE* Out();
 
-// Applies global.keyword_config to `binder` (after its --config file); a no-op when empty.
+// Applies the --config file `config_file` (none when empty) to `binder`, then the in-process
+// caller's keyword arguments (global.keyword_config), which take precedence.
 class OptionBinder;
-core::Status ApplyKeywordConfig(OptionBinder* binder, const GlobalFlags& global);
+core::Status ApplyConfigs(OptionBinder* binder, const std::string& config_file,
+                          const GlobalFlags& global);
 
 std::unique_ptr<Command> MakeInfoCommand();
 std::unique_ptr<Command> MakeGammaCommand();

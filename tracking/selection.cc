@@ -43,14 +43,13 @@ double Quantile(std::vector<double> v, double q) {
 
 core::Result<InjectionBox> InjectionBoxOf(const core::SamplesFile& samples, double z_lo_d,
                                           double z_hi_d, const SelectionOptions& o) {
-  const core::Table& t = samples.table;
-  auto flux_column = core::RequireFlux(t, "the selection");
-  if (!flux_column) return tl::unexpected(flux_column.error());
-  const core::Column* flux = *flux_column;
-  const auto& z = t.Get("z").values;
-  const auto& vx = t.Get("vx").values;
-  const auto& vz = t.Get("vz").values;
-  const double d = samples.calibration.d;
+  auto cols = core::ReadFluxSamples(samples, "the selection");
+  if (!cols) return tl::unexpected(cols.error());
+  const core::Column* flux = cols->flux;
+  const auto& z = *cols->z;
+  const auto& vx = *cols->vx;
+  const auto& vz = *cols->vz;
+  const double d = cols->d;
   std::vector<double> bx, bz, bf;
   for (size_t i = 0; i < z.size(); ++i) {
     const double zd = z[i] / d;
