@@ -1,5 +1,6 @@
 // Benchmark: EstimateGamma with B = 9999 on 100 000 samples in 10 000 tracks (the target:
-// well under a second on 2 cores). Run: build-bench/bench/splash_benchmarks
+// well under a second on 2 cores). Run: build-bench/bench/gamma_benchmark
+// (-DSPLASH_BUILD_BENCHMARKS=ON)
 #include <benchmark/benchmark.h>
 
 #include "compare/gamma_estimator.h"

@@ -6,14 +6,15 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/window_gamma.h"
 
 namespace splash::compare {
 
 enum class Weighting { kNumber, kMass };
 
 struct GammaOptions {
-  double z_lo = 8.0;   // lower window edge, in grain diameters above the bed (open)
-  double z_hi = 18.0;  // upper window edge, in grain diameters above the bed (open)
+  double z_lo = core::kGammaWindowLo;        // lower window edge, d above the bed (open)
+  double z_hi = core::kGammaWindowHi;        // upper window edge, d above the bed (open)
   Weighting weighting = Weighting::kNumber;  // number: experiment; mass: simulation
   // A column of the samples table whose values multiply every sample's weight (finite and > 0;
   // the selection weights of compare/selection_weights.h). "": none.

@@ -5,8 +5,8 @@
 // bench/results/<date>-tracking-selection.md and checks the targets: weighted gamma
 // within 2 % of the truth on every recording, the truth inside its interval on every seed, and
 // the mean bias over the seeds below a quarter of the mean half-width. Frames per recording:
-// $SPLASH_SELECTION_FRAMES (4000); presets: $SPLASH_SELECTION_PRESETS ("fast,fine,disc"). Long:
-// about 40 minutes on 2 cores (the disc seed alone ~20).
+// $SPLASH_SELECTION_FRAMES (4000); presets: $SPLASH_SELECTION_PRESETS ("fast,fine,disc"). Long
+// (the disc preset most).
 #include <gtest/gtest.h>
 
 #include <cstdio>

@@ -7,7 +7,8 @@
 // `splash track` prints and stores in its summary. Value type.
 //
 // In core/ because it is the contract between the two sides of a recording: synth/ writes it
-// with the frames it renders, tracking/ reads it with frames from a camera or from synth/.
+// with the frames it renders; `splash track` and `splash compare` (tools/) read it and hand it to
+// tracking/ with frames from a camera or from synth/.
 #pragma once
 
 #include <filesystem>

@@ -1,5 +1,5 @@
-# splash_sim: the 2D DEM + 1D mixing-length fluid (docs/model.md). So far: units, drag law,
-# contact law and the quasi-steady fluid column, each pinned by analytic tests.
+# splash_sim: the 2D DEM + 1D mixing-length fluid (docs/model.md) and its runs, sweeps and
+# threshold studies; every model piece pinned by analytic tests (sim/README.md).
 add_library(splash_sim STATIC bed_surface.cc checkpoint.cc contact.cc contact_batch.cc dem_system.cc drag.cc
   dem_figures.cc dem_output.cc energy_balance.cc fluid_column.cc fluid_coupling.cc plane_stress.cc run_case.cc
   steady_state.cc sweep.cc threshold.cc transport_checkpoint.cc transport_options.cc transport_run.cc
