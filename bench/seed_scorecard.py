@@ -62,13 +62,13 @@ def _integral(z, y, a, b):
     return float(y[sel].sum() * dz)
 
 
-def extract_run(d):
+def _read_run(d):
+    """A run folder's summary.json, resolved configuration, energy-balance profile columns
+    (z_above_bed and the rest) and the raw profiles item 14 needs (None where absent)."""
     import h5py
-    import numpy as np
 
     with open(f"{d}/summary.json") as f:
         s = json.load(f)
-    out = {"dir": d}
     with h5py.File(f"{d}/dem.h5", "r") as f:
         g = f["observables/energy_balance_plot_units"]
         z = g["z_above_bed"][:]
@@ -76,16 +76,25 @@ def extract_run(d):
         cfg = f["parameters"].attrs["resolved_config"]
         cfg = cfg.decode() if isinstance(cfg, bytes) else str(cfg)
         prof = f["profiles"]
-        ext_x = prof["external_force_above_x"][:] if "external_force_above_x" in prof else None
-        plane_z = prof["plane_z"][:] if "plane_z" in prof else None
-        fluid_z = prof["fluid_node_z"][:] if "fluid_node_z" in prof else None
-        fluid_u = prof["fluid_u"][:] if "fluid_u" in prof else None
-        pz = prof["z"][:]
-        pvx = prof["velocity_x"][:]
-        pdens = prof["density"][:]
+        raw = {
+            "ext_x": (prof["external_force_above_x"][:] if "external_force_above_x" in prof
+                      else None),
+            "plane_z": prof["plane_z"][:] if "plane_z" in prof else None,
+            "fluid_z": prof["fluid_node_z"][:] if "fluid_node_z" in prof else None,
+            "fluid_u": prof["fluid_u"][:] if "fluid_u" in prof else None,
+            "pz": prof["z"][:],
+            "pvx": prof["velocity_x"][:],
+            "pdens": prof["density"][:],
+        }
+    return s, cfg, z, col, raw
+
+
+def _summary_numbers(d, s, cfg):
+    """The numbers summary.json gives directly, gamma(13d) in g~ U; and g~ in code units."""
     eb = s["energy_balance"]
     ss = s["steady_state"]
     sv = s["s"]
+    out = {"dir": d}
     out.update(
         s=sv,
         Re=s["Re"],
@@ -124,23 +133,37 @@ def extract_run(d):
     for k in ("gamma13_mass", "gamma13_mass_se", "gamma13_number", "gamma13_number_se"):
         if out[k] is not None:
             out[k] = out[k] / g_red
-    rho = col["rho"]
-    # The transport layer: from the bed surface up to the height below which 90 % of the mass
-    # above z0 + 1 d lies (above the resting and creeping top grains; tens of d in saltation,
-    # about 2 d in bedload; bench/dem_layer.py's "90 % height").
+    return out, g_red
+
+
+def _transport_layer_top(z, rho):
+    """The transport layer: from the bed surface up to the height below which 90 % of the mass
+    above z0 + 1 d lies (above the resting and creeping top grains; tens of d in saltation,
+    about 2 d in bedload; bench/dem_layer.py's "90 % height"). None where there is no mass."""
+    import numpy as np
+
     ok = np.isfinite(rho) & (z >= 1)
     zz, rr = z[ok], rho[ok]
     z90 = None
     if rr.sum() > 0:
         cm = np.cumsum(rr) / rr.sum()
         z90 = float(zz[min(np.searchsorted(cm, 0.9), zz.size - 1)])
-    out["z90"] = z90
-    # gamma(z) and the E3 ratio by band.
+    return z90
+
+
+def _gamma_bands(out, z, col):
+    """gamma(z) and the E3 ratio by band."""
     for a, b in ((0, 1), (1, 2), (2, 4)):
         m, e = _band(z, col["gamma_z"], col["gamma_z_se"], a, b)
         out[f"gamma_z_{a}_{b}"], out[f"gamma_z_{a}_{b}_se"] = m, e
         m, e = _band(z, col["gamma_e3"], col["gamma_e3_se"], a, b)
         out[f"gamma_e3_{a}_{b}"], out[f"gamma_e3_{a}_{b}_se"] = m, e
+
+
+def _dissipation(out, z, col, z90):
+    """Results 4 and 5: collisional against drag dissipation, and Gamma^coll_ii's maxima."""
+    import numpy as np
+
     gc, gd = col["gamma_coll_ii"], col["gamma_drag_ii"]
     # 4: which dissipation dominates, within and slightly above the bed (-2 .. +2 d) and in the
     # transport layer (0 .. z90).
@@ -163,10 +186,15 @@ def extract_run(d):
     inside = [m for m in maxima if -4.5 <= m <= -2.5]
     out["coll_local_max_z"] = inside[0] if inside else None
     out["coll_local_maxima"] = maxima
+
+
+def _heat_flux(out, z, col, top):
+    """Results 6 and 7: the heat flux q_zii and the temperature gradient in the layer 0 .. top."""
+    import numpy as np
+
     # 6: collisional against kinetic heat flux q_zii over the transport layer.
     qc = col["q_c_zii"]
     qk = col["q_zii"] - qc
-    top = z90 or 0
     ic, ik = _integral(z, np.abs(qc), 0, top), _integral(z, np.abs(qk), 0, top)
     out["q_coll_over_kin"] = ic / ik if ic is not None and ik else None
     # 7: the sign of dq_zii/dz in the layer, at z ~ d; dT/dz there and high up.
@@ -195,17 +223,18 @@ def extract_run(d):
     out["dT_high_over_max"] = (
         float(np.abs(dT[hi]).mean() / mx) if hi.any() and mx and mx > 0 else None
     )
-    # 8: <v_x>/sqrt(T) and R near and within the bed (-1 .. +1 d).
-    for name, key in (("vx_over_sqrtT", "velocity_x_over_sqrt_T"), ("R", "shear_ratio_R")):
-        m, e = _band(z, col[key], col[key + "_se"], -1, 1)
-        out[name], out[name + "_se"] = m, e
-    # 10: Gamma^coll_zz and Gamma^coll_ii integrated over z >= 0.
-    out["coll_zz_int"] = _integral(z, col["gamma_coll_zz"], 0, 1e9)
-    out["coll_ii_int"] = _integral(z, gc, 0, 1e9)
-    # 14: mean horizontal drag acceleration of the moving grains over g~ (the drag on everything
-    # above the plane nearest z0, over M_moving: the resting top grains feel little), and the
-    # fluid-particle velocity difference of the moving layer over sqrt(s g~ d) (= 1 U in code
-    # units): density-weighted over the bins above z0 whose mean velocity exceeds 0.05 U.
+
+
+def _drag_and_slip(out, s, raw, g_red):
+    """14: mean horizontal drag acceleration of the moving grains over g~ (the drag on everything
+    above the plane nearest z0, over M_moving: the resting top grains feel little), and the
+    fluid-particle velocity difference of the moving layer over sqrt(s g~ d) (= 1 U in code
+    units): density-weighted over the bins above z0 whose mean velocity exceeds 0.05 U."""
+    import numpy as np
+
+    ext_x, plane_z = raw["ext_x"], raw["plane_z"]
+    fluid_z, fluid_u = raw["fluid_z"], raw["fluid_u"]
+    pz, pvx, pdens = raw["pz"], raw["pvx"], raw["pdens"]
     z0 = s["bed_surface_z0"]
     out["drag_accel_over_g"] = None
     mm = out["M_moving"]
@@ -219,6 +248,25 @@ def extract_run(d):
             uf = np.interp(pz[sel], fluid_z, fluid_u)
             w = pdens[sel]
             out["slip_over_U"] = float(((uf - pvx[sel]) * w).sum() / w.sum())
+
+
+def extract_run(d):
+    """Every number the scorecard needs from one finished `splash dem run` folder."""
+    s, cfg, z, col, raw = _read_run(d)
+    out, g_red = _summary_numbers(d, s, cfg)
+    z90 = _transport_layer_top(z, col["rho"])
+    out["z90"] = z90
+    _gamma_bands(out, z, col)
+    _dissipation(out, z, col, z90)
+    _heat_flux(out, z, col, z90 or 0)
+    # 8: <v_x>/sqrt(T) and R near and within the bed (-1 .. +1 d).
+    for name, key in (("vx_over_sqrtT", "velocity_x_over_sqrt_T"), ("R", "shear_ratio_R")):
+        m, e = _band(z, col[key], col[key + "_se"], -1, 1)
+        out[name], out[name + "_se"] = m, e
+    # 10: Gamma^coll_zz and Gamma^coll_ii integrated over z >= 0.
+    out["coll_zz_int"] = _integral(z, col["gamma_coll_zz"], 0, 1e9)
+    out["coll_ii_int"] = _integral(z, col["gamma_coll_ii"], 0, 1e9)
+    _drag_and_slip(out, s, raw, g_red)
     return out
 
 
@@ -253,23 +301,16 @@ def fmt(v, se=None, p=3):
     return s
 
 
-def render(numbers_path, out_path):
-    with open(numbers_path) as f:
-        n = json.load(f)
-    salt = [r for r in n["runs"] if r["s"] >= 100]
-    bed = [r for r in n["runs"] if r["s"] < 100]
-    rows = []
+def _run_names(rs):
+    return ", ".join(r["label"] for r in rs) or "none"
 
-    def add(num, target, measured, se, verdict, source):
-        rows.append((num, target, measured, se, verdict, source))
 
-    def names(rs):
-        return ", ".join(r["label"] for r in rs) or "none"
+def _verdict(ok):
+    return "not measured" if ok is None else ("agree" if ok else "**disagree**")
 
-    def verdict(ok):
-        return "not measured" if ok is None else ("agree" if ok else "**disagree**")
 
-    # 1: thresholds.
+def _rows_thresholds(n, add):
+    """1: the thresholds, from the manifest's threshold ladders."""
     for regime, ref, tol in (("bedload", 0.12, 0.10), ("saltation", 0.004, 0.25)):
         t = n["threshold"].get(regime)
         if t is None:
@@ -280,95 +321,114 @@ def render(numbers_path, out_path):
         sysv = t.get("theta_t_systematic")
         ok = abs(v - ref) <= tol * ref
         add(1, f"Theta_t = {ref} ({regime}), within {tol:.0%}", fmt(v, None, 4),
-            f"{se:.2g} (stat), {fmt(sysv, None, 2)} (Q vs M_moving)", verdict(ok),
+            f"{se:.2g} (stat), {fmt(sysv, None, 2)} (Q vs M_moving)", _verdict(ok),
             f"{t['dir']}: {t['fit']['load']} over {t['fit']['rungs']} rungs with N_fly >= "
             f"{t.get('min_flying', 'n/a')}")
-    # 2, 3: P^coll whole column.
+
+
+def _rows_p_coll(salt, bed, add):
+    """2, 3: P^coll over the whole column."""
     sel = [r for r in salt if r["theta_ratio"] and 2 <= r["theta_ratio"] <= 4]
     for r in sel:
         v, se = r["p_coll_all"], r["p_coll_all_se"]
         ok = None if v is None else 0.45 - 2 * (se or 0) <= v <= 0.55 + 2 * (se or 0)
         add(2, "P^coll (whole column) in 45-55 % (saltation, 2-4 Theta_t)", fmt(v), fmt(se),
-            verdict(ok), f"{r['label']}; z - z0 >= -4 d: {fmt(r['p_coll_m4'], r['p_coll_m4_se'])}")
+            _verdict(ok), f"{r['label']}; z - z0 >= -4 d: {fmt(r['p_coll_m4'], r['p_coll_m4_se'])}")
     if not sel:
         add(2, "P^coll in 45-55 % (saltation)", "n/a", "", "not measured", "no saltation run")
     if bed and salt:
         bmax = max(r["p_coll_all"] for r in bed)
         smin = min(r["p_coll_all"] for r in salt)
         add(3, "P^coll significantly less in bedload", f"bedload max {bmax:.3f}, saltation min "
-            f"{smin:.3f}", "", verdict(bmax < smin - 0.05), f"{names(bed)} / {names(salt)}")
+            f"{smin:.3f}", "", _verdict(bmax < smin - 0.05),
+            f"{_run_names(bed)} / {_run_names(salt)}")
     else:
         add(3, "P^coll significantly less in bedload", "n/a", "", "not measured",
             "needs both regimes")
-    # 4.
+
+
+def _rows_dissipation(salt, bed, add):
+    """4: which dissipation dominates; 5: Gamma^coll_ii's maximum below the bed surface."""
     for r in salt:
         v = r["coll_gt_drag_bed"]
         add(4, "saltation: Gamma^coll_ii > Gamma^drag_ii within and slightly above the bed",
-            f"{fmt(v)} of the bins at -2..2 d", "", verdict(None if v is None else v > 0.5),
+            f"{fmt(v)} of the bins at -2..2 d", "", _verdict(None if v is None else v > 0.5),
             r["label"])
     for r in bed:
         v = r["coll_gt_drag_layer"]
         add(4, "bedload: Gamma^drag_ii > Gamma^coll_ii almost everywhere in the layer",
             f"coll > drag in {fmt(v)} of the bins at 0..z90 = {fmt(r['z90'])} d", "",
-            verdict(None if v is None else v < 0.2), r["label"])
-    # 5.
+            _verdict(None if v is None else v < 0.2), r["label"])
     for r in salt + bed:
         v = r["coll_local_max_z"]
         ms = ", ".join(f"{m:.2f}" for m in r["coll_local_maxima"]) or "none"
         add(5, "Gamma^coll_ii local maximum at -4 .. -3 d (the paper: an artefact of its forced "
             "bottom)", f"local maxima of the 1 d running mean at {ms} d", "",
-            verdict(v is not None), r["label"])
-    # 6.
+            _verdict(v is not None), r["label"])
+
+
+def _rows_heat_flux(salt, bed, add):
+    """6: collisional against kinetic heat flux; 7: dq_zii/dz and dT/dz."""
     for r in salt:
         v = r["q_coll_over_kin"]
         add(6, "saltation: collisional q much smaller than kinetic", f"abs(q_c) / abs(q_k) = {fmt(v)}",
-            "", verdict(None if v is None else v < 0.5), r["label"])
+            "", _verdict(None if v is None else v < 0.5), r["label"])
     for r in bed:
         v = r["q_coll_over_kin"]
         add(6, "bedload: collisional q much larger than kinetic", f"abs(q_c) / abs(q_k) = {fmt(v)}", "",
-            verdict(None if v is None else v > 2), r["label"])
-    # 7.
+            _verdict(None if v is None else v > 2), r["label"])
     for r in salt:
         v = r["dq_positive_layer"]
         h = r["dT_high_over_max"]
         add(7, "saltation: dq_zii/dz > 0 over most of the transport layer",
             f"dq/dz > 0 in {fmt(v)} of the bins at 0..{fmt(r['z90'])} d (90 % of the mass above "
-            "1 d)", "", verdict(None if v is None else v > 0.5), r["label"])
+            "1 d)", "", _verdict(None if v is None else v > 0.5), r["label"])
         add(7, "saltation: dT/dz -> 0 at large heights",
             f"mean abs(dT/dz) over z90/2..z90 / its maximum = {fmt(h)}", "",
-            verdict(None if h is None else h < 0.1), r["label"])
+            _verdict(None if h is None else h < 0.1), r["label"])
     for r in bed:
         v = r["dq_near_d"]
         zc = r["dT_sign_change_z"]
         add(7, "bedload: dq_zii/dz < 0 at z ~ d, dT/dz changes sign there",
             f"dq/dz at 0.5-1.5 d = {fmt(v)}; dT/dz sign change at {fmt(zc)} d", "",
-            verdict(None if v is None else v < 0 and zc is not None and 0 <= zc <= 2),
+            _verdict(None if v is None else v < 0 and zc is not None and 0 <= zc <= 2),
             r["label"])
-    # 8.
+
+
+def _rows_bed_ratios(salt, bed, add):
+    """8: <v_x>/sqrt(T) and R, bedload against saltation (only with both regimes)."""
     if salt and bed:
         for key, name in (("vx_over_sqrtT", "<v_x>/sqrt(T)"), ("R", "R")):
             b = min(r[key] for r in bed if r[key] is not None)
             s_ = max(r[key] for r in salt if r[key] is not None)
             add(8, f"{name} much larger in bedload (near and within the bed, -1..1 d)",
-                f"bedload min {b:.3g}, saltation max {s_:.3g}", "", verdict(b > 2 * s_),
-                f"{names(bed)} / {names(salt)}")
-    # 9-12.
+                f"bedload min {b:.3g}, saltation max {s_:.3g}", "", _verdict(b > 2 * s_),
+                f"{_run_names(bed)} / {_run_names(salt)}")
+
+
+def _rows_saltation_stresses(salt, add):
+    """9-11: saltation's T_xx/T_zz, Gamma^coll_zz against Gamma^coll_ii, gamma(z) at the bed."""
     for r in salt:
         v = r["txx_tzz"]
-        add(9, "saltation: T_xx/T_zz > 1", fmt(v), "", verdict(None if v is None else v > 1),
+        add(9, "saltation: T_xx/T_zz > 1", fmt(v), "", _verdict(None if v is None else v > 1),
             r["label"])
     for r in salt:
         a, b = r["coll_zz_int"], r["coll_ii_int"]
         add(10, "saltation: Gamma^coll_zz < 0 while Gamma^coll_ii > 0 (z >= 0)",
             f"int Gamma^coll_zz = {fmt(a)}, int Gamma^coll_ii = {fmt(b)} (g~ U rho_p)", "",
-            verdict(None if a is None or b is None else a < 0 < b), r["label"])
+            _verdict(None if a is None or b is None else a < 0 < b), r["label"])
     for r in salt:
         v, se = r["gamma_z_0_1"], r["gamma_z_0_1_se"]
         add(11, "saltation: gamma(z) > 0 near the bed (0-1 d)",
             f"{fmt(v, se)} g~U; 1-2 d {fmt(r['gamma_z_1_2'], r['gamma_z_1_2_se'])}; 2-4 d "
             f"{fmt(r['gamma_z_2_4'], r['gamma_z_2_4_se'])}; E3 P(>z)/M(>z) at 0-1 d "
             f"{fmt(r['gamma_e3_0_1'], r['gamma_e3_0_1_se'])}", "",
-            verdict(None if v is None else v > 0), r["label"])
+            _verdict(None if v is None else v > 0), r["label"])
+
+
+def _rows_gamma13_and_drag(salt, bed, add):
+    """12: gamma(13d) near threshold (the saltation run of lowest Theta/Theta_t); 13: the
+    experiments' result, not the DEM's; 14: drag acceleration and slip velocity."""
     low = sorted([r for r in salt if r["theta_ratio"]], key=lambda r: r["theta_ratio"])
     if low:
         r = low[0]
@@ -377,15 +437,18 @@ def render(numbers_path, out_path):
         add(12, "DEM gamma(13d +- 5d) negative near threshold",
             f"{fmt(v)} g~U, 95 % [{fmt(v - 1.96 * se)}, {fmt(v + 1.96 * se)}] (mass-weighted, "
             f"block SE)" if v is not None and se is not None else "n/a",
-            fmt(se), verdict(ok), r["label"])
+            fmt(se), _verdict(ok), r["label"])
     add(13, "experiments: gamma(13d +- 5d) > 0 near threshold; fine > coarse > DEM", "-", "",
         "not a DEM result", "splash compare (PTV)")
     for r in salt + bed:
         a, b = r["drag_accel_over_g"], r["slip_over_U"]
         ok = None if a is None or b is None else 0.1 <= abs(a) <= 10 and 0.1 <= abs(b) <= 10
         add(14, "drag acceleration ~ g~; fluid-particle velocity difference ~ sqrt(s g~ d)",
-            f"drag/(m g~) = {fmt(a)}; <u - v_x> / U = {fmt(b)}", "", verdict(ok), r["label"])
-    # Closures of every run.
+            f"drag/(m g~) = {fmt(a)}; <u - v_x> / U = {fmt(b)}", "", _verdict(ok), r["label"])
+
+
+def _results_table(n, numbers_path, rows):
+    """The title, where the numbers come from, and one line per result row."""
     lines = [f"# {n['title']}", "",
              f"Generated by `bench/seed_scorecard.py render {numbers_path}` from "
              f"`{n['manifest']}` (numbers in `{numbers_path}`).", "",
@@ -393,11 +456,16 @@ def render(numbers_path, out_path):
              "|---|---|---|---|---|---|"]
     for num, target, measured, se, v, src in rows:
         lines.append(f"| {num} | {target} | {measured} | {se} | {v} | {src} |")
-    lines += ["", "## Runs", "",
-              "| run | s | Theta/Theta_t | steady | N_fly | Q (x 7.3) | M_moving (x 7.3) | T1 | T2 "
-              "| T3 | E1* | E2* | E2[c]* | health |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in n["runs"]:
+    return lines
+
+
+def _runs_table(runs):
+    """Closures of every run: its settings, Q and M_moving against model.md 7.3, and its checks."""
+    lines = ["", "## Runs", "",
+             "| run | s | Theta/Theta_t | steady | N_fly | Q (x 7.3) | M_moving (x 7.3) | T1 | T2 "
+             "| T3 | E1* | E2* | E2[c]* | health |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
         c = r["closures"]
         qr = r["Q"] / r["Q_reference"] if r.get("Q_reference") else None
         mr = r["M_moving"] / r["M_moving_reference"] if r.get("M_moving_reference") and \
@@ -412,6 +480,28 @@ def render(numbers_path, out_path):
     lines += ["", "Tolerances: T1-T3 2 %, E1*-E2[c]* (beyond 3 block SE, over the peak flux) 5 %. "
               "M_moving within 30 % of (Theta - Theta_t)/0.63 in both regimes; Q within a factor "
               "2 of model.md 7.3 at s = 2000 only (7.3 revision 2).", ""]
+    return lines
+
+
+def render(numbers_path, out_path):
+    """The scorecard's Markdown: one row per result and run, then the runs' own checks."""
+    with open(numbers_path) as f:
+        n = json.load(f)
+    salt = [r for r in n["runs"] if r["s"] >= 100]
+    bed = [r for r in n["runs"] if r["s"] < 100]
+    rows = []
+
+    def add(num, target, measured, se, verdict, source):
+        rows.append((num, target, measured, se, verdict, source))
+
+    _rows_thresholds(n, add)
+    _rows_p_coll(salt, bed, add)
+    _rows_dissipation(salt, bed, add)
+    _rows_heat_flux(salt, bed, add)
+    _rows_bed_ratios(salt, bed, add)
+    _rows_saltation_stresses(salt, add)
+    _rows_gamma13_and_drag(salt, bed, add)
+    lines = _results_table(n, numbers_path, rows) + _runs_table(n["runs"])
     with open(out_path, "w") as f:
         f.write("\n".join(lines))
 

@@ -190,11 +190,7 @@ core::Result<WeightedGamma> EstimateWeightedGamma(const core::SamplesFile& sampl
   const core::Table& t = samples.table;
   auto cols = core::ReadFluxSamples(samples, "the selection weighting");
   if (!cols) return tl::unexpected(cols.error());
-  const core::Column* flux = cols->flux;
-  const auto& z = *cols->z;
-  const auto& vx = *cols->vx;
-  const auto& vz = *cols->vz;
-  const double d = cols->d;
+  const auto& [z, vx, vz, flux, d] = *cols;
   constexpr int K = SelectionModel::kTerms;
   WeightedGamma out;
   core::SamplesFile weighted = samples;

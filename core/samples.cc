@@ -127,7 +127,7 @@ Result<FluxSamples> ReadFluxSamples(const SamplesFile& samples, const std::strin
   const Table& t = samples.table;
   auto flux = RequireFlux(t, needed_by);
   if (!flux) return tl::unexpected(flux.error());
-  return FluxSamples{&t.Get("z").values, &t.Get("vx").values, &t.Get("vz").values, *flux,
+  return FluxSamples{t.Get("z").values, t.Get("vx").values, t.Get("vz").values, *flux,
                      samples.calibration.d};
 }
 

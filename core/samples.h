@@ -61,14 +61,14 @@ struct SamplesFile {
 Result<const Column*> RequireFlux(const Table& table, const std::string& needed_by);
 
 // What a flux-weighted computation reads from a samples file: z, vx, vz (the file's units), the
-// flux and the grain diameter d. Pointers into `samples`, which must outlive them; kData naming
+// flux and the grain diameter d. References into `samples`, which must outlive them; kData naming
 // `needed_by` without a flux column (RequireFlux).
 struct FluxSamples {
-  const std::vector<double>* z = nullptr;
-  const std::vector<double>* vx = nullptr;
-  const std::vector<double>* vz = nullptr;
-  const Column* flux = nullptr;
-  double d = 0;
+  const std::vector<double>& z;
+  const std::vector<double>& vx;
+  const std::vector<double>& vz;
+  const Column* flux;
+  double d;
 };
 Result<FluxSamples> ReadFluxSamples(const SamplesFile& samples, const std::string& needed_by);
 

@@ -102,9 +102,9 @@ TEST(SamplesTest, ReadFluxSamplesNeedsTheFluxColumn) {
   s.table.AddColumn("flux", "counts", {10, 12, 30});
   auto c = ReadFluxSamples(s, "the test");
   ASSERT_TRUE(c) << c.error().message;
-  EXPECT_EQ(c->z, &s.table.Get("z").values);
-  EXPECT_EQ(c->vx, &s.table.Get("vx").values);
-  EXPECT_EQ(c->vz, &s.table.Get("vz").values);
+  EXPECT_EQ(&c->z, &s.table.Get("z").values);
+  EXPECT_EQ(&c->vx, &s.table.Get("vx").values);
+  EXPECT_EQ(&c->vz, &s.table.Get("vz").values);
   EXPECT_EQ(c->flux, s.table.Find("flux"));
   EXPECT_EQ(c->d, 2.3e-4);
 }

@@ -45,11 +45,7 @@ core::Result<InjectionBox> InjectionBoxOf(const core::SamplesFile& samples, doub
                                           double z_hi_d, const SelectionOptions& o) {
   auto cols = core::ReadFluxSamples(samples, "the selection");
   if (!cols) return tl::unexpected(cols.error());
-  const core::Column* flux = cols->flux;
-  const auto& z = *cols->z;
-  const auto& vx = *cols->vx;
-  const auto& vz = *cols->vz;
-  const double d = cols->d;
+  const auto& [z, vx, vz, flux, d] = *cols;
   std::vector<double> bx, bz, bf;
   for (size_t i = 0; i < z.size(); ++i) {
     const double zd = z[i] / d;
