@@ -255,7 +255,8 @@ core::Status TrackFile::AppendTracks(const std::vector<std::vector<double>>& tc,
 }
 
 core::Status TrackFile::Commit(const TrackSummary& summary, bool calibrated,
-                               const core::CameraCalibration& cal, const core::Calibration& samples_cal,
+                               const core::CameraCalibration& cal,
+                               const core::Calibration& samples_cal,
                                const core::Provenance& provenance) {
   core::H5Group& root = file_->root();
   SPLASH_RETURN_IF_ERROR(root.SetAttribute("units", calibrated ? "calibrated" : "pixel"));

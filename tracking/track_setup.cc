@@ -327,7 +327,8 @@ core::Status ResolveDetector(FrameSource* source, const FrameInput* input,
 
 LinkerOptions ResolveLinker(const TrackOptions& options,
                             const std::optional<core::CameraCalibration>& calibration,
-                            const core::CameraCalibration& cal, double g_red, TrackSummary* summary) {
+                            const core::CameraCalibration& cal, double g_red,
+                            TrackSummary* summary) {
   const bool calibrated = calibration.has_value();
   LinkerOptions lo = options.link;
   if (lo.new_track_radius_px == 0)

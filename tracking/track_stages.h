@@ -128,7 +128,8 @@ core::Status ResolveDetector(FrameSource* source, const FrameInput* input,
 // and model chosen in *summary.
 LinkerOptions ResolveLinker(const TrackOptions& options,
                             const std::optional<core::CameraCalibration>& calibration,
-                            const core::CameraCalibration& cal, double g_red, TrackSummary* summary);
+                            const core::CameraCalibration& cal, double g_red,
+                            TrackSummary* summary);
 
 // Removes the detections outside the region of interest (TrackOptions::roi, px, with half a
 // pixel's margin; an open edge at the frame's, or infinity where there is no frame) or more than
@@ -209,8 +210,9 @@ class TrackFile {
                             const std::vector<std::vector<double>>& sc);
   // The attributes (units, calibration, bed line, summary, provenance), then closes the file and
   // renames it to its final name.
-  core::Status Commit(const TrackSummary& summary, bool calibrated, const core::CameraCalibration& cal,
-                      const core::Calibration& samples_cal, const core::Provenance& provenance);
+  core::Status Commit(const TrackSummary& summary, bool calibrated,
+                      const core::CameraCalibration& cal, const core::Calibration& samples_cal,
+                      const core::Provenance& provenance);
 
  private:
   core::AtomicOutput out_;
