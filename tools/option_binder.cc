@@ -28,19 +28,7 @@ core::Status OptionBinder::ApplyConfig(const std::string& config_path) {
 
 core::Status OptionBinder::ApplyConfigText(const std::string& text,
                                            const std::string& source_name) {
-  auto cf = core::ConfigFile::Parse(text, source_name);
-  if (!cf) return tl::unexpected(cf.error());
-  for (Binding& b : bindings_) {
-    core::Status st = std::visit([&](auto* p) { return cf->Get(b.key, p); }, b.target);
-    if (!st) return st;
-  }
-  return cf->CheckNoUnknownKeys();
-}
-
-std::string OptionBinder::ResolvedToml() const {
-  std::vector<std::pair<std::string, std::string>> fields;
-  for (const Binding& b : bindings_) fields.emplace_back(b.key, core::TomlLiteral(b.target));
-  return core::ToTomlDocument(fields);
+  return fields_.FromToml(text, source_name, /*require_all=*/false);
 }
 
 }  // namespace splash::tools

@@ -48,6 +48,7 @@ class OptionBinder {
       }
     }
     bindings_.push_back({key, Target(target), opt});
+    fields_.Add(key, Target(target));
     return opt;
   }
 
@@ -59,7 +60,7 @@ class OptionBinder {
 
   // Every bound key with its final value, as a TOML document (sections from dotted keys; the
   // format of core::OptionFields::ToToml).
-  std::string ResolvedToml() const;
+  std::string ResolvedToml() const { return fields_.ToToml(); }
 
   // Every bound key, in binding order.
   std::vector<std::string> Keys() const {
@@ -76,6 +77,7 @@ class OptionBinder {
   };
   CLI::App* app_;
   std::vector<Binding> bindings_;
+  core::OptionFields fields_;  // the same keys and targets, for the TOML text in and out
 };
 
 }  // namespace splash::tools
